@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+project(socnav VERSION 0.1.0 LANGUAGES C CXX)
+
+# Socially aware robot navigation by model-based RL, as a distributed actor–learner system over DDS.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SOCNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(SOCNAV_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(SOCNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(SOCNAV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Protobuf REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(Bullet REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(CLI11 QUIET)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Torch QUIET)
+if(NOT Torch_FOUND)
+  message(STATUS "LibTorch not found (set Torch_DIR); learning targets are skipped")
+endif()
+
+# Bullet's CMake package lists every library; socnav needs only collision detection.
+add_library(socnav_bullet INTERFACE)
+target_include_directories(socnav_bullet SYSTEM INTERFACE ${BULLET_INCLUDE_DIRS})
+target_link_libraries(socnav_bullet INTERFACE BulletCollision LinearMath)
+
+add_subdirectory(idl)
+add_subdirectory(common)
+add_subdirectory(sim)
+add_subdirectory(actors)
+add_subdirectory(replay)
+add_subdirectory(modelserver)
+add_subdirectory(learner)
+
+if(SOCNAV_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(SOCNAV_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

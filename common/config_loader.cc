@@ -1,0 +1,197 @@
+#include "common/config_loader.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "fmt/format.h"
+
+namespace socnav::common {
+namespace {
+
+namespace pb = google::protobuf;
+
+// Keeps the parser's first error with its (1-based) position.
+class FirstErrorCollector : public pb::io::ErrorCollector {
+ public:
+  void AddError(int line, pb::io::ColumnNumber column, const std::string& message) override {
+    if (!message_.empty()) return;
+    line_ = line + 1;
+    column_ = column + 1;
+    message_ = message;
+  }
+  bool has_error() const { return !message_.empty(); }
+  std::string Format(const std::string& source) const {
+    return fmt::format("{}:{}:{}: {}", source, line_, column_, message_);
+  }
+
+ private:
+  int line_ = 0;
+  int column_ = 0;
+  std::string message_;
+};
+
+// Where a field was written in the text, for messages; "(default)" when it was not written.
+struct FieldSite {
+  const pb::TextFormat::ParseInfoTree* tree;
+  const pb::Message* message;
+  std::string path;  // dotted, e.g. "sim.num_agents"
+};
+
+std::string Position(const std::string& source, const FieldSite& site,
+                     const pb::FieldDescriptor* field) {
+  if (site.tree != nullptr) {
+    const pb::TextFormat::ParseLocation loc =
+        site.tree->GetLocation(field, field->is_repeated() ? 0 : -1);
+    if (loc.line >= 0) return fmt::format("{}:{}:{}", source, loc.line + 1, loc.column + 1);
+  }
+  return fmt::format("{}: (default)", source);
+}
+
+double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field) {
+  const pb::Reflection* r = msg.GetReflection();
+  switch (field->cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_INT32: return r->GetInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_INT64: return static_cast<double>(r->GetInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_UINT32: return r->GetUInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_UINT64: return static_cast<double>(r->GetUInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_FLOAT: return r->GetFloat(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return r->GetDouble(msg, field);
+    default: return 0.0;
+  }
+}
+
+bool IsNumeric(const pb::FieldDescriptor* field) {
+  switch (field->cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return true;
+    default: return false;
+  }
+}
+
+// Checks every written numeric field of `msg` (recursively) against its declared range.
+void CheckRanges(const std::string& source, const FieldSite& site) {
+  const pb::Message& msg = *site.message;
+  std::vector<const pb::FieldDescriptor*> fields;
+  msg.GetReflection()->ListFields(msg, &fields);
+  for (const pb::FieldDescriptor* field : fields) {
+    const std::string path = site.path.empty() ? field->name() : site.path + "." + field->name();
+    if (field->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && !field->is_repeated()) {
+      const pb::TextFormat::ParseInfoTree* sub =
+          site.tree != nullptr ? site.tree->GetTreeForNested(field, -1) : nullptr;
+      CheckRanges(source, {sub, &msg.GetReflection()->GetMessage(msg, field), path});
+      continue;
+    }
+    if (!IsNumeric(field) || field->is_repeated()) continue;
+    const double value = NumericValue(msg, field);
+    const pb::FieldOptions& opts = field->options();
+    if (!std::isfinite(value)) {
+      throw ConfigError(fmt::format("{}: {}: must be a finite number, got {}",
+                                    Position(source, site, field), path, value));
+    }
+    if (opts.HasExtension(config::min) && value < opts.GetExtension(config::min)) {
+      throw ConfigError(fmt::format("{}: {}: {} is below the minimum {}",
+                                    Position(source, site, field), path, value,
+                                    opts.GetExtension(config::min)));
+    }
+    if (opts.HasExtension(config::max) && value > opts.GetExtension(config::max)) {
+      throw ConfigError(fmt::format("{}: {}: {} is above the maximum {}",
+                                    Position(source, site, field), path, value,
+                                    opts.GetExtension(config::max)));
+    }
+  }
+}
+
+// Throws when `lo_field` > `hi_field` (or >= when `strict`), naming the upper field's position.
+void CheckOrdered(const std::string& source, const FieldSite& site, const char* lo_name,
+                  const char* hi_name, bool strict) {
+  const pb::Descriptor* d = site.message->GetDescriptor();
+  const pb::FieldDescriptor* lo = d->FindFieldByName(lo_name);
+  const pb::FieldDescriptor* hi = d->FindFieldByName(hi_name);
+  const double a = NumericValue(*site.message, lo);
+  const double b = NumericValue(*site.message, hi);
+  if (a > b || (strict && a == b)) {
+    const bool hi_written = site.message->GetReflection()->HasField(*site.message, hi);
+    throw ConfigError(fmt::format("{}: {}.{}: {} must be {} {}.{} ({})",
+                                  Position(source, site, hi_written ? hi : lo), site.path,
+                                  hi_written ? hi_name : lo_name, b, strict ? "above" : "at least",
+                                  site.path, lo_name, a));
+  }
+}
+
+FieldSite Nested(const FieldSite& root, const pb::Message& parent, const char* name) {
+  const pb::FieldDescriptor* f = parent.GetDescriptor()->FindFieldByName(name);
+  const pb::TextFormat::ParseInfoTree* sub =
+      root.tree != nullptr ? root.tree->GetTreeForNested(f, -1) : nullptr;
+  return {sub, &parent.GetReflection()->GetMessage(parent, f), name};
+}
+
+// Rules that span fields.
+void CheckConsistency(const std::string& source, const config::Config& cfg,
+                      const pb::TextFormat::ParseInfoTree* tree) {
+  const FieldSite root{tree, &cfg, ""};
+  const FieldSite sim = Nested(root, cfg, "sim");
+  CheckOrdered(source, sim, "agent_radius_min_m", "agent_radius_max_m", false);
+  CheckOrdered(source, sim, "obstacle_size_min_m", "obstacle_size_max_m", false);
+  const FieldSite laser = Nested(root, cfg, "laser");
+  CheckOrdered(source, laser, "fov_min_deg", "fov_max_deg", true);
+  CheckOrdered(source, laser, "range_min_m", "range_max_m", true);
+  const FieldSite map = Nested(root, cfg, "map");
+  if (cfg.map().dilation_px() % 2 == 0) {
+    throw ConfigError(fmt::format(
+        "{}: map.dilation_px: {} must be odd (a centred kernel)",
+        Position(source, map, cfg.map().GetDescriptor()->FindFieldByName("dilation_px")),
+        cfg.map().dilation_px()));
+  }
+  const double min_side = std::min(cfg.sim().arena_width_m(), cfg.sim().arena_height_m());
+  if (2.0 * cfg.sim().agent_radius_max_m() >= min_side) {
+    throw ConfigError(fmt::format(
+        "{}: sim.agent_radius_max_m: agents of radius {} do not fit a {} m arena",
+        Position(source, sim, cfg.sim().GetDescriptor()->FindFieldByName("agent_radius_max_m")),
+        cfg.sim().agent_radius_max_m(), min_side));
+  }
+}
+
+}  // namespace
+
+config::Config ParseConfig(const std::string& text, const std::string& source) {
+  config::Config cfg;
+  pb::TextFormat::Parser parser;
+  FirstErrorCollector errors;
+  pb::TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &cfg)) {
+    throw ConfigError(errors.has_error() ? errors.Format(source)
+                                         : fmt::format("{}: cannot be parsed", source));
+  }
+  CheckRanges(source, {&tree, &cfg, ""});
+  CheckConsistency(source, cfg, &tree);
+  return cfg;
+}
+
+config::Config LoadConfig(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("{}: cannot open config file", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseConfig(text.str(), path);
+}
+
+std::string ConfigToText(const config::Config& cfg) {
+  pb::TextFormat::Printer printer;
+  std::string out;
+  printer.PrintToString(cfg, &out);
+  return out;
+}
+
+}  // namespace socnav::common

@@ -1,0 +1,22 @@
+# Wire and config schemas. Protobuf messages (config, later tensor bundles) build into one
+# static library, included as "idl/<name>.pb.h"; DDS IDL types join when the data plane lands.
+set(SOCNAV_PROTOS config.proto)
+
+set(generated)
+foreach(proto ${SOCNAV_PROTOS})
+  get_filename_component(stem ${proto} NAME_WE)
+  set(out_h ${PROJECT_BINARY_DIR}/idl/${stem}.pb.h)
+  set(out_cc ${PROJECT_BINARY_DIR}/idl/${stem}.pb.cc)
+  add_custom_command(
+    OUTPUT ${out_h} ${out_cc}
+    COMMAND protobuf::protoc --cpp_out=${PROJECT_BINARY_DIR} -I ${PROJECT_SOURCE_DIR}
+            ${PROJECT_SOURCE_DIR}/idl/${proto}
+    DEPENDS ${proto} protobuf::protoc
+    COMMENT "protoc idl/${proto}")
+  list(APPEND generated ${out_cc})
+endforeach()
+
+add_library(socnav_idl_proto STATIC ${generated})
+target_include_directories(socnav_idl_proto PUBLIC ${PROJECT_BINARY_DIR})
+target_link_libraries(socnav_idl_proto PUBLIC protobuf::libprotobuf)
+set_target_properties(socnav_idl_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

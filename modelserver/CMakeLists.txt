@@ -1,0 +1,1 @@
+# modelserver: filled in by its issue (see README, 'Processes').

@@ -1,0 +1,31 @@
+#pragma once
+// PNG pictures of worlds, trajectories and obstacle-map stacks (OpenCV).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "idl/config.pb.h"
+#include "sim/agent_state.h"
+#include "sim/laser_geometry.h"
+#include "sim/scenario.h"
+
+namespace socnav::sim {
+
+// A snapshot: arena, obstacles, agents (heading tick), goals and, when given, each agent's laser
+// returns; written as PNG to `path`. Throws std::runtime_error when the file cannot be written.
+void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
+                    const std::vector<AgentState>& agents, const std::vector<Scan>& scans,
+                    const config::LaserConfig& laser, double px_per_m = 50.0);
+
+// Every agent's path over an episode (trajectories[i] = agent i's poses), starts and goals.
+void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout,
+                           const std::vector<std::vector<Pose2>>& trajectories,
+                           double px_per_m = 50.0);
+
+// A frames x rows x cols binary stack overlaid in one image, older frames darker grey and the
+// newest white (the paper's Fig. 5), scaled up by `scale`.
+void RenderMapStackPng(const std::string& path, const uint8_t* stack, int frames, int rows,
+                       int cols, int scale = 4);
+
+}  // namespace socnav::sim

@@ -1,0 +1,86 @@
+#include "common/config_loader.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace socnav::common {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseConfig(text, "test.textproto");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigLoader, DefaultsAreTheSeedSettings) {
+  const config::Config cfg = ParseConfig("", "empty");
+  EXPECT_DOUBLE_EQ(cfg.sim().step_s(), 0.1);
+  EXPECT_EQ(cfg.laser().beams(), 360u);
+  EXPECT_DOUBLE_EQ(cfg.laser().range_min_m(), 0.21);
+  EXPECT_EQ(cfg.map().rows(), 80u);
+  EXPECT_EQ(cfg.map().cols(), 160u);
+  EXPECT_DOUBLE_EQ(cfg.reward().w1(), 7.0);
+  EXPECT_DOUBLE_EQ(cfg.reward().r_collision(), -20.0);
+}
+
+TEST(ConfigLoader, PresetsLoad) {
+  for (const char* name : {"smoke", "quickstart", "paper"}) {
+    const std::string path = std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name +
+                             ".textproto";
+    EXPECT_NO_THROW(LoadConfig(path)) << path;
+  }
+  EXPECT_EQ(LoadConfig(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/paper.textproto")
+                .scenario()
+                .kinds_size(),
+            4);
+}
+
+TEST(ConfigLoader, UnknownFieldNamesLineAndField) {
+  const std::string err = ErrorOf("sim {\n  step_s: 0.1\n  num_agnets: 4\n}\n");
+  EXPECT_THAT(err, HasSubstr("test.textproto:3:"));
+  EXPECT_THAT(err, HasSubstr("num_agnets"));
+}
+
+TEST(ConfigLoader, OutOfRangeNamesLineColumnAndField) {
+  const std::string err = ErrorOf("laser {\n  beams: 0\n}\n");
+  EXPECT_THAT(err, HasSubstr("test.textproto:2:3: laser.beams: 0 is below the minimum 1"));
+  EXPECT_THAT(ErrorOf("sim { step_s: 5 }"), HasSubstr("sim.step_s: 5 is above the maximum 1"));
+}
+
+TEST(ConfigLoader, WrongTypeIsAParseError) {
+  EXPECT_THAT(ErrorOf("sim {\n num_agents: \"four\"\n}"), HasSubstr("test.textproto:2:"));
+  EXPECT_THAT(ErrorOf("encoder { kind: SONAR }"), HasSubstr("SONAR"));
+}
+
+TEST(ConfigLoader, NonFiniteValuesRejected) {
+  EXPECT_THAT(ErrorOf("reward { w1: nan }"), HasSubstr("reward.w1: must be a finite number"));
+}
+
+TEST(ConfigLoader, CrossFieldRules) {
+  EXPECT_THAT(ErrorOf("laser {\n range_min_m: 2\n range_max_m: 1\n}"),
+              HasSubstr("test.textproto:3:2: laser.range_max_m"));
+  EXPECT_THAT(ErrorOf("laser { fov_min_deg: 10 fov_max_deg: 10 }"), HasSubstr("laser.fov_max_deg"));
+  EXPECT_THAT(ErrorOf("map { dilation_px: 4 }"), HasSubstr("map.dilation_px: 4 must be odd"));
+  EXPECT_THAT(ErrorOf("sim { agent_radius_min_m: 0.5 }"), HasSubstr("sim.agent_radius_min_m"));
+}
+
+TEST(ConfigLoader, MissingFileIsAConfigError) {
+  EXPECT_THROW(LoadConfig("/nonexistent/socnav.textproto"), ConfigError);
+}
+
+TEST(ConfigLoader, RoundTripsThroughText) {
+  const config::Config cfg = ParseConfig("sim { num_agents: 6 } run { seed: 42 }", "x");
+  const config::Config again = ParseConfig(ConfigToText(cfg), "copy");
+  EXPECT_EQ(again.sim().num_agents(), 6u);
+  EXPECT_EQ(again.run().seed(), 42u);
+}
+
+}  // namespace
+}  // namespace socnav::common
