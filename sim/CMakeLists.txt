@@ -15,7 +15,16 @@ target_link_libraries(socnav_sim_core PUBLIC socnav_idl_proto)
 # --- end scenarios, reward, metrics ---
 
 # --- render ---
+add_library(socnav_sim_render STATIC render.cc)
+target_link_libraries(socnav_sim_render PUBLIC socnav_sim_core PRIVATE ${OpenCV_LIBS})
+target_include_directories(socnav_sim_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 # --- end render ---
 
 # --- env and CLI ---
+add_library(socnav_sim STATIC crowd_env.cc scripted_policy.cc episode_runner.cc)
+target_link_libraries(socnav_sim PUBLIC socnav_sim_world socnav_sim_encoders socnav_sim_scenario
+                                        socnav_sim_render socnav_common)
+
+add_executable(socnav-sim socnav_sim_main.cc)
+target_link_libraries(socnav-sim PRIVATE socnav_sim CLI11::CLI11)
 # --- end env and CLI ---

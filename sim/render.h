@@ -12,8 +12,12 @@
 
 namespace socnav::sim {
 
+// Worlds are drawn world-y-up with the arena's w x h metres at px_per_m inside a 20 px margin,
+// so the image is round(w·px_per_m) + 40 wide and round(h·px_per_m) + 40 high.
+
 // A snapshot: arena, obstacles, agents (heading tick), goals and, when given, each agent's laser
-// returns; written as PNG to `path`. Throws std::runtime_error when the file cannot be written.
+// returns; written as PNG to `path`. Throws std::runtime_error when the file cannot be written,
+// std::invalid_argument when scans is neither empty nor one (possibly empty) scan per agent.
 void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
                     const std::vector<AgentState>& agents, const std::vector<Scan>& scans,
                     const config::LaserConfig& laser, double px_per_m = 50.0);
@@ -24,7 +28,10 @@ void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout
                            double px_per_m = 50.0);
 
 // A frames x rows x cols binary stack overlaid in one image, older frames darker grey and the
-// newest white (the paper's Fig. 5), scaled up by `scale`.
+// newest white (the paper's Fig. 5), scaled up by `scale`: a pixel takes the grey level
+// 60 + 195·(k+1)/frames (integer division) of the newest frame k that sets it, else 0; a strip
+// of 4·scale + 4 rows below the map holds the robot marker. Throws std::invalid_argument on a
+// null stack or a non-positive size, std::runtime_error when the file cannot be written.
 void RenderMapStackPng(const std::string& path, const uint8_t* stack, int frames, int rows,
                        int cols, int scale = 4);
 

@@ -24,7 +24,12 @@ socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc LIBS socnav_sim_co
 # --- end scenarios, reward, metrics ---
 
 # --- render ---
+socnav_add_test(socnav_test_render sim/render_test.cc LIBS socnav_sim_render ${OpenCV_LIBS})
+target_include_directories(socnav_test_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 # --- end render ---
 
 # --- env and CLI ---
+socnav_add_test(socnav_test_env sim/crowd_env_test.cc sim/socnav_sim_cli_test.cc LIBS socnav_sim)
+target_compile_definitions(socnav_test_env PRIVATE SOCNAV_SIM_BIN="$<TARGET_FILE:socnav-sim>")
+add_dependencies(socnav_test_env socnav-sim)
 # --- end env and CLI ---

@@ -1,0 +1,73 @@
+// Runs the socnav-sim binary as a user would and checks its exit codes, messages and files.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result Run(const std::string& args) {
+  const std::string cmd = std::string(SOCNAV_SIM_BIN) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string output;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof(buf), pipe)) output.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+std::string TempDir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+TEST(SocnavSimCli, BadConfigExits2NamingFileLineAndField) {
+  const std::string dir = TempDir("cli_bad");
+  const std::string path = dir + "/bad.textproto";
+  std::ofstream(path) << "sim {\n  step_s: 0.1\n}\nlaser {\n  beams: -3\n}\n";
+  Result r = Run("--config " + path + " --out " + dir + "/out");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(path + ":5:"));
+  EXPECT_THAT(r.output, HasSubstr("beams"));
+
+  std::ofstream(path) << "laser { beams: 0 }\n";
+  r = Run("--config " + path);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr(path + ":1:9: laser.beams: 0 is below the minimum 1"));
+}
+
+TEST(SocnavSimCli, UnknownOptionsAndMissingFilesExit2) {
+  EXPECT_EQ(Run("--config /nonexistent.textproto").exit_code, 2);
+  EXPECT_EQ(Run("--frobnicate").exit_code, 2);
+  EXPECT_EQ(Run("--config x --scenario nowhere").exit_code, 2);
+}
+
+TEST(SocnavSimCli, SmokeRunWritesTableCsvAndPngs) {
+  const std::string out = TempDir("cli_smoke") + "/run";
+  const Result r = Run("--config " + std::string(SOCNAV_SOURCE_DIR) +
+                       "/deploy/configs/smoke.textproto --scenario all --episodes 1 --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"passing", "towards", "crossing", "random"}) {
+    EXPECT_THAT(r.output, HasSubstr(name));
+    EXPECT_TRUE(std::filesystem::exists(out + "/png/" + name + "_ep00_trajectories.png")) << name;
+  }
+  EXPECT_THAT(r.output, HasSubstr("safety"));
+  for (const char* file : {"results.txt", "results.csv", "episodes.csv", "config.textproto"}) {
+    EXPECT_GT(std::filesystem::file_size(out + "/" + file), 0u) << file;
+  }
+}
+
+}  // namespace
