@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <stdexcept>
 
 namespace socnav::sim {
@@ -118,6 +119,13 @@ class Canvas {
   cv::Mat image_;
 };
 
+// `x` in the shortest form, e.g. "50" or "12.5".
+std::string FormatNumber(double x) {
+  std::ostringstream os;
+  os << x;
+  return os.str();
+}
+
 // Encodes `image` as PNG and writes it to `path`.
 void WritePng(const std::string& path, const cv::Mat& image) {
   std::vector<uchar> bytes;
@@ -193,19 +201,24 @@ void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
     }
   }
   canvas.DrawLegend(std::to_string(agents.size()) + " agents, " + std::to_string(running) +
-                    " running (hollow = finished), " + std::to_string(px_per_m) + " px/m");
+                    " running (hollow = finished), " + FormatNumber(px_per_m) + " px/m");
   WritePng(path, img);
 }
 
 void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout,
                            const std::vector<std::vector<Pose2>>& trajectories, double px_per_m) {
+  if (trajectories.size() != layout.agents.size()) {
+    throw std::invalid_argument("RenderTrajectoriesPng: " + std::to_string(trajectories.size()) +
+                                " trajectories for " + std::to_string(layout.agents.size()) +
+                                " agents in the layout (give one per agent)");
+  }
   Canvas canvas(layout, px_per_m);
   canvas.DrawArena();
   cv::Mat& img = canvas.image();
   for (std::size_t i = 0; i < trajectories.size(); ++i) {
     const cv::Scalar color = AgentColor(i);
-    const double radius = i < layout.agents.size() ? layout.agents[i].radius : 0.25;
-    if (i < layout.agents.size()) canvas.DrawGoal(layout.agents[i].goal, radius, color);
+    const double radius = layout.agents[i].radius;
+    canvas.DrawGoal(layout.agents[i].goal, radius, color);
     const std::vector<Pose2>& poses = trajectories[i];
     if (poses.empty()) continue;
     std::vector<cv::Point> line;

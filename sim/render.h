@@ -23,6 +23,8 @@ void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
                     const config::LaserConfig& laser, double px_per_m = 50.0);
 
 // Every agent's path over an episode (trajectories[i] = agent i's poses), starts and goals.
+// Throws std::invalid_argument unless there is one trajectory per layout agent,
+// std::runtime_error when the file cannot be written.
 void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout,
                            const std::vector<std::vector<Pose2>>& trajectories,
                            double px_per_m = 50.0);

@@ -166,6 +166,7 @@ TEST(Render, WorldRejectsMismatchedScansAndBadScale) {
   EXPECT_THROW(RenderWorldPng(path, layout, agents, {{1.0f, 2.0f}}, laser), std::invalid_argument);
   EXPECT_THROW(RenderWorldPng(path, layout, agents, {}, laser, 0.0), std::invalid_argument);
   EXPECT_THROW(RenderTrajectoriesPng(path, layout, {}, -1.0), std::invalid_argument);
+  EXPECT_THROW(RenderTrajectoriesPng(path, layout, {{}}), std::invalid_argument);
   EXPECT_NO_THROW(RenderWorldPng(path, layout, agents, {{}}, laser));
 }
 
