@@ -1,0 +1,156 @@
+#include "sim/metrics.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace socnav::sim {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The "nothing measured" value of the distance fields (see StepRecord).
+constexpr double kNone = 1e9;
+
+// 100 · (steps satisfying `ok`) / (all steps); 100 when there are no steps.
+template <typename Pred>
+double Percent(const std::vector<StepRecord>& steps, Pred ok) {
+  if (steps.empty()) return 100.0;
+  const auto n = std::count_if(steps.begin(), steps.end(), ok);
+  return 100.0 * static_cast<double>(n) / static_cast<double>(steps.size());
+}
+
+// The mean of `values`, NaN when empty.
+double Mean(const std::vector<double>& values) {
+  if (values.empty()) return kNaN;
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  return sum / static_cast<double>(values.size());
+}
+
+// A table cell: "-" for NaN and for the no-measurement value, else fixed with `decimals`.
+std::string Cell(double v, int width, int decimals) {
+  if (std::isnan(v) || v >= kNone) return fmt::format("{:>{}}", "-", width);
+  return fmt::format("{:>{}.{}f}", v, width, decimals);
+}
+
+// A CSV field: empty for NaN and for the no-measurement value, else the shortest exact form.
+std::string Field(double v) {
+  return std::isnan(v) || v >= kNone ? std::string() : fmt::format("{}", v);
+}
+
+}  // namespace
+
+EpisodeRecorder::EpisodeRecorder(const config::MetricsConfig& cfg, double step_s,
+                                 const Pose2& start)
+    : cfg_(cfg), step_s_(step_s), last_pose_(start) {}
+
+void EpisodeRecorder::Add(const StepRecord& step) {
+  path_length_ += std::hypot(step.pose.x - last_pose_.x, step.pose.y - last_pose_.y);
+  last_pose_ = step.pose;
+  steps_.push_back(step);
+}
+
+EpisodeMetrics EpisodeRecorder::Finish(const std::string& scenario, AgentStatus status) const {
+  EpisodeMetrics m;
+  m.scenario = scenario;
+  m.success = status == AgentStatus::kArrived;
+  m.collision = status == AgentStatus::kCollided;
+  m.timeout = status == AgentStatus::kTimedOut || status == AgentStatus::kRunning;
+  m.steps = steps_.size();
+  m.time_s = static_cast<double>(m.steps) * step_s_;
+  const double safety = cfg_.safety_distance_m();
+  const double comfort = cfg_.comfort_distance_m();
+  m.ego_score = Percent(steps_, [&](const StepRecord& s) { return s.min_laser_m >= safety; });
+  m.social_score =
+      Percent(steps_, [&](const StepRecord& s) { return s.nearest_dynamic_m >= comfort; });
+  m.path_length_m = path_length_;
+  for (const StepRecord& s : steps_)
+    m.min_separation_m = std::min(m.min_separation_m, s.min_separation_m);
+  if (steps_.size() >= 3) {
+    double sum = 0.0;
+    for (std::size_t t = 2; t < steps_.size(); ++t) {
+      sum += std::abs(steps_[t].velocity.v - 2.0 * steps_[t - 1].velocity.v +
+                      steps_[t - 2].velocity.v);
+    }
+    m.jerk = sum / (step_s_ * step_s_) / static_cast<double>(steps_.size() - 2);
+  }
+  return m;
+}
+
+std::vector<ScenarioSummary> Summarize(const std::vector<EpisodeMetrics>& episodes) {
+  std::map<std::string, std::vector<const EpisodeMetrics*>> by_scenario;
+  for (const EpisodeMetrics& e : episodes) by_scenario[e.scenario].push_back(&e);
+  std::vector<ScenarioSummary> rows;
+  for (const auto& [scenario, list] : by_scenario) {
+    ScenarioSummary s;
+    s.scenario = scenario;
+    s.episodes = list.size();
+    const double n = static_cast<double>(list.size());
+    std::vector<double> times, paths, ego, social, jerk;
+    double successes = 0.0, collisions = 0.0, timeouts = 0.0;
+    s.min_separation_m = kNone;
+    for (const EpisodeMetrics* e : list) {
+      successes += e->success ? 1.0 : 0.0;
+      collisions += e->collision ? 1.0 : 0.0;
+      timeouts += e->timeout ? 1.0 : 0.0;
+      if (e->success) {
+        times.push_back(e->time_s);
+        paths.push_back(e->path_length_m);
+      }
+      ego.push_back(e->ego_score);
+      social.push_back(e->social_score);
+      jerk.push_back(e->jerk);
+      s.min_separation_m = std::min(s.min_separation_m, e->min_separation_m);
+    }
+    s.success_rate = 100.0 * successes / n;
+    s.collision_rate = 100.0 * collisions / n;
+    s.timeout_rate = 100.0 * timeouts / n;
+    s.arriving_time_s = Mean(times);
+    s.path_length_m = Mean(paths);
+    s.ego_score = Mean(ego);
+    s.social_score = Mean(social);
+    s.jerk = Mean(jerk);
+    rows.push_back(s);
+  }
+  return rows;
+}
+
+std::string FormatTable(const std::vector<ScenarioSummary>& rows,
+                        const config::MetricsConfig& cfg) {
+  std::string out = fmt::format(
+      "Thresholds: safety distance {:.2f} m (ego score: % of steps with min laser range >= it), "
+      "comfort distance {:.2f} m (social score: % of steps with no dynamic obstacle closer)\n",
+      cfg.safety_distance_m(), cfg.comfort_distance_m());
+  out += "Jerk: mean |v_t - 2 v_(t-1) + v_(t-2)| / dt^2 of the linear velocity, m/s^3\n";
+  out +=
+      "Arriving time and path length: mean over successful episodes (\"-\" when none); "
+      "min separation: smallest surface-to-surface distance between agents\n";
+  out += fmt::format("{:<10}{:>9}{:>10}{:>11}{:>10}{:>10}{:>9}{:>8}{:>8}{:>11}{:>9}\n", "scenario",
+                     "episodes", "success%", "collision%", "timeout%", "arrive_s", "path_m", "ego",
+                     "social", "min_sep_m", "jerk");
+  for (const ScenarioSummary& r : rows) {
+    out += fmt::format("{:<10}{:>9}", r.scenario, r.episodes);
+    out += Cell(r.success_rate, 10, 1) + Cell(r.collision_rate, 11, 1) +
+           Cell(r.timeout_rate, 10, 1) + Cell(r.arriving_time_s, 10, 2) +
+           Cell(r.path_length_m, 9, 2) + Cell(r.ego_score, 8, 1) + Cell(r.social_score, 8, 1) +
+           Cell(r.min_separation_m, 11, 2) + Cell(r.jerk, 9, 2) + "\n";
+  }
+  return out;
+}
+
+std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
+  std::string out =
+      "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
+      "social_score,path_length_m,min_separation_m,jerk\n";
+  for (const ScenarioSummary& r : rows) {
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", r.scenario, r.episodes,
+                       Field(r.success_rate), Field(r.collision_rate), Field(r.timeout_rate),
+                       Field(r.arriving_time_s), Field(r.ego_score), Field(r.social_score),
+                       Field(r.path_length_m), Field(r.min_separation_m), Field(r.jerk));
+  }
+  return out;
+}
+
+}  // namespace socnav::sim
