@@ -51,13 +51,14 @@ struct MapLayout {
   int rows;
   int cols;
   int half_cols;
-  int before;  // kernel cells above / left of the centre pixel
-  int after;   // kernel cells below / right of it
-  double res;
+  int before;       // kernel cells above / left of the centre pixel
+  int after;        // kernel cells below / right of it
+  double inv_res;   // pixels per metre
   float no_return;  // readings at or above this are "no return"
 };
 
 // Draws the returns of `ranges`, taken at pose `rel` in the map's frame, into one zeroed frame.
+// Neighbouring beams often hit the same pixel; its square is drawn once.
 template <typename T>
 void DrawFrame(const Scan& ranges, const Pose2& rel, const std::vector<double>& cos_beam,
                const std::vector<double>& sin_beam, const MapLayout& m, T* frame) {
@@ -65,16 +66,21 @@ void DrawFrame(const Scan& ranges, const Pose2& rel, const std::vector<double>& 
   const double s = std::sin(rel.yaw);
   const double v_lo = m.half_cols - m.cols;
   const double v_hi = m.half_cols;
+  int last_row = -1;
+  int last_col = -1;
   for (std::size_t i = 0; i < ranges.size(); ++i) {
     const float r = ranges[i];
     if (!(r < m.no_return)) continue;
     const double px = r * cos_beam[i];
     const double py = r * sin_beam[i];
-    const double u = (rel.x + c * px - s * py) / m.res;
-    const double v = (rel.y + s * px + c * py) / m.res;
+    const double u = (rel.x + c * px - s * py) * m.inv_res;
+    const double v = (rel.y + s * px + c * py) * m.inv_res;
     if (!(u >= 0.0 && u < m.rows && v >= v_lo && v < v_hi)) continue;
     const int row = m.rows - 1 - FloorToInt(u);
     const int col = m.half_cols - 1 - FloorToInt(v);
+    if (row == last_row && col == last_col) continue;
+    last_row = row;
+    last_col = col;
     const int r0 = std::max(row - m.before, 0);
     const int r1 = std::min(row + m.after, m.rows - 1);
     const int c0 = std::max(col - m.before, 0);
@@ -98,7 +104,7 @@ void EncodeStack(const ScanWindow& window, const config::MapConfig& map,
                          static_cast<int>(map.cols() / 2),
                          (d - 1) / 2,
                          d / 2,
-                         map.resolution_m(),
+                         1.0 / map.resolution_m(),
                          static_cast<float>(laser.range_max_m())};
   const std::size_t frame_size = static_cast<std::size_t>(map.rows()) * map.cols();
   const Pose2& newest = window.back()->odom;
@@ -166,15 +172,20 @@ void AngleRangeEncoder::Encode(const ScanWindow& window, float* out) const {
   for (std::size_t k = 0; k < frames_; ++k) {
     const ScanFrame& scan = SlotFrame(window, frames_, k);
     const Pose2 rel = RelativePose(newest, scan.odom);
+    const double c = std::cos(rel.yaw);
+    const double s = std::sin(rel.yaw);
     float* row = out + k * bins_;
     std::fill(row, row + bins_, 1.0f);
     for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
       const float r = scan.ranges[i];
       if (!(r < no_return)) continue;
-      const Vec2 q = ToWorld(rel, {r * std::cos(angles_[i]), r * std::sin(angles_[i])});
-      const double b = std::floor((std::atan2(q.y, q.x) - span_lo) * bins_per_rad);
+      const double px = r * std::cos(angles_[i]);
+      const double py = r * std::sin(angles_[i]);
+      const double x = rel.x + c * px - s * py;
+      const double y = rel.y + s * px + c * py;
+      const double b = std::floor((std::atan2(y, x) - span_lo) * bins_per_rad);
       if (!(b >= 0.0 && b < static_cast<double>(bins_))) continue;
-      const float value = static_cast<float>(std::min(std::hypot(q.x, q.y) / range_max, 1.0));
+      const float value = static_cast<float>(std::min(std::hypot(x, y) / range_max, 1.0));
       float& bin = row[static_cast<std::size_t>(b)];
       bin = std::min(bin, value);
     }
