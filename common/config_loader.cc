@@ -4,6 +4,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -16,6 +17,23 @@ namespace {
 
 namespace pb = google::protobuf;
 
+// The field name written before the last ':' on 1-based line `line` of `text`, if any.
+std::string FieldOnLine(const std::string& text, int line) {
+  std::istringstream lines(text);
+  std::string current;
+  for (int i = 0; i < line && std::getline(lines, current); ++i) {
+  }
+  std::size_t end = current.rfind(':');
+  if (end == std::string::npos) return "";
+  while (end > 0 && std::isspace(static_cast<unsigned char>(current[end - 1]))) --end;
+  std::size_t begin = end;
+  while (begin > 0 && (std::isalnum(static_cast<unsigned char>(current[begin - 1])) ||
+                       current[begin - 1] == '_')) {
+    --begin;
+  }
+  return current.substr(begin, end - begin);
+}
+
 // Keeps the parser's first error with its (1-based) position.
 class FirstErrorCollector : public pb::io::ErrorCollector {
  public:
@@ -26,8 +44,14 @@ class FirstErrorCollector : public pb::io::ErrorCollector {
     message_ = message;
   }
   bool has_error() const { return !message_.empty(); }
-  std::string Format(const std::string& source) const {
-    return fmt::format("{}:{}:{}: {}", source, line_, column_, message_);
+  // "source:line:col: field: message", naming the field written on the error's line when the
+  // parser's own message does not (e.g. a value of the wrong type).
+  std::string Format(const std::string& source, const std::string& text) const {
+    const std::string field = FieldOnLine(text, line_);
+    if (field.empty() || message_.find(field) != std::string::npos) {
+      return fmt::format("{}:{}:{}: {}", source, line_, column_, message_);
+    }
+    return fmt::format("{}:{}:{}: {}: {}", source, line_, column_, field, message_);
   }
 
  private:
@@ -171,7 +195,7 @@ config::Config ParseConfig(const std::string& text, const std::string& source) {
   parser.RecordErrorsTo(&errors);
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(text, &cfg)) {
-    throw ConfigError(errors.has_error() ? errors.Format(source)
+    throw ConfigError(errors.has_error() ? errors.Format(source, text)
                                          : fmt::format("{}: cannot be parsed", source));
   }
   CheckRanges(source, {&tree, &cfg, ""});

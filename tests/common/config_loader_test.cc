@@ -55,7 +55,8 @@ TEST(ConfigLoader, OutOfRangeNamesLineColumnAndField) {
 }
 
 TEST(ConfigLoader, WrongTypeIsAParseError) {
-  EXPECT_THAT(ErrorOf("sim {\n num_agents: \"four\"\n}"), HasSubstr("test.textproto:2:"));
+  EXPECT_THAT(ErrorOf("sim {\n num_agents: \"four\"\n}"),
+              HasSubstr("test.textproto:2:14: num_agents: Expected integer"));
   EXPECT_THAT(ErrorOf("encoder { kind: SONAR }"), HasSubstr("SONAR"));
 }
 

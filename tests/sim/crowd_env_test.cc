@@ -72,7 +72,9 @@ TEST(CrowdEnv, FlagsRewardsAndHistoryFollowTheWorld) {
                 status == AgentStatus::kArrived || status == AgentStatus::kCollided);
       EXPECT_EQ(out[i].truncated, status == AgentStatus::kTimedOut);
       if (out[i].terminal || out[i].truncated) ++endings[i];
-      if (status == AgentStatus::kArrived) EXPECT_EQ(out[i].reward.goal, cfg.reward().r_arrival());
+      if (status == AgentStatus::kArrived) {
+        EXPECT_EQ(out[i].reward.goal, cfg.reward().r_arrival());
+      }
       if (status == AgentStatus::kCollided) {
         EXPECT_EQ(out[i].reward.collision, cfg.reward().r_collision());
       }

@@ -17,7 +17,7 @@ struct Result {
   std::string output;
 };
 
-Result Run(const std::string& args) {
+Result RunSim(const std::string& args) {
   const std::string cmd = std::string(SOCNAV_SIM_BIN) + " " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string output;
@@ -38,26 +38,26 @@ TEST(SocnavSimCli, BadConfigExits2NamingFileLineAndField) {
   const std::string dir = TempDir("cli_bad");
   const std::string path = dir + "/bad.textproto";
   std::ofstream(path) << "sim {\n  step_s: 0.1\n}\nlaser {\n  beams: -3\n}\n";
-  Result r = Run("--config " + path + " --out " + dir + "/out");
+  Result r = RunSim("--config " + path + " --out " + dir + "/out");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr(path + ":5:"));
   EXPECT_THAT(r.output, HasSubstr("beams"));
 
   std::ofstream(path) << "laser { beams: 0 }\n";
-  r = Run("--config " + path);
+  r = RunSim("--config " + path);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.output, HasSubstr(path + ":1:9: laser.beams: 0 is below the minimum 1"));
 }
 
 TEST(SocnavSimCli, UnknownOptionsAndMissingFilesExit2) {
-  EXPECT_EQ(Run("--config /nonexistent.textproto").exit_code, 2);
-  EXPECT_EQ(Run("--frobnicate").exit_code, 2);
-  EXPECT_EQ(Run("--config x --scenario nowhere").exit_code, 2);
+  EXPECT_EQ(RunSim("--config /nonexistent.textproto").exit_code, 2);
+  EXPECT_EQ(RunSim("--frobnicate").exit_code, 2);
+  EXPECT_EQ(RunSim("--config x --scenario nowhere").exit_code, 2);
 }
 
 TEST(SocnavSimCli, SmokeRunWritesTableCsvAndPngs) {
   const std::string out = TempDir("cli_smoke") + "/run";
-  const Result r = Run("--config " + std::string(SOCNAV_SOURCE_DIR) +
+  const Result r = RunSim("--config " + std::string(SOCNAV_SOURCE_DIR) +
                        "/deploy/configs/smoke.textproto --scenario all --episodes 1 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* name : {"passing", "towards", "crossing", "random"}) {
