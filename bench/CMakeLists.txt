@@ -4,7 +4,36 @@ add_executable(socnav_bench_sim bench_main.cc)
 target_link_libraries(socnav_bench_sim PRIVATE benchmark::benchmark)
 
 # --- world (Bullet) ---
+target_sources(socnav_bench_sim PRIVATE sim_step_bench.cc)
+target_link_libraries(socnav_bench_sim PRIVATE socnav_sim_world)
 # --- end world ---
 
 # --- encoders ---
+target_sources(socnav_bench_sim PRIVATE encoders_bench.cc)
+target_link_libraries(socnav_bench_sim PRIVATE socnav_sim_encoders)
 # --- end encoders ---
+
+if(Torch_FOUND)
+# Learning benchmarks: BM_PolicyInference, BM_TD3Update (socnav_bench_learn), BM_WorldModelTrain,
+# BM_WorldModelRollout (socnav_bench_model), the sparse first layer against torch::conv3d.
+# --- learn ---
+add_executable(socnav_bench_learn bench_main.cc learn_bench.cc)
+target_link_libraries(socnav_bench_learn PRIVATE benchmark::benchmark socnav_td3)
+# --- end learn ---
+
+# --- sparse first layer ---
+add_executable(socnav_bench_sparse bench_main.cc sparse_conv3d_bench.cc)
+target_link_libraries(socnav_bench_sparse PRIVATE benchmark::benchmark socnav_sparse_conv)
+# --- end sparse first layer ---
+
+# --- model ---
+add_executable(socnav_bench_model bench_main.cc model_bench.cc)
+target_link_libraries(socnav_bench_model PRIVATE benchmark::benchmark socnav_world_model)
+# --- end model ---
+endif()
+
+# --- dds ---
+# --- end dds ---
+
+# --- replay ---
+# --- end replay ---

@@ -1,4 +1,36 @@
-# Config loading and validation (later: DDS wrappers, tensor bundles, policy network, logging).
+# Config loading and validation, tensor bundles, the policy networks, DDS wrappers.
 add_library(socnav_common STATIC config_loader.cc)
 target_include_directories(socnav_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_common PUBLIC socnav_idl_proto fmt::fmt)
+
+# LibTorch pieces live in their own libraries so that sim and DDS code never pull in torch.
+if(Torch_FOUND)
+# --- tensor bundles ---
+# CRC-32 comes from zlib (zlib1g-dev, already in deploy/setup.sh).
+find_package(ZLIB REQUIRED)
+add_library(socnav_bundle STATIC tensor_bundle.cc)
+target_include_directories(socnav_bundle PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_bundle PUBLIC socnav_idl_proto ${TORCH_LIBRARIES}
+                      PRIVATE ZLIB::ZLIB fmt::fmt)
+# --- end tensor bundles ---
+
+# --- sparse first layer ---
+# at::parallel_for is inline OpenMP: without -fopenmp in this TU it silently runs on one thread.
+find_package(OpenMP)
+add_library(socnav_sparse_conv STATIC sparse_conv3d.cc)
+target_include_directories(socnav_sparse_conv PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_sparse_conv PUBLIC ${TORCH_LIBRARIES})
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(socnav_sparse_conv PRIVATE OpenMP::OpenMP_CXX)
+endif()
+# --- end sparse first layer ---
+
+# --- policy networks ---
+add_library(socnav_policy STATIC policy_net.cc compute.cc)
+target_link_libraries(socnav_policy PUBLIC socnav_common socnav_sim_core socnav_sparse_conv
+                                           ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+# --- end policy networks ---
+endif()
+
+# --- dds wrappers ---
+# --- end dds wrappers ---

@@ -1,6 +1,6 @@
 # Wire and config schemas. Protobuf messages (config, later tensor bundles) build into one
 # static library, included as "idl/<name>.pb.h"; DDS IDL types join when the data plane lands.
-set(SOCNAV_PROTOS config.proto)
+set(SOCNAV_PROTOS config.proto tensor_bundle.proto)
 
 set(generated)
 foreach(proto ${SOCNAV_PROTOS})
@@ -20,3 +20,6 @@ add_library(socnav_idl_proto STATIC ${generated})
 target_include_directories(socnav_idl_proto PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(socnav_idl_proto PUBLIC protobuf::libprotobuf)
 set_target_properties(socnav_idl_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# --- dds idl ---
+# --- end dds idl ---

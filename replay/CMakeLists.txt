@@ -1,1 +1,3 @@
-# replay: filled in by its issue (see README, 'Processes').
+# Replay tables, samplers, rate limiter, segment log (DDS-free); later the socnav-replay process.
+# --- replay library ---
+# --- end replay library ---

@@ -1,17 +1,24 @@
 # The crowd simulator, its observation encoders and renderers. One library per job so that a
 # process links only what it uses; socnav_sim gathers them all.
 
-add_library(socnav_sim_core STATIC geometry.cc kinematics.cc laser_geometry.cc)
+add_library(socnav_sim_core STATIC geometry.cc kinematics.cc laser_geometry.cc
+                                   state_normalization.cc)
 target_include_directories(socnav_sim_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_sim_core PUBLIC socnav_idl_proto)
 
 # --- world (Bullet) ---
+add_library(socnav_sim_world STATIC crowd_world.cc)
+target_link_libraries(socnav_sim_world PUBLIC socnav_sim_core PRIVATE socnav_bullet)
 # --- end world ---
 
 # --- encoders ---
+add_library(socnav_sim_encoders STATIC encoders.cc)
+target_link_libraries(socnav_sim_encoders PUBLIC socnav_sim_core)
 # --- end encoders ---
 
 # --- scenarios, reward, metrics ---
+add_library(socnav_sim_scenario STATIC scenario.cc reward.cc metrics.cc)
+target_link_libraries(socnav_sim_scenario PUBLIC socnav_sim_core fmt::fmt)
 # --- end scenarios, reward, metrics ---
 
 # --- render ---

@@ -126,9 +126,10 @@ std::string FormatTable(const std::vector<ScenarioSummary>& rows,
   out += "Jerk: mean |v_t - 2 v_(t-1) + v_(t-2)| / dt^2 of the linear velocity, m/s^3\n";
   out +=
       "Arriving time and path length: mean over successful episodes (\"-\" when none); "
-      "min separation: smallest surface-to-surface distance between agents\n";
+      "min separation: smallest surface-to-surface distance between agents; "
+      "runs: one per agent per episode (every policy-sharing agent is evaluated)\n";
   out += fmt::format("{:<10}{:>9}{:>10}{:>11}{:>10}{:>10}{:>9}{:>8}{:>8}{:>11}{:>9}\n", "scenario",
-                     "episodes", "success%", "collision%", "timeout%", "arrive_s", "path_m", "ego",
+                     "runs", "success%", "collision%", "timeout%", "arrive_s", "path_m", "ego",
                      "social", "min_sep_m", "jerk");
   for (const ScenarioSummary& r : rows) {
     out += fmt::format("{:<10}{:>9}", r.scenario, r.episodes);

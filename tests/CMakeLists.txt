@@ -15,12 +15,16 @@ socnav_add_test(socnav_test_config common/config_loader_test.cc LIBS socnav_comm
 socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc LIBS socnav_sim_core)
 
 # --- world (Bullet) ---
+socnav_add_test(socnav_test_crowd_world sim/crowd_world_test.cc LIBS socnav_sim_world)
 # --- end world ---
 
 # --- encoders ---
+socnav_add_test(socnav_test_encoders sim/encoders_test.cc LIBS socnav_sim_encoders)
 # --- end encoders ---
 
 # --- scenarios, reward, metrics ---
+socnav_add_test(socnav_test_scenario sim/scenario_test.cc sim/reward_test.cc sim/metrics_test.cc
+                LIBS socnav_sim_scenario)
 # --- end scenarios, reward, metrics ---
 
 # --- render ---
@@ -33,3 +37,28 @@ socnav_add_test(socnav_test_env sim/crowd_env_test.cc sim/socnav_sim_cli_test.cc
 target_compile_definitions(socnav_test_env PRIVATE SOCNAV_SIM_BIN="$<TARGET_FILE:socnav-sim>")
 add_dependencies(socnav_test_env socnav-sim)
 # --- end env and CLI ---
+
+if(Torch_FOUND)
+# --- tensor bundles ---
+socnav_add_test(socnav_test_bundle common/tensor_bundle_test.cc LIBS socnav_bundle)
+# --- end tensor bundles ---
+
+# --- sparse first layer ---
+socnav_add_test(socnav_test_sparse_conv common/sparse_conv3d_test.cc LIBS socnav_sparse_conv)
+# --- end sparse first layer ---
+
+# --- policy networks and td3 ---
+socnav_add_test(socnav_test_td3 common/policy_net_test.cc learner/td3_test.cc LIBS socnav_td3)
+# --- end policy networks and td3 ---
+
+# --- world model ---
+socnav_add_test(socnav_test_world_model modelserver/world_model_test.cc
+                modelserver/ensemble_rollout_test.cc LIBS socnav_world_model socnav_sim)
+# --- end world model ---
+endif()
+
+# --- dds wrappers ---
+# --- end dds wrappers ---
+
+# --- replay library ---
+# --- end replay library ---

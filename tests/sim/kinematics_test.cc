@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "sim/state_normalization.h"
+
 namespace socnav::sim {
 namespace {
 
@@ -52,6 +54,23 @@ TEST(Geometry, LocalWorldRoundTripAndWrap) {
   EXPECT_NEAR(ahead.y, 0.0, 1e-12);
   EXPECT_NEAR(WrapAngle(3 * M_PI), -M_PI, 1e-12);
   EXPECT_NEAR(WrapAngle(-0.5), -0.5, 1e-12);
+}
+
+TEST(StateNormalization, RangesAndRoundTrips) {
+  const VelocityLimits lim{1.0, 1.5, 0.05, 0.1};
+  const auto v = NormalizeVelocity({0.5, -1.5}, lim);
+  EXPECT_FLOAT_EQ(v[0], 0.5f);
+  EXPECT_FLOAT_EQ(v[1], 0.0f);
+  const Velocity back = DenormalizeVelocity(NormalizeVelocity({0.3, 0.75}, lim), lim);
+  EXPECT_NEAR(back.v, 0.3, 1e-6);
+  EXPECT_NEAR(back.w, 0.75, 1e-6);
+  const auto g = NormalizeGoal({0.0, 2.0});
+  EXPECT_FLOAT_EQ(g[0], 0.2f);
+  EXPECT_FLOAT_EQ(g[1], 0.75f);
+  EXPECT_FLOAT_EQ(NormalizeGoal({100.0, 0.0})[0], 1.0f);
+  const Vec2 goal = DenormalizeGoal(NormalizeGoal({3.0, -1.0}));
+  EXPECT_NEAR(goal.x, 3.0, 1e-5);
+  EXPECT_NEAR(goal.y, -1.0, 1e-5);
 }
 
 }  // namespace

@@ -1,0 +1,142 @@
+// Policy inference and TD3 update at the seed architecture (DESIGN §5, §9), plus a per-block
+// breakdown of the 3D-CNN trunk. Run with OPENBLAS_NUM_THREADS=1 (DESIGN §7);
+// SOCNAV_THREADS sets the intra-op thread count (default 1).
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <vector>
+
+#include "common/compute.h"
+#include "common/policy_net.h"
+#include "learner/td3.h"
+
+namespace socnav {
+namespace {
+
+using common::PolicyInput;
+
+constexpr double kDensity = 0.03;  // share of set voxels in real obstacle-map stacks
+
+void SetThreads() {
+  config::ComputeConfig compute;
+  const char* env = std::getenv("SOCNAV_THREADS");
+  compute.set_intra_op_threads(env ? std::atoi(env) : 1);
+  common::ApplyComputeConfig(compute);
+}
+
+PolicyInput RandomState(const config::Config& cfg, int64_t b) {
+  std::vector<int64_t> shape = common::LaserShape(cfg);
+  shape.insert(shape.begin(), b);
+  return {(torch::rand(shape) < kDensity).to(torch::kFloat), torch::rand({b, 2}),
+          torch::rand({b, 2})};
+}
+
+// --- analytic FLOPs (2 per multiply-add; pooling and activations not counted) ---------------
+struct TrunkFlops {
+  double first_conv = 0.0;  // the layer whose input gradient is never needed
+  double total = 0.0;
+};
+
+// Forward FLOPs of the default 3D-CNN trunk for one sample.
+TrunkFlops ObstacleTrunkFlops(const config::Config& cfg) {
+  TrunkFlops f;
+  int64_t d = cfg.map().frames(), h = cfg.map().rows(), w = cfg.map().cols(), in = 1;
+  const std::vector<int64_t> channels = {4, 8, 16, 32};
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    const double conv = 2.0 * 27 * in * channels[i] * d * h * w;  // conv runs before its pool
+    if (i == 0) f.first_conv = conv;
+    f.total += conv;
+    d /= i == 0 ? 2 : 1;
+    h /= 2;
+    w /= 2;
+    in = channels[i];
+  }
+  f.total += 2.0 * (in * d * h * w * 256 + 256 * 256);
+  return f;
+}
+
+double Head(int64_t in, int64_t out) { return 2.0 * (in * 256 + 256 * 64 + 64 * out); }
+
+// FLOPs of one TD3 update per sample, averaged over a policy_delay = 2 cycle. Backward of a
+// trained layer = 2x its forward (weight + input grads), 1x for the first conv (weight only).
+double Td3UpdateFlopsPerSample(const config::Config& cfg) {
+  const TrunkFlops t = ObstacleTrunkFlops(cfg);
+  const double actor = t.total + Head(256 + 64, 2) + 2.0 * 2 * 2 * 32;
+  const double critic_head = Head(256 + 96, 1) + 3.0 * 2 * 2 * 32;
+  const double critic = t.total + critic_head;
+  const double target = actor + 2 * critic;
+  const double critic_update = 2 * (3 * critic - t.first_conv);
+  const double actor_update = (3 * actor - t.first_conv) + critic + 2 * critic_head;
+  return target + critic_update + actor_update / 2;
+}
+
+void BM_PolicyInference(benchmark::State& state) {
+  SetThreads();
+  torch::manual_seed(1);
+  const config::Config cfg;
+  common::PolicyActor actor(cfg);
+  const PolicyInput in = RandomState(cfg, state.range(0));
+  torch::NoGradGuard no_grad;
+  for (auto _ : state) benchmark::DoNotOptimize(actor.forward(in));
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_PolicyInference)->Arg(1)->Arg(4)->Arg(32)->Unit(benchmark::kMicrosecond);
+
+void BM_TD3Update(benchmark::State& state) {
+  SetThreads();
+  torch::manual_seed(2);
+  const config::Config cfg;
+  const int64_t b = state.range(0);
+  learner::Td3 td3(
+      cfg.td3(), [&] { return std::make_shared<common::PolicyActor>(cfg); },
+      [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+  const learner::Td3Batch batch{RandomState(cfg, b), torch::rand({b, 2}) * 2 - 1,
+                                torch::rand({b, 1}), torch::zeros({b, 1}), RandomState(cfg, b)};
+  for (auto _ : state) benchmark::DoNotOptimize(td3.Update(batch));
+  state.SetItemsProcessed(state.iterations() * b);
+  const double flops = Td3UpdateFlopsPerSample(cfg) * b;
+  state.counters["GFLOP_per_update"] = flops / 1e9;
+  state.counters["GFLOPs"] =
+      benchmark::Counter(flops * state.iterations() / 1e9, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0);
+
+// One piece of the dense 3D-CNN trunk at batch 32, built standalone (the trunk's own block 1 may
+// be the sparse one): arg0 = block 1..4 or 5 (flatten + FC 256 + FC 256), arg1 = 0 forward only,
+// 1 forward + backward (weight grads; input grads except for block 1).
+void BM_TrunkBlock(benchmark::State& state) {
+  SetThreads();
+  torch::manual_seed(3);
+  const int64_t block = state.range(0);
+  const bool backward = state.range(1) != 0;
+  const std::vector<int64_t> channels = {1, 4, 8, 16, 32};
+  std::vector<common::ConvLeakyPool3d> blocks;
+  for (int i = 0; i < 4; ++i) {
+    blocks.emplace_back(channels[i], channels[i + 1], 0.01,
+                        std::vector<int64_t>{i == 0 ? 2 : 1, 2, 2});
+  }
+  torch::nn::Linear fc1(32 * 5 * 5 * 10, 256), fc2(256, 256);
+  torch::Tensor x = (torch::rand({32, 1, 10, 80, 160}) < kDensity).to(torch::kFloat);
+  for (int64_t i = 1; i < block; ++i) {
+    torch::NoGradGuard no_grad;
+    x = blocks[i - 1](x);
+  }
+  x.set_requires_grad(backward && block > 1);
+  auto run = [&] {
+    if (block <= 4) return blocks[block - 1](x);
+    return torch::leaky_relu(fc2(torch::leaky_relu(fc1(x.flatten(1)), 0.01)), 0.01);
+  };
+  for (auto _ : state) {
+    if (backward) {
+      run().sum().backward();
+    } else {
+      torch::NoGradGuard no_grad;
+      benchmark::DoNotOptimize(run());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * 32);
+}
+BENCHMARK(BM_TrunkBlock)->ArgsProduct({{1, 2, 3, 4, 5}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace socnav

@@ -1,0 +1,80 @@
+// World model benchmarks: BM_WorldModelTrain/16 (one item = one training sample of one ensemble
+// member) and BM_WorldModelRollout/256 (one item = one imagined transition), at the default
+// architecture (WorldModelOptions::FromConfig of a default config: 80 x 160 maps, 10 frames).
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include <random>
+
+#include "idl/config.pb.h"
+#include "modelserver/ensemble.h"
+#include "modelserver/rollout.h"
+
+namespace socnav::modelserver {
+namespace {
+
+// Binary stacks with ~3 % of pixels set, as obstacle maps are.
+torch::Tensor SparseStacks(int64_t n, const config::MapConfig& map) {
+  return torch::rand({n, map.frames(), map.rows(), map.cols()}).lt(0.03).to(torch::kUInt8);
+}
+
+TransitionDataset Dataset(int64_t n, const config::Config& cfg) {
+  TransitionDataset d;
+  d.stack = SparseStacks(n, cfg.map());
+  d.next_map = d.stack.select(1, cfg.map().frames() - 1).clone();
+  d.velocity = torch::rand({n, 2});
+  d.goal = torch::rand({n, 2});
+  d.action = torch::rand({n, 2}) * 2 - 1;
+  d.reward = torch::randn({n});
+  return d;
+}
+
+config::Config BenchConfig(int64_t batch) {
+  config::Config cfg;
+  cfg.mutable_world_model()->set_ensemble_size(1);
+  cfg.mutable_world_model()->set_elites(1);
+  cfg.mutable_world_model()->set_batch_size(static_cast<uint32_t>(batch));
+  cfg.mutable_world_model()->set_holdout_fraction(0.0);
+  return cfg;
+}
+
+void BM_WorldModelTrain(benchmark::State& state) {
+  torch::manual_seed(1);
+  const int64_t batch = state.range(0);
+  const config::Config cfg = BenchConfig(batch);
+  Ensemble ensemble(cfg, 1);
+  WorldModelImpl& model = *ensemble.member(0);
+  torch::optim::Adam adam(model.parameters(), torch::optim::AdamOptions(cfg.world_model().lr()));
+  const TransitionDataset data = Dataset(batch, cfg);
+  const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
+  for (auto _ : state) {
+    adam.zero_grad();
+    model.Loss(model.forward(in), data.next_map, data.reward).total.backward();
+    adam.step();
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["gflop_fwd_per_sample"] = model.FlopsPerSample() / 1e9;
+}
+BENCHMARK(BM_WorldModelTrain)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_WorldModelRollout(benchmark::State& state) {
+  torch::manual_seed(2);
+  const int64_t batch = state.range(0);
+  const config::Config cfg = BenchConfig(batch);
+  const Ensemble ensemble(cfg, 1);
+  const Rollout rollout(ensemble, cfg);
+  StartStates start{SparseStacks(batch, cfg.map()), torch::rand({batch, 2}),
+                    torch::full({batch, 2}, 0.9f)};  // goals ~9 m away: no arrivals
+  const PolicyFn policy = [](const torch::Tensor& stack, const torch::Tensor&,
+                             const torch::Tensor&) {
+    return torch::zeros({stack.size(0), 2});
+  };
+  std::mt19937_64 rng(3);
+  int64_t items = 0;
+  for (auto _ : state) items += rollout.Run(start, 1, policy, rng).size();
+  state.SetItemsProcessed(items);
+}
+BENCHMARK(BM_WorldModelRollout)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace socnav::modelserver

@@ -1,0 +1,112 @@
+#pragma once
+// The actor and twin-critic networks of the paper (DESIGN §5), shared by actors, learner, robot
+// and model server: a laser trunk chosen by cfg.encoder().kind() (3D-CNN over obstacle maps,
+// Conv1d over raw scans for FDMCA, Conv2d over angle-range maps for MNDS) and FC heads.
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "idl/config.pb.h"
+#include "sim/kinematics.h"
+
+namespace socnav::common {
+
+// One batch of policy states, each normalized to [0, 1] (sim/state_normalization.h).
+struct PolicyInput {
+  torch::Tensor laser;     // [B, ...LaserShape(cfg)], float in [0, 1]
+  torch::Tensor velocity;  // [B, 2]
+  torch::Tensor goal;      // [B, 2]
+
+  // The same batch on `device` (no copy for tensors already there).
+  PolicyInput To(const torch::Device& device) const;
+};
+
+// The per-sample laser input shape of cfg.encoder().kind() (as sim::MakeEncoder(cfg)->shape()).
+std::vector<int64_t> LaserShape(const config::Config& cfg);
+
+// A string naming the encoder kind and every layer size; weight blobs carry it so that a
+// receiver rejects weights for another architecture.
+std::string ArchitectureId(const config::Config& cfg);
+
+// Maps tanh outputs [B, 2] in [-1, 1] to velocity commands by sim::ActionToCommand.
+std::vector<sim::Velocity> ActionsToCommands(const torch::Tensor& actions,
+                                             const sim::VelocityLimits& limits);
+
+// The seam between encoders: laser [B, ...LaserShape] -> features [B, out_features()].
+class LaserTrunk : public torch::nn::Module {
+ public:
+  // Features of one laser batch.
+  virtual torch::Tensor forward(const torch::Tensor& laser) = 0;
+  // Width of the features.
+  virtual int64_t out_features() const = 0;
+};
+
+// The trunk for cfg.encoder().kind() with the sizes of cfg.policy.
+std::shared_ptr<LaserTrunk> MakeLaserTrunk(const config::Config& cfg);
+
+// Conv3d(k3, pad 1) -> LeakyReLU -> MaxPool3d(pool, pool): one block of the 3D-CNN trunk.
+// Parameters are `conv.weight` and `conv.bias`, as in SparseConvLeakyPool3d.
+class ConvLeakyPool3dImpl : public torch::nn::Module {
+ public:
+  ConvLeakyPool3dImpl(int64_t in_channels, int64_t out_channels, double leaky_slope,
+                      std::vector<int64_t> pool);
+  // [B, in, D, H, W] -> [B, out, D / pool[0], H / pool[1], W / pool[2]].
+  torch::Tensor forward(const torch::Tensor& x);
+
+  torch::nn::Conv3d conv{nullptr};
+
+ private:
+  double slope_;
+  std::vector<int64_t> pool_;
+};
+TORCH_MODULE(ConvLeakyPool3d);
+
+// A policy pi(s) -> a in [-1, 1]^A; Td3 is written against this interface.
+class ActorNet : public torch::nn::Module {
+ public:
+  // Actions [B, A].
+  virtual torch::Tensor forward(const PolicyInput& state) = 0;
+};
+
+// A state-action value Q(s, a); Td3 is written against this interface.
+class CriticNet : public torch::nn::Module {
+ public:
+  // Values [B, 1].
+  virtual torch::Tensor forward(const PolicyInput& state, const torch::Tensor& action) = 0;
+};
+
+// The paper's actor: trunk ++ FC(velocity) ++ FC(goal) -> 256 -> head_hidden -> 2, tanh.
+class PolicyActor : public ActorNet {
+ public:
+  explicit PolicyActor(const config::Config& cfg);
+  torch::Tensor forward(const PolicyInput& state) override;
+
+ private:
+  std::shared_ptr<LaserTrunk> trunk_;
+  torch::nn::Linear velocity_{nullptr}, goal_{nullptr};
+  torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};
+  double slope_;
+};
+
+// One of the paper's twin critics: its own trunk ++ FC(velocity) ++ FC(goal) ++ FC(action)
+// -> 256 -> head_hidden -> 1.
+class PolicyCritic : public CriticNet {
+ public:
+  explicit PolicyCritic(const config::Config& cfg);
+  torch::Tensor forward(const PolicyInput& state, const torch::Tensor& action) override;
+
+ private:
+  std::shared_ptr<LaserTrunk> trunk_;
+  torch::nn::Linear velocity_{nullptr}, goal_{nullptr}, action_{nullptr};
+  torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};
+  double slope_;
+};
+
+// Number of scalar parameters of a module (all of its parameters, trainable or not).
+int64_t ParameterCount(const torch::nn::Module& module);
+
+}  // namespace socnav::common

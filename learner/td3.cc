@@ -1,0 +1,175 @@
+#include "learner/td3.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace socnav::learner {
+namespace {
+
+std::string Sizes(torch::IntArrayRef sizes) {
+  std::ostringstream s;
+  s << sizes;
+  return s.str();
+}
+
+void CheckSameArchitecture(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b,
+                           const char* what) {
+  if (a.size() != b.size()) throw std::invalid_argument(std::string(what) + ": module mismatch");
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].sizes() != b[i].sizes()) {
+      throw std::invalid_argument(std::string(what) + ": parameter " + std::to_string(i) + " is " +
+                                  Sizes(a[i].sizes()) + " in the target and " +
+                                  Sizes(b[i].sizes()) + " in the source");
+    }
+  }
+}
+
+// Freezes a target network: no gradients are ever taken through its parameters.
+template <typename Net>
+std::shared_ptr<Net> MakeTarget(const std::shared_ptr<Net>& online, std::shared_ptr<Net> target,
+                                const torch::Device& device) {
+  target->to(device);
+  HardUpdate(*target, *online);
+  for (auto& p : target->parameters()) p.set_requires_grad(false);
+  target->eval();
+  return target;
+}
+
+}  // namespace
+
+Td3::Td3(const config::Td3Config& cfg, const ActorFactory& make_actor,
+         const CriticFactory& make_critic, torch::Device device)
+    : cfg_(cfg), device_(device) {
+  actor_ = make_actor();
+  actor_->to(device_);
+  target_actor_ = MakeTarget(actor_, make_actor(), device_);
+  for (int i = 0; i < 2; ++i) {
+    critics_[i] = make_critic();
+    critics_[i]->to(device_);
+    target_critics_[i] = MakeTarget(critics_[i], make_critic(), device_);
+    for (auto& p : critics_[i]->parameters()) critic_params_.push_back(p);
+  }
+  actor_params_ = actor_->parameters();
+  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_params_,
+                                                    torch::optim::AdamOptions(cfg_.actor_lr()));
+  critic_opt_ = std::make_unique<torch::optim::Adam>(critic_params_,
+                                                     torch::optim::AdamOptions(cfg_.critic_lr()));
+}
+
+torch::Tensor Td3::Target(const Td3Batch& batch) {
+  torch::NoGradGuard no_grad;
+  const int64_t b = batch.reward.size(0);
+  CheckShape(batch.reward, {b, 1}, "Td3 reward");
+  CheckShape(batch.done, {b, 1}, "Td3 done");
+  const common::PolicyInput next = batch.next_state.To(device_);
+  torch::Tensor next_action = target_actor_->forward(next);
+  CheckShape(next_action, batch.action.sizes(), "Td3 target actor output");
+  if (cfg_.target_noise() > 0.0) {
+    const double clip = cfg_.target_noise_clip();
+    next_action =
+        next_action + (torch::randn_like(next_action) * cfg_.target_noise()).clamp(-clip, clip);
+  }
+  next_action = next_action.clamp(-1.0, 1.0);
+  const torch::Tensor q1 = target_critics_[0]->forward(next, next_action);
+  const torch::Tensor q2 = target_critics_[1]->forward(next, next_action);
+  CheckShape(q1, {b, 1}, "Td3 target critic 1 output");
+  CheckShape(q2, {b, 1}, "Td3 target critic 2 output");
+  const torch::Tensor reward = batch.reward.to(device_, torch::kFloat);
+  const torch::Tensor done = batch.done.to(device_, torch::kFloat);
+  torch::Tensor target = reward + cfg_.gamma() * (1.0 - done) * torch::min(q1, q2);
+  CheckShape(target, {b, 1}, "Td3 target");
+  return target;
+}
+
+bool Td3::Step(const torch::Tensor& loss, const std::vector<torch::Tensor>& params,
+               torch::optim::Optimizer& opt) {
+  if (!std::isfinite(loss.item<double>())) return false;
+  std::vector<torch::Tensor> grads = torch::autograd::grad({loss}, params);
+  std::vector<torch::Tensor> squares;
+  squares.reserve(grads.size());
+  for (const auto& g : grads) squares.push_back(g.square().sum());
+  const double norm = torch::stack(squares).sum().sqrt().item<double>();
+  if (!std::isfinite(norm)) return false;
+  const double max_norm = cfg_.grad_clip_norm();
+  const double scale = max_norm > 0.0 && norm > max_norm ? max_norm / (norm + 1e-6) : 1.0;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    if (scale != 1.0) grads[i].mul_(scale);
+    params[i].mutable_grad() = grads[i];
+  }
+  opt.step();
+  return true;
+}
+
+Td3UpdateStats Td3::Update(const Td3Batch& batch) {
+  Td3UpdateStats stats;
+  const int64_t b = batch.reward.size(0);
+  CheckShape(batch.action, {b, batch.action.size(-1)}, "Td3 action");
+  const torch::Tensor target = Target(batch);
+  const common::PolicyInput state = batch.state.To(device_);
+  const torch::Tensor action = batch.action.to(device_, torch::kFloat);
+
+  const torch::Tensor q1 = critics_[0]->forward(state, action);
+  const torch::Tensor q2 = critics_[1]->forward(state, action);
+  CheckShape(q1, {b, 1}, "Td3 critic 1 output");
+  CheckShape(q2, {b, 1}, "Td3 critic 2 output");
+  const torch::Tensor critic_loss = torch::mse_loss(q1, target) + torch::mse_loss(q2, target);
+  stats.critic_loss = critic_loss.item<double>();
+  stats.mean_q = q1.mean().item<double>();
+
+  bool applied = Step(critic_loss, critic_params_, *critic_opt_);
+  if (applied) {
+    ++updates_;
+    if (updates_ % cfg_.policy_delay() == 0) {
+      const torch::Tensor actor_loss = -critics_[0]->forward(state, actor_->forward(state)).mean();
+      stats.actor_loss = actor_loss.item<double>();
+      applied = Step(actor_loss, actor_params_, *actor_opt_);
+      if (applied) {
+        SoftUpdate(*target_actor_, *actor_, cfg_.tau());
+        SoftUpdate(*target_critics_[0], *critics_[0], cfg_.tau());
+        SoftUpdate(*target_critics_[1], *critics_[1], cfg_.tau());
+      }
+    }
+  }
+  if (!applied) ++skipped_;
+  stats.skipped = !applied;
+  stats.skipped_total = skipped_;
+  stats.updates_total = updates_;
+  return stats;
+}
+
+double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step) {
+  const double frac =
+      std::min(1.0, static_cast<double>(step) / static_cast<double>(cfg.exploration_decay_steps()));
+  return cfg.exploration_noise_start() +
+         frac * (cfg.exploration_noise_end() - cfg.exploration_noise_start());
+}
+
+void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau) {
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> t = target.parameters();
+  const std::vector<torch::Tensor> s = source.parameters();
+  CheckSameArchitecture(t, s, "SoftUpdate");
+  for (std::size_t i = 0; i < t.size(); ++i) t[i].lerp_(s[i], tau);
+}
+
+void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source) {
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> tp = target.parameters(), sp = source.parameters();
+  CheckSameArchitecture(tp, sp, "HardUpdate");
+  for (std::size_t i = 0; i < tp.size(); ++i) tp[i].copy_(sp[i]);
+  const std::vector<torch::Tensor> tb = target.buffers(), sb = source.buffers();
+  CheckSameArchitecture(tb, sb, "HardUpdate");
+  for (std::size_t i = 0; i < tb.size(); ++i) tb[i].copy_(sb[i]);
+}
+
+void CheckShape(const torch::Tensor& t, torch::IntArrayRef expected, const char* what) {
+  if (!t.defined() || t.sizes() != expected) {
+    throw std::invalid_argument(std::string(what) + " must be " + Sizes(expected) + ", got " +
+                                (t.defined() ? Sizes(t.sizes()) : std::string("undefined")));
+  }
+}
+
+}  // namespace socnav::learner

@@ -1,0 +1,102 @@
+#pragma once
+// TD3 (Fujimoto et al. 2018): twin critics with a min target, target policy smoothing, delayed
+// actor and target updates, soft target updates, gradient-norm clipping and a NaN/Inf guard.
+// Generic over the networks: any common::ActorNet / common::CriticNet made by the factories.
+
+#include <torch/torch.h>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+
+#include "common/policy_net.h"
+#include "idl/config.pb.h"
+
+namespace socnav::learner {
+
+using ActorFactory = std::function<std::shared_ptr<common::ActorNet>()>;
+using CriticFactory = std::function<std::shared_ptr<common::CriticNet>()>;
+
+// B transitions. `done` is 1 only for terminal steps (arrival, collision: no bootstrap) and 0
+// for every other step, time-limit truncation included (bootstrap from next_state).
+struct Td3Batch {
+  common::PolicyInput state;
+  torch::Tensor action;  // [B, A] in [-1, 1]
+  torch::Tensor reward;  // [B, 1]
+  torch::Tensor done;    // [B, 1], 0 or 1
+  common::PolicyInput next_state;
+};
+
+// What one Update did.
+struct Td3UpdateStats {
+  double critic_loss = 0.0;          // sum of both critics' MSE (before the step)
+  std::optional<double> actor_loss;  // -mean Q1(s, pi(s)), set when the actor was updated
+  double mean_q = 0.0;               // mean Q1(s, a) over the batch
+  bool skipped = false;              // a loss or gradient was non-finite; that step not applied
+  uint64_t skipped_total = 0;        // updates with a skipped step so far
+  uint64_t updates_total = 0;        // applied critic updates so far
+};
+
+class Td3 {
+ public:
+  // Builds actor, twin critics and their targets (copies of the online networks) with the
+  // factories, on `device`; the factories must build identically shaped networks each call.
+  Td3(const config::Td3Config& cfg, const ActorFactory& make_actor,
+      const CriticFactory& make_critic, torch::Device device);
+
+  // One TD3 update on `batch` (moved to the device). Every policy_delay-th applied critic update
+  // also updates the actor and soft-updates all targets. Throws std::invalid_argument on shapes
+  // other than reward/done [B, 1], action [B, A], Q [B, 1].
+  Td3UpdateStats Update(const Td3Batch& batch);
+
+  // The critics' regression target r + gamma (1 - done) min_i Q'_i(s', a'), a' = clip(pi'(s') +
+  // clip(eps, +-target_noise_clip), -1, 1), eps ~ N(0, target_noise); [B, 1], no graph.
+  torch::Tensor Target(const Td3Batch& batch);
+
+  // The online actor (what actors run, what gets published).
+  const std::shared_ptr<common::ActorNet>& actor() const { return actor_; }
+  // Online critic i in {0, 1}.
+  const std::shared_ptr<common::CriticNet>& critic(int i) const { return critics_.at(i); }
+  // Target actor.
+  const std::shared_ptr<common::ActorNet>& target_actor() const { return target_actor_; }
+  // Target critic i in {0, 1}.
+  const std::shared_ptr<common::CriticNet>& target_critic(int i) const {
+    return target_critics_.at(i);
+  }
+  // Applied critic updates so far.
+  uint64_t updates() const { return updates_; }
+  // Updates with a skipped (non-finite) step so far.
+  uint64_t skipped() const { return skipped_; }
+
+ private:
+  // Gradients of `loss` for `params` only; clips; steps `opt`. False (nothing applied) if the
+  // loss or any gradient is non-finite.
+  bool Step(const torch::Tensor& loss, const std::vector<torch::Tensor>& params,
+            torch::optim::Optimizer& opt);
+
+  config::Td3Config cfg_;
+  torch::Device device_;
+  std::shared_ptr<common::ActorNet> actor_, target_actor_;
+  std::array<std::shared_ptr<common::CriticNet>, 2> critics_, target_critics_;
+  std::vector<torch::Tensor> actor_params_, critic_params_;
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  uint64_t updates_ = 0;
+  uint64_t skipped_ = 0;
+};
+
+// Exploration noise std at env step `step`: linear from exploration_noise_start to
+// exploration_noise_end over exploration_decay_steps, then constant.
+double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step);
+
+// target <- tau * source + (1 - tau) * target, parameter by parameter (same architecture).
+void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau);
+
+// target <- source for every parameter and buffer (same architecture).
+void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source);
+
+// Throws std::invalid_argument naming `what` unless `t` has exactly the sizes `expected`.
+void CheckShape(const torch::Tensor& t, torch::IntArrayRef expected, const char* what);
+
+}  // namespace socnav::learner

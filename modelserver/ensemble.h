@@ -1,0 +1,96 @@
+#pragma once
+// A bootstrapped ensemble of world models (the paper's uncertainty handling; MBPO's elites):
+// every member trains on its own resample (with replacement) of the training split, a held-out
+// split ranks the members, and predictions use a random elite for each sample.
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "idl/config.pb.h"
+#include "modelserver/world_model.h"
+
+namespace socnav::modelserver {
+
+// Real transitions in memory, all on the CPU with N rows.
+struct TransitionDataset {
+  torch::Tensor stack;     // uint8 [N, frames, rows, cols] 0/1, frame frames-1 newest
+  torch::Tensor velocity;  // float [N, 2] normalized
+  torch::Tensor goal;      // float [N, 2] normalized
+  torch::Tensor action;    // float [N, 2] in [-1, 1]
+  torch::Tensor reward;    // float [N]
+  torch::Tensor next_map;  // uint8 [N, rows, cols] 0/1, the newest map after the step
+
+  int64_t size() const { return stack.defined() ? stack.size(0) : 0; }
+  // The rows at `indices` (int64 [M]).
+  TransitionDataset Select(const torch::Tensor& indices) const;
+};
+
+// Bounds on one Train call, per member; both must be positive.
+struct TrainLimits {
+  int64_t max_epochs = 1;  // passes over the member's bootstrap resample
+  int64_t max_steps = 1;   // optimizer steps
+};
+
+struct TrainReport {
+  std::vector<double> holdout_loss;  // per member, after training (weighted total loss)
+  std::vector<int64_t> elites;       // member indices, best held-out loss first
+  int64_t steps = 0;                 // optimizer steps over all members
+};
+
+class Ensemble {
+ public:
+  // ensemble_size members of WorldModelOptions::FromConfig(cfg); `seed` drives the splits and
+  // resamples (weights come from LibTorch's global generator: seed it for reproducible runs).
+  Ensemble(const config::Config& cfg, uint64_t seed);
+  // The same with explicit model sizes (tests and benchmarks use small ones).
+  Ensemble(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed);
+
+  // Splits `data` into train and held-out (holdout_fraction, at least one held-out sample when
+  // N >= 2 and the fraction is positive), draws each member a fresh bootstrap resample of the
+  // training split, trains every member within `limits`, then ranks the members by held-out
+  // loss (training loss when nothing is held out) and keeps the best `elites` of them.
+  TrainReport Train(const TransitionDataset& data, const TrainLimits& limits);
+
+  // Mean weighted loss of member m over `data` (no gradients).
+  double Evaluate(std::size_t m, const TransitionDataset& data) const;
+
+  // Predicts a batch with an elite drawn uniformly from `rng` for every sample.
+  WorldModelOutput Predict(const WorldModelInput& in, const EgoBatch& ego,
+                           std::mt19937_64& rng) const;
+
+  std::size_t size() const { return members_.size(); }
+  WorldModel& member(std::size_t m) { return members_[m]; }
+  const WorldModel& member(std::size_t m) const { return members_[m]; }
+  // Every member as a plain module, in member order (for tensor bundles and checkpoints).
+  std::vector<std::shared_ptr<torch::nn::Module>> modules() const;
+  const std::vector<int64_t>& elites() const { return elites_; }
+  // Restores elites from a checkpoint; throws on an index out of range or an empty list.
+  void set_elites(const std::vector<int64_t>& elites);
+  const EgoMotion& ego_motion() const { return members_.front()->ego_motion(); }
+
+  // The last Train call's splits and member resamples (indices into its dataset).
+  const std::vector<int64_t>& train_indices() const { return train_indices_; }
+  const std::vector<int64_t>& holdout_indices() const { return holdout_indices_; }
+  const std::vector<int64_t>& bootstrap(std::size_t m) const { return bootstrap_[m]; }
+
+ private:
+  int64_t TrainMember(std::size_t m, const TransitionDataset& data, const TrainLimits& limits);
+
+  int64_t batch_size_;
+  double holdout_fraction_;
+  std::size_t num_elites_;
+  std::mt19937_64 split_rng_;
+  std::vector<std::mt19937_64> member_rngs_;
+  std::vector<WorldModel> members_;
+  std::vector<std::unique_ptr<torch::optim::Adam>> optimizers_;
+  std::vector<int64_t> elites_;
+  std::vector<int64_t> train_indices_;
+  std::vector<int64_t> holdout_indices_;
+  std::vector<std::vector<int64_t>> bootstrap_;
+};
+
+}  // namespace socnav::modelserver

@@ -1,0 +1,343 @@
+#include "modelserver/world_model.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "common/config_loader.h"
+#include "modelserver/ego_motion.h"
+#include "modelserver/ensemble.h"
+#include "sim/crowd_env.h"
+#include "sim/encoders.h"
+#include "sim/scripted_policy.h"
+#include "sim/state_normalization.h"
+
+namespace socnav::modelserver {
+namespace {
+
+config::Config Smoke() {
+  return common::LoadConfig(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/smoke.textproto");
+}
+
+// Normalized velocity and action tensors [1, 2] for a robot at `current` commanded `command`.
+struct Motion {
+  torch::Tensor velocity;
+  torch::Tensor action;
+};
+
+Motion MakeMotion(const config::SimConfig& sim, sim::Velocity current, sim::Velocity command) {
+  const sim::VelocityLimits limits = sim::LimitsFromConfig(sim);
+  const std::array<float, 2> v = sim::NormalizeVelocity(current, limits);
+  return {torch::tensor({{v[0], v[1]}}),
+          torch::tensor({{static_cast<float>(2.0 * command.v / limits.max_v - 1.0),
+                          static_cast<float>(command.w / limits.max_w)}})};
+}
+
+// Continuous pixel coordinates (row, col) of a point (x ahead, y left) per sim/encoders.h.
+std::array<double, 2> PixelOf(const config::MapConfig& map, double x, double y) {
+  return {map.rows() - 0.5 - x / map.resolution_m(),
+          map.cols() / 2.0 - 0.5 - y / map.resolution_m()};
+}
+
+// Intensity-weighted centroid (row, col) of a [1, 1, H, W] map.
+std::array<double, 2> Centroid(const torch::Tensor& map) {
+  const torch::Tensor m = map.squeeze();
+  const torch::Tensor rows = torch::arange(m.size(0), torch::kFloat).unsqueeze(1);
+  const torch::Tensor cols = torch::arange(m.size(1), torch::kFloat).unsqueeze(0);
+  const double total = m.sum().item<double>();
+  return {(m * rows).sum().item<double>() / total, (m * cols).sum().item<double>() / total};
+}
+
+class WorldModelWarp : public ::testing::Test {
+ protected:
+  WorldModelWarp() : cfg_(Smoke()), ego_(cfg_.sim(), cfg_.map()) {}
+
+  // Warps a map with one pixel set at (x, y) metres and returns the centroid, the peak and the
+  // expected position from the sim's kinematics.
+  void Check(sim::Velocity current, sim::Velocity command, double x, double y) {
+    const config::MapConfig& map = cfg_.map();
+    const std::array<double, 2> at = PixelOf(map, x, y);
+    torch::Tensor input = torch::zeros({1, 1, map.rows(), map.cols()});
+    input[0][0][static_cast<int64_t>(at[0])][static_cast<int64_t>(at[1])] = 1.0f;
+    const Motion m = MakeMotion(cfg_.sim(), current, command);
+    const EgoBatch ego = ego_.Compute(m.velocity, torch::tensor({{0.5f, 0.5f}}), m.action);
+    const torch::Tensor out = EgoMotion::Warp(input, ego.theta, false);
+
+    const sim::VelocityLimits limits = sim::LimitsFromConfig(cfg_.sim());
+    const sim::Pose2 delta =
+        sim::IntegrateUnicycle({}, sim::ApplyLimits(current, command, limits), cfg_.sim().step_s());
+    // The pixel centre's metric position moved into the next frame.
+    const double cx = (map.rows() - std::floor(at[0]) - 0.5) * map.resolution_m();
+    const double cy = (map.cols() / 2.0 - std::floor(at[1]) - 0.5) * map.resolution_m();
+    const sim::Vec2 p = sim::ToLocal(delta, {cx, cy});
+    const std::array<double, 2> want = PixelOf(map, p.x, p.y);
+    const std::array<double, 2> got = Centroid(out);
+    EXPECT_NEAR(got[0], want[0], 0.25) << "row";
+    EXPECT_NEAR(got[1], want[1], 0.25) << "col";
+    const int64_t peak = out.flatten().argmax().item<int64_t>();
+    EXPECT_LE(std::abs(peak / map.cols() - want[0]), 1.0);
+    EXPECT_LE(std::abs(peak % map.cols() - want[1]), 1.0);
+  }
+
+  config::Config cfg_;
+  EgoMotion ego_;
+};
+
+TEST_F(WorldModelWarp, StraightMotionMovesAPixelDownByVDtOverResolution) {
+  const config::MapConfig& map = cfg_.map();
+  for (const double v : {0.5, 1.0}) {
+    const std::array<double, 2> at = PixelOf(map, 2.0, 0.0);
+    const int64_t r = static_cast<int64_t>(at[0]);
+    const int64_t c = static_cast<int64_t>(at[1]);
+    torch::Tensor input = torch::zeros({1, 1, map.rows(), map.cols()});
+    input[0][0][r][c] = 1.0f;
+    const Motion m = MakeMotion(cfg_.sim(), {v, 0.0}, {v, 0.0});
+    const EgoBatch ego = ego_.Compute(m.velocity, torch::tensor({{0.5f, 0.5f}}), m.action);
+    const torch::Tensor out = EgoMotion::Warp(input, ego.theta, false);
+    const int64_t shift = std::lround(v * cfg_.sim().step_s() / map.resolution_m());
+    EXPECT_NEAR(out[0][0][r + shift][c].item<float>(), 1.0f, 1e-4) << "v = " << v;
+    EXPECT_NEAR(out.sum().item<float>(), 1.0f, 1e-4);
+    const torch::Tensor nearest = EgoMotion::Warp(input, ego.theta, true);
+    EXPECT_EQ(nearest[0][0][r + shift][c].item<float>(), 1.0f);
+  }
+}
+
+TEST_F(WorldModelWarp, FractionalMotionKeepsTheCentroidOnTheKinematicPosition) {
+  Check({0.75, 0.0}, {0.75, 0.0}, 2.0, 0.3);
+  Check({0.3, 0.0}, {0.9, 0.0}, 1.0, -1.0);  // the velocity limit allows 0.35 m/s
+}
+
+TEST_F(WorldModelWarp, TurningRotatesAboutTheRobotPosition) {
+  // Turning left in place: a point ahead moves right (to larger columns), same distance.
+  Check({0.0, 1.0}, {0.0, 1.0}, 2.0, 0.0);
+  Check({0.0, -1.5}, {0.0, -1.5}, 3.0, 1.0);
+  const config::MapConfig& map = cfg_.map();
+  torch::Tensor input = torch::zeros({1, 1, map.rows(), map.cols()});
+  const std::array<double, 2> at = PixelOf(map, 2.0, 0.0);
+  input[0][0][static_cast<int64_t>(at[0])][static_cast<int64_t>(at[1])] = 1.0f;
+  const Motion m = MakeMotion(cfg_.sim(), {0.0, 1.0}, {0.0, 1.0});
+  const EgoBatch ego = ego_.Compute(m.velocity, torch::tensor({{0.5f, 0.5f}}), m.action);
+  const std::array<double, 2> got = Centroid(EgoMotion::Warp(input, ego.theta, false));
+  EXPECT_GT(got[1], std::floor(at[1]) + 2.0);  // 2 m · 0.1 rad = 4 px to the right
+  const double radius = std::hypot(map.rows() - got[0] - 0.5, map.cols() / 2.0 - got[1] - 0.5);
+  EXPECT_NEAR(radius * map.resolution_m(), 2.025, 0.05);
+}
+
+TEST_F(WorldModelWarp, ArcMotionMatchesTheKinematicsEverywhere) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> v(0.0, 1.0), w(-1.5, 1.5), x(0.5, 3.5), y(-3.5, 3.5);
+  for (int i = 0; i < 10; ++i) {
+    const sim::Velocity current{v(rng), w(rng)};
+    Check(current, current, x(rng), y(rng));
+  }
+}
+
+// Ranges from pose `pose` to the world wall x = wall_x for every beam (range_max: no return).
+sim::Scan WallScan(const config::LaserConfig& laser, const sim::Pose2& pose, double wall_x) {
+  sim::Scan scan;
+  for (const double a : sim::BeamAngles(laser)) {
+    const double c = std::cos(pose.yaw + a);
+    const double r = c > 1e-6 ? (wall_x - pose.x) / c : 1e9;
+    scan.push_back(static_cast<float>(r < laser.range_max_m() ? r : laser.range_max_m()));
+  }
+  return scan;
+}
+
+TEST_F(WorldModelWarp, WarpedMapAgreesWithTheEncoderInTheNextFrame) {
+  config::MapConfig map = cfg_.map();
+  map.set_frames(1);
+  config::LaserConfig laser = cfg_.laser();
+  laser.set_beams(720);
+  const sim::ObstacleMapEncoder encoder(map, laser);
+  const int64_t rows = map.rows();
+  const int64_t cols = map.cols();
+  for (const sim::Velocity vel :
+       {sim::Velocity{1.0, 0.0}, sim::Velocity{0.6, 1.2}, sim::Velocity{0.2, -1.4}}) {
+    const sim::Pose2 next = sim::IntegrateUnicycle({}, vel, cfg_.sim().step_s());
+    const sim::ScanFrame now{WallScan(laser, {}, 2.5), {}};
+    const sim::ScanFrame later{WallScan(laser, next, 2.5), next};
+    torch::Tensor a = torch::zeros({1, 1, rows, cols}, torch::kUInt8);
+    torch::Tensor b = torch::zeros({1, 1, rows, cols}, torch::kUInt8);
+    encoder.EncodeBinary({&now}, a.data_ptr<uint8_t>());
+    encoder.EncodeBinary({&later}, b.data_ptr<uint8_t>());
+    const Motion m = MakeMotion(cfg_.sim(), vel, vel);
+    const EgoBatch ego = ego_.Compute(m.velocity, torch::tensor({{0.5f, 0.5f}}), m.action);
+    const torch::Tensor warped = EgoMotion::Warp(a.to(torch::kFloat), ego.theta, true).ge(0.5);
+    // Every pixel of the encoder's next map has a warped pixel within one pixel, and vice versa.
+    const auto near = [](const torch::Tensor& t) {
+      return torch::max_pool2d(t.to(torch::kFloat), 3, 1, 1).ge(0.5);
+    };
+    const torch::Tensor want = b.ge(1);
+    const double missed = (want & ~near(warped)).sum().item<double>();
+    const double extra = (warped & ~near(want)).sum().item<double>();
+    EXPECT_GT(want.sum().item<double>(), 100.0);
+    EXPECT_LE(missed, 0.01 * want.sum().item<double>()) << vel.v << " " << vel.w;
+    EXPECT_LE(extra, 0.01 * want.sum().item<double>()) << vel.v << " " << vel.w;
+  }
+}
+
+WorldModelOptions SmallOptions(const config::Config& cfg) {
+  WorldModelOptions o = WorldModelOptions::FromConfig(cfg);
+  o.encoder_channels = {8, 16, 16};
+  o.convlstm_channels = 16;
+  o.embed = 8;
+  o.reward_hidden = 16;
+  return o;
+}
+
+TEST(WorldModel, OutputShapesAndRanges) {
+  torch::set_num_threads(1);
+  torch::manual_seed(1);
+  const config::Config cfg = Smoke();
+  WorldModel model(SmallOptions(cfg), cfg);
+  const int64_t b = 3;
+  const WorldModelInput in{torch::randint(0, 2, {b, 10, 80, 160}, torch::kUInt8),
+                           torch::rand({b, 2}), torch::rand({b, 2}), torch::rand({b, 2}) * 2 - 1};
+  const WorldModelOutput out = model->forward(in);
+  EXPECT_EQ(out.next_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
+  EXPECT_EQ(out.current_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
+  EXPECT_EQ(out.reward.sizes(), (std::vector<int64_t>{b}));
+  EXPECT_GE(out.next_map.min().item<float>(), 0.0f);
+  EXPECT_LE(out.next_map.max().item<float>(), 1.0f);
+  const WorldModelLoss loss =
+      model->Loss(out, torch::zeros({b, 80, 160}, torch::kUInt8), torch::zeros({b}));
+  EXPECT_EQ(loss.total.dim(), 0);
+  EXPECT_NEAR(loss.total.item<double>(),
+              30.0 * loss.map.item<double>() + 5.0 * loss.reward.item<double>(), 1e-3);
+  EXPECT_THROW(model->forward({in.stack.narrow(1, 0, 9), in.velocity, in.goal, in.action}),
+               std::invalid_argument);
+
+  // Stable, registered parameter names for tensor bundles.
+  const auto params = model->named_parameters();
+  for (const char* name : {"motion_encoder.convs.0.weight", "content_encoder.convs.2.bias",
+                           "convlstm.input_conv.weight", "convlstm.hidden_conv.weight",
+                           "embed.weight", "decoder.0.weight", "decoder.2.weight",
+                           "output_conv.weight", "copy_gain", "reward_head.2.bias"}) {
+    EXPECT_NE(params.find(name), nullptr) << name;
+  }
+}
+
+TEST(WorldModel, DefaultArchitectureFlops) {
+  const config::Config cfg = Smoke();
+  WorldModel model(WorldModelOptions::FromConfig(cfg), cfg);
+  const double gflop = model->FlopsPerSample() / 1e9;
+  std::printf("world model forward: %.3f GFLOP per sample, %.3f M parameters\n", gflop, [&] {
+    double n = 0;
+    for (const auto& p : model->parameters()) n += p.numel();
+    return n / 1e6;
+  }());
+  EXPECT_LT(gflop, 3.66 / 2);  // at least 2x leaner than the seed's model
+}
+
+// Transitions of every agent recorded from the smoke sim with a noisy goal seeker, on a
+// 40 x 80 map at 0.1 m/px (the same 4 m x 8 m area, a quarter of the pixels: test speed).
+TransitionDataset Record(const config::Config& cfg, int64_t count) {
+  const sim::VelocityLimits limits = sim::LimitsFromConfig(cfg.sim());
+  const sim::ObstacleMapEncoder encoder(cfg.map(), cfg.laser());
+  const int64_t frames = cfg.map().frames();
+  const int64_t rows = cfg.map().rows();
+  const int64_t cols = cfg.map().cols();
+  TransitionDataset d;
+  d.stack = torch::zeros({count, frames, rows, cols}, torch::kUInt8);
+  d.next_map = torch::zeros({count, rows, cols}, torch::kUInt8);
+  d.velocity = torch::zeros({count, 2});
+  d.goal = torch::zeros({count, 2});
+  d.action = torch::zeros({count, 2});
+  d.reward = torch::zeros({count});
+  std::vector<uint8_t> next(static_cast<std::size_t>(frames * rows * cols));
+  sim::CrowdEnv env(cfg, 21);
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  int64_t n = 0;
+  while (n < count) {
+    env.Reset();
+    for (int step = 0; step < 30 && !env.done() && n < count; ++step) {
+      const std::size_t agents = env.num_agents();
+      std::vector<sim::Velocity> commands(agents);
+      std::vector<int64_t> slot(agents, -1);
+      for (std::size_t i = 0; i < agents && n < count; ++i) {
+        const sim::AgentObservation& obs = env.observation(i);
+        if (env.world().agents()[i].status != sim::AgentStatus::kRunning) continue;
+        sim::Velocity c = sim::GoalSeekingCommand(obs, cfg.laser(), limits);
+        c.v = std::clamp(c.v + noise(rng), 0.0, limits.max_v);
+        c.w = std::clamp(c.w + noise(rng), -limits.max_w, limits.max_w);
+        commands[i] = c;
+        slot[i] = n++;
+        encoder.EncodeBinary(env.Window(i), d.stack[slot[i]].data_ptr<uint8_t>());
+        const std::array<float, 2> v = sim::NormalizeVelocity(obs.velocity, limits);
+        const std::array<float, 2> g = sim::NormalizeGoal(obs.goal_local);
+        d.velocity[slot[i]] = torch::tensor({v[0], v[1]});
+        d.goal[slot[i]] = torch::tensor({g[0], g[1]});
+        d.action[slot[i]] = torch::tensor({static_cast<float>(2.0 * c.v / limits.max_v - 1.0),
+                                           static_cast<float>(c.w / limits.max_w)});
+      }
+      const std::vector<sim::AgentStep>& steps = env.Step(commands);
+      for (std::size_t i = 0; i < agents; ++i) {
+        if (slot[i] < 0) continue;
+        d.reward[slot[i]] = static_cast<float>(steps[i].reward.total());
+        encoder.EncodeBinary(env.Window(i), next.data());
+        std::memcpy(d.next_map[slot[i]].data_ptr<uint8_t>(),
+                    next.data() + (frames - 1) * rows * cols, rows * cols);
+      }
+    }
+  }
+  return d;
+}
+
+TEST(WorldModel, OverfitsASmallRecordedDataset) {
+  torch::set_num_threads(1);
+  torch::manual_seed(3);
+  config::Config cfg = Smoke();
+  cfg.mutable_map()->set_rows(40);
+  cfg.mutable_map()->set_cols(80);
+  cfg.mutable_map()->set_resolution_m(0.1);
+  const TransitionDataset data = Record(cfg, 48);
+  const torch::Tensor target = data.next_map.to(torch::kFloat).unsqueeze(1);
+
+  WorldModel model(SmallOptions(cfg), cfg);
+  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-2));
+  const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
+  const auto mse = [&] {
+    torch::NoGradGuard no_grad;
+    return torch::mse_loss(model->forward(in).next_map, target).item<double>();
+  };
+  const double initial = mse();
+  std::mt19937_64 rng(9);
+  std::vector<int64_t> order(data.size());
+  std::iota(order.begin(), order.end(), 0);
+  for (int epoch = 0; epoch < 30; ++epoch) {
+    std::shuffle(order.begin(), order.end(), rng);
+    for (std::size_t s = 0; s + 16 <= order.size(); s += 16) {
+      const TransitionDataset batch = data.Select(
+          torch::tensor(std::vector<int64_t>(order.begin() + s, order.begin() + s + 16)));
+      adam.zero_grad();
+      const WorldModelOutput out =
+          model->forward({batch.stack, batch.velocity, batch.goal, batch.action});
+      model->Loss(out, batch.next_map, batch.reward).total.backward();
+      adam.step();
+    }
+  }
+  const double trained = mse();
+  // Baselines: the newest map as it is, and the newest map moved by the computed ego motion.
+  const torch::Tensor newest =
+      data.stack.select(1, cfg.map().frames() - 1).to(torch::kFloat).unsqueeze(1);
+  const double copy = torch::mse_loss(newest, target).item<double>();
+  const EgoBatch ego = model->ego_motion().Compute(data.velocity, data.goal, data.action);
+  const double warped_copy =
+      torch::mse_loss(EgoMotion::Warp(newest, ego.theta, true), target).item<double>();
+  std::printf("1-step map MSE: initial %.4f, trained %.4f, copy %.4f, warped copy %.4f\n", initial,
+              trained, copy, warped_copy);
+  // The untrained model already copies the newest map (copy_gain); training must improve on it
+  // and on both copy baselines.
+  EXPECT_LT(trained, 0.005);
+  EXPECT_LT(trained, 0.9 * initial);
+  EXPECT_LT(trained, 0.7 * copy);
+  EXPECT_LT(trained, warped_copy);
+}
+
+}  // namespace
+}  // namespace socnav::modelserver
