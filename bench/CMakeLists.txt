@@ -33,7 +33,15 @@ target_link_libraries(socnav_bench_model PRIVATE benchmark::benchmark socnav_wor
 endif()
 
 # --- dds ---
+# BM_TransitionThroughput (in-process) and socnav_dds_perf (two processes); bench/dds_vs_ddsperf.sh
+# runs both next to ddsperf at the same sample size.
+add_executable(socnav_bench_dds bench_main.cc dds_bench.cc)
+target_link_libraries(socnav_bench_dds PRIVATE benchmark::benchmark socnav_dds)
+add_executable(socnav_dds_perf dds_perf_main.cc)
+target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
 # --- end dds ---
 
 # --- replay ---
+add_executable(socnav_bench_replay bench_main.cc replay_bench.cc)
+target_link_libraries(socnav_bench_replay PRIVATE benchmark::benchmark socnav_replay)
 # --- end replay ---

@@ -22,4 +22,11 @@ target_link_libraries(socnav_idl_proto PUBLIC protobuf::libprotobuf)
 set_target_properties(socnav_idl_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # --- dds idl ---
+# idlc_generate makes an INTERFACE library that would compile socnav.c into every consumer:
+# wrap it once. Consumers include "idl/socnav.h" (C types socnav_wire_*).
+idlc_generate(TARGET socnav_idl_dds_gen FILES socnav.idl WARNINGS no-implicit-extensibility)
+add_library(socnav_idl_dds STATIC)
+target_link_libraries(socnav_idl_dds PRIVATE socnav_idl_dds_gen PUBLIC CycloneDDS::ddsc)
+target_include_directories(socnav_idl_dds PUBLIC ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+set_target_properties(socnav_idl_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # --- end dds idl ---

@@ -1,3 +1,11 @@
 # Replay tables, samplers, rate limiter, segment log (DDS-free); later the socnav-replay process.
 # --- replay library ---
+# CRC-32 comes from zlib (zlib1g-dev, already in deploy/setup.sh).
+find_package(ZLIB REQUIRED)
+add_library(socnav_replay STATIC
+  env_table.cc episode_store.cc fifo_sampler.cc model_table.cc rate_limiter.cc replay_service.cc
+  sample.cc sampler.cc scan_codec.cc segment_log.cc step_record_codec.cc table.cc
+  uniform_sampler.cc)
+target_include_directories(socnav_replay PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_replay PUBLIC socnav_sim_encoders socnav_common ZLIB::ZLIB)
 # --- end replay library ---

@@ -58,7 +58,13 @@ socnav_add_test(socnav_test_world_model modelserver/world_model_test.cc
 endif()
 
 # --- dds wrappers ---
+socnav_add_test(socnav_test_dds dds/dds_test.cc LIBS socnav_dds)
 # --- end dds wrappers ---
 
 # --- replay library ---
+socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limiter_test.cc
+                replay/rebuild_stacks_test.cc replay/replay_service_test.cc
+                replay/sampler_test.cc replay/segment_log_test.cc
+                replay/step_record_codec_test.cc replay/table_test.cc
+                LIBS socnav_replay socnav_sim)
 # --- end replay library ---

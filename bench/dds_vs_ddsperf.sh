@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# TransitionBatch throughput (32 agent-steps x 360 beams, ~25 KB) next to ddsperf at the same
+# sample size, reliable, over the same generated loopback Cyclone config, each pair on a domain of
+# its own (190-193). Two-process pairs (socnav_dds_perf pub/sub vs ddsperf pub/sub) give the
+# figure (medians); the in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed
+# beside it.
+# usage: bench/dds_vs_ddsperf.sh [BUILD_DIR]   (default build/release)
+#   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (3); about 15 s per round.
+set -euo pipefail
+
+build=${1:-build/release}
+dur=${DUR:-3}
+rounds=${ROUNDS:-3}
+perf_tool=$build/bench/socnav_dds_perf
+bench=$build/bench/socnav_bench_dds
+for exe in "$perf_tool" "$bench"; do
+  [[ -x $exe ]] || { echo "missing $exe: build socnav_dds_perf and socnav_bench_dds" >&2; exit 1; }
+done
+command -v ddsperf > /dev/null || { echo "ddsperf not found: apt-get install cyclonedds-tools" >&2; exit 1; }
+
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+# Mean of ddsperf "sub" per-second rates (kS/s) with data, less the first and last (partial)
+# seconds, in samples/s.
+ddsperf_rate() {
+  grep -o 'rate [0-9.]* kS/s' "$1" | awk '$2 > 0 { r[n++] = $2 }
+    END { lo = n > 2 ? 1 : 0; hi = n > 2 ? n - 1 : n; s = 0;
+          for (i = lo; i < hi; i++) s += r[i];
+          if (hi > lo) printf "%.0f\n", 1000 * s / (hi - lo); else print 0 }'
+}
+
+median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
+
+# Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); medians.
+export CYCLONEDDS_URI
+CYCLONEDDS_URI=$("$perf_tool" xml --domain 192)
+for round in $(seq "$rounds"); do
+  # socnav_dds_perf makes its own domain from the same options (CYCLONEDDS_URI is not read).
+  timeout $((dur + 20)) "$perf_tool" sub --domain 191 -s "$dur" > "$tmp/socnav_sub.txt" &
+  pids+=($!)
+  timeout $((dur + 20)) "$perf_tool" pub --domain 191 -s $((dur + 2)) > "$tmp/socnav_pub.txt"
+  wait "${pids[-1]}"
+  awk '/^rate_samples_per_s/ { printf "%.0f\n", $2 }' "$tmp/socnav_sub.txt" >> "$tmp/socnav_two"
+  bytes=$(awk '/^sample_bytes/ { print $2 }' "$tmp/socnav_sub.txt")
+
+  timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 3)) sub > "$tmp/ddsperf_sub.txt" 2>&1 &
+  pids+=($!)
+  sleep 0.5
+  timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub size "$bytes" > /dev/null 2>&1 || true
+  wait "${pids[-1]}" || true
+  ddsperf_rate "$tmp/ddsperf_sub.txt" >> "$tmp/ddsperf_two"
+  echo "round $round: socnav $(tail -1 "$tmp/socnav_two") ddsperf $(tail -1 "$tmp/ddsperf_two") samples/s"
+done
+socnav_two=$(median < "$tmp/socnav_two")
+ddsperf_two=$(median < "$tmp/ddsperf_two")
+
+# 3. In-process: BM_TransitionThroughput and ddsperf -L (pub and sub in one process).
+"$bench" --benchmark_filter=BM_TransitionThroughput --benchmark_format=json \
+  --benchmark_out="$tmp/bench.json" --benchmark_out_format=json > /dev/null
+socnav_one=$(python3 -c "import json,sys; b=json.load(open(sys.argv[1]))['benchmarks'][0]; print(round(b['samples_per_second']))" "$tmp/bench.json")
+socnav_one_steps=$(python3 -c "import json,sys; b=json.load(open(sys.argv[1]))['benchmarks'][0]; print(round(b['items_per_second']))" "$tmp/bench.json")
+timeout $((dur + 20)) ddsperf -L -i 193 -D $((dur + 1)) pub size "$bytes" sub > "$tmp/ddsperf_local.txt" 2>&1 || true
+ddsperf_one=$(ddsperf_rate "$tmp/ddsperf_local.txt")
+
+steps=$((socnav_two * 32))
+printf '%-44s %12s %14s\n' "run (${bytes} B samples, reliable, loopback)" "samples/s" "agent-steps/s"
+printf '%-44s %12s %14s\n' "socnav_dds_perf pub | sub (two processes)" "$socnav_two" "$steps"
+printf '%-44s %12s %14s\n' "ddsperf pub | ddsperf sub (two processes)" "$ddsperf_two" "-"
+printf '%-44s %12s %14s\n' "BM_TransitionThroughput (one process)" "$socnav_one" "$socnav_one_steps"
+printf '%-44s %12s %14s\n' "ddsperf -L pub sub (one process)" "$ddsperf_one" "-"
+awk -v a="$socnav_one" -v b="$ddsperf_one" 'BEGIN { printf "in-process ratio: %.2f x\n", (b > 0 ? a / b : 0) }'
+awk -v a="$socnav_two" -v b="$ddsperf_two" \
+  'BEGIN { printf "figure: dds_transition_vs_ddsperf %.2f x\n", (b > 0 ? a / b : 0) }'

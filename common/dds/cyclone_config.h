@@ -1,0 +1,48 @@
+#pragma once
+// Cyclone DDS XML configuration generated per run from a few options (NOTES-dds.md): loopback
+// only for tests and single-host runs, or a named interface plus unicast peers for many hosts.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "idl/config.pb.h"
+
+namespace socnav::common::dds {
+
+struct CycloneOptions {
+  uint32_t domain_id = 0;  // ports 7400 + 250 * id; at most 232
+  // Empty interface and no peers: 127.0.0.1 only, no multicast, discovery to 127.0.0.1.
+  std::string interface;           // network interface name ("eth0") or address
+  std::vector<std::string> peers;  // unicast discovery: every host of the run, this one too
+  // Processes of this domain per host; unicast discovery probes this many ports per peer.
+  uint32_t max_auto_participant_index = 32;
+  // SocketReceiveBufferSize min=: must exceed the largest sample or lost fragments cause
+  // retransmit storms. Creating the participant fails if the kernel grants less.
+  uint64_t receive_buffer_bytes = 8ull << 20;
+  // 64 KB datagrams with one fragment each: about 2x throughput for multi-MB samples.
+  uint32_t max_message_size = 65500;
+  uint32_t fragment_size = 62000;
+};
+
+// The options a DdsConfig message asks for (receive_buffer_mb in MiB).
+CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg);
+
+// The <CycloneDDS> document for `options` (Domain Id="any"), for dds_create_domain or
+// CYCLONEDDS_URI; throws std::invalid_argument on an out-of-range option.
+std::string CycloneXml(const CycloneOptions& options);
+
+// Throws std::runtime_error, naming the exact `sysctl -w net.core.rmem_max=...` to run, unless
+// the kernel lets a socket have a `bytes` receive buffer. `rmem_max` is net.core.rmem_max;
+// unset: read from /proc/sys/net/core/rmem_max.
+void CheckReceiveBuffer(uint64_t bytes, std::optional<uint64_t> rmem_max = std::nullopt);
+
+// The value of /proc/sys/net/core/rmem_max; throws std::runtime_error if it cannot be read.
+uint64_t ReadRmemMax();
+
+// The largest receive buffer the kernel grants without raising rmem_max (Linux doubles the
+// requested size and caps the request at rmem_max).
+uint64_t GrantableReceiveBuffer(uint64_t rmem_max);
+
+}  // namespace socnav::common::dds

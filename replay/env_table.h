@@ -1,0 +1,45 @@
+#pragma once
+// The "env" table: real transitions over an EpisodeStore. Records go in per episode in step
+// order; each stored record k >= 1 adds transition k as an item. Evicting a transition releases
+// it from its episode, and the episode's storage goes with its last transition.
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "replay/episode_store.h"
+#include "replay/sample.h"
+#include "replay/step_record.h"
+#include "replay/table.h"
+
+namespace socnav::replay {
+
+class EnvTable : public Table {
+ public:
+  // Scans of `beams` readings; samples carry the frames for `frames`-frame stacks.
+  EnvTable(const TableOptions& options, uint32_t beams, uint32_t frames);
+
+  // Stores `records` in order (`origin` tags episodes they start); returns the transitions added.
+  std::size_t Insert(const std::vector<StepRecord>& records, uint64_t origin);
+
+  // The transition under a live key; throws std::out_of_range for any other key.
+  TransitionSample Get(uint64_t key) const;
+
+  uint64_t bytes() const override { return store_.counters().bytes; }
+  const EpisodeStore& store() const { return store_; }
+
+ private:
+  struct Ref {
+    Episode* episode;
+    uint32_t step;
+  };
+
+  void ReleaseOldest() override;
+
+  EpisodeStore store_;
+  uint32_t frames_;
+  std::deque<Ref> items_;  // items_[key - first_key()]
+};
+
+}  // namespace socnav::replay

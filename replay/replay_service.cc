@@ -1,0 +1,196 @@
+#include "replay/replay_service.h"
+
+#include <algorithm>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace socnav::replay {
+namespace {
+
+TableOptions EnvOptions(const config::ReplayConfig& r) {
+  TableOptions o;
+  o.name = kEnvTable;
+  o.max_items = r.env_max_items();
+  o.max_bytes = r.env_max_bytes();
+  const auto min_size = static_cast<int64_t>(r.min_size_to_sample());
+  o.limiter = r.samples_per_insert() > 0.0 ? RateLimiterOptions::SampleToInsertRatio(
+                                                 r.samples_per_insert(), min_size, r.error_buffer())
+                                           : RateLimiterOptions::MinSize(min_size);
+  return o;
+}
+
+TableOptions ModelOptions(const config::ReplayConfig& r) {
+  TableOptions o;
+  o.name = kModelTable;
+  o.max_items = r.model_max_items();
+  o.max_bytes = r.model_max_bytes();
+  o.sampler =
+      r.model_sampler() == config::ReplayConfig::FIFO ? SamplerKind::kFifo : SamplerKind::kUniform;
+  o.limiter = RateLimiterOptions::MinSize(static_cast<int64_t>(r.model_min_size_to_sample()));
+  return o;
+}
+
+bool HasTransition(const std::vector<StepRecord>& records) {
+  for (const StepRecord& r : records) {
+    if (r.step >= 1) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+ReplayService::ReplayService(const config::Config& cfg)
+    : cfg_(cfg.replay()),
+      env_(EnvOptions(cfg.replay()), cfg.laser().beams(), cfg.map().frames()),
+      model_(ModelOptions(cfg.replay())) {}
+
+ReplayService::~ReplayService() = default;
+
+RecoveryReport ReplayService::Recover(const std::string& dir) {
+  std::lock_guard<std::mutex> log_lock(log_mu_);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (log_) throw std::logic_error("ReplayService::Recover: the log is already open");
+  SegmentLogOptions options;
+  options.directory = dir;
+  options.segment_bytes = cfg_.segment_bytes();
+  options.fsync = cfg_.fsync();
+  // Runs inside log_->Append, under log_mu_, which every writer of watermarks_ holds.
+  options.segment_preamble = [this] { return EncodeWatermarks(watermarks_); };
+  RecoveryReport report;
+  dir_ = dir;
+  log_ = SegmentLog::Open(
+      options, [this](const LogPosition& where, std::string_view p) { ReplayRecord(where, p); },
+      &report);
+  env_.limiter().Restore(static_cast<int64_t>(env_.size()));
+  recovery_ = report;
+  DeleteEvictedSegments();
+  log_counters_ = log_->counters();
+  return report;
+}
+
+void ReplayService::ReplayRecord(const LogPosition& where, std::string_view payload) {
+  try {
+    if (PeekPayloadKind(payload) == PayloadKind::kWatermarks) {
+      for (const auto& [actor, sequence] : DecodeWatermarks(payload)) {
+        uint64_t& mark = watermarks_[actor];
+        mark = std::max(mark, sequence);
+      }
+      return;
+    }
+    const StepBatch batch = DecodeStepBatch(payload);
+    uint64_t& mark = watermarks_[batch.actor];
+    if (batch.sequence <= mark) return;
+    env_.Insert(batch.records, where.segment);
+    mark = batch.sequence;
+  } catch (const CodecError& e) {
+    throw CodecError(SegmentLog::SegmentPath(dir_, where.segment) + " offset " +
+                     std::to_string(where.offset) + ": " + e.what());
+  }
+}
+
+InsertResult ReplayService::InsertBatch(uint32_t actor, uint64_t sequence,
+                                        const std::vector<StepRecord>& records,
+                                        std::chrono::nanoseconds timeout) {
+  std::lock_guard<std::mutex> log_lock(log_mu_);
+  if (!log_) throw std::logic_error("ReplayService::InsertBatch: call Recover(dir) first");
+  if (sequence == 0) {
+    throw std::invalid_argument("ReplayService::InsertBatch: actor " + std::to_string(actor) +
+                                " sent sequence 0; sequences start at 1");
+  }
+  InsertResult result;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    const auto mark = watermarks_.find(actor);
+    result.watermark = mark == watermarks_.end() ? 0 : mark->second;
+    if (sequence <= result.watermark) {
+      ++duplicate_batches_;
+      result.duplicate = true;
+      return result;
+    }
+    if (HasTransition(records)) {
+      result.wait = env_.limiter().AwaitCanInsert(lock, 1, timeout);
+      if (result.wait != WaitStatus::kOk) return result;
+    }
+  }
+  const LogPosition where = log_->Append(EncodeStepBatch(actor, sequence, records));
+  std::lock_guard<std::mutex> lock(mu_);
+  result.transitions = env_.Insert(records, where.segment);
+  watermarks_[actor] = sequence;
+  result.watermark = sequence;
+  result.stored = true;
+  ++batches_;
+  DeleteEvictedSegments();
+  log_counters_ = log_->counters();
+  return result;
+}
+
+WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,
+                                         std::chrono::nanoseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (items.empty()) return WaitStatus::kOk;
+  const WaitStatus wait = model_.limiter().AwaitCanInsert(lock, 1, timeout);
+  if (wait != WaitStatus::kOk) return wait;
+  for (ImaginedItem& item : items) model_.Insert(std::move(item));
+  return WaitStatus::kOk;
+}
+
+SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std::mt19937_64& rng,
+                                   std::chrono::nanoseconds timeout) {
+  const bool env = table == kEnvTable;
+  if (!env && table != kModelTable) {
+    throw std::invalid_argument("ReplayService::Sample: no table '" + table +
+                                "'; the tables are 'env' and 'model'");
+  }
+  Table& t = env ? static_cast<Table&>(env_) : static_cast<Table&>(model_);
+  SampleResult result;
+  if (n == 0) return result;
+  std::unique_lock<std::mutex> lock(mu_);
+  result.wait = t.limiter().AwaitCanSample(lock, static_cast<int64_t>(n), timeout);
+  if (result.wait != WaitStatus::kOk) return result;
+  result.items.reserve(n);
+  for (const uint64_t key : t.SampleKeys(n, rng)) {
+    if (env) {
+      result.items.emplace_back(env_.Get(key));
+    } else {
+      result.items.emplace_back(model_.Get(key));
+    }
+  }
+  return result;
+}
+
+uint64_t ReplayService::Watermark(uint32_t actor) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = watermarks_.find(actor);
+  return it == watermarks_.end() ? 0 : it->second;
+}
+
+ServiceCounters ReplayService::Counters() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  ServiceCounters c;
+  c.env = env_.counters();
+  c.model = model_.counters();
+  c.env_limiter = env_.limiter().counters();
+  c.model_limiter = model_.limiter().counters();
+  c.episodes = env_.store().counters();
+  c.log = log_counters_;
+  c.recovery = recovery_;
+  c.batches = batches_;
+  c.duplicate_batches = duplicate_batches_;
+  c.watermarks = watermarks_;
+  return c;
+}
+
+void ReplayService::Cancel() {
+  std::lock_guard<std::mutex> lock(mu_);
+  env_.limiter().Cancel();
+  model_.limiter().Cancel();
+}
+
+void ReplayService::DeleteEvictedSegments() {
+  const std::optional<uint64_t> oldest = env_.store().MinLiveOrigin();
+  log_->DeleteSegmentsBefore(oldest ? *oldest : log_->active_segment());
+}
+
+}  // namespace socnav::replay

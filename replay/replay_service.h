@@ -1,0 +1,122 @@
+#pragma once
+// The replay's facade for the socnav-replay process (DDS-free): actors' step batches go to the
+// segment log first, then to the "env" table; imagined transitions go to the "model" table (in
+// memory only); clients sample either table. A batch is acknowledged through the per-actor
+// watermark: the highest sequence durably stored, every batch at or below it is a duplicate.
+// Sequences per actor start at 1 and increase.
+//
+// Thread-safe. Two mutexes, always taken in this order when both are: log_mu_ serializes
+// InsertBatch and Recover (the log, the watermark checks) and is held across the log write and
+// fsync; mu_ guards the tables, rate limiters, watermarks and counters and is held only while
+// they are read or changed (rate-limited waits release it), so sampling goes on during an fsync.
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "idl/config.pb.h"
+#include "replay/env_table.h"
+#include "replay/model_table.h"
+#include "replay/rate_limiter.h"
+#include "replay/sample.h"
+#include "replay/segment_log.h"
+#include "replay/step_record.h"
+#include "replay/step_record_codec.h"
+#include "replay/table.h"
+
+namespace socnav::replay {
+
+inline constexpr char kEnvTable[] = "env";
+inline constexpr char kModelTable[] = "model";
+
+struct InsertResult {
+  WaitStatus wait = WaitStatus::kOk;  // kTimeout / kCancelled: nothing stored, send it again
+  bool stored = false;                // written to the log and the table now
+  bool duplicate = false;             // at or below the watermark: dropped
+  std::size_t transitions = 0;        // items the batch added to "env"
+  uint64_t watermark = 0;             // the actor's watermark after this call (0: none yet)
+};
+
+using SampledItem = std::variant<TransitionSample, ImaginedItem>;
+
+struct SampleResult {
+  WaitStatus wait = WaitStatus::kOk;  // kTimeout / kCancelled: no items
+  std::vector<SampledItem> items;     // TransitionSample from "env", ImaginedItem from "model"
+};
+
+struct ServiceCounters {
+  TableCounters env;
+  TableCounters model;
+  RateLimiterCounters env_limiter;
+  RateLimiterCounters model_limiter;
+  EpisodeStoreCounters episodes;
+  SegmentLogCounters log;
+  RecoveryReport recovery;
+  uint64_t batches = 0;            // stored by InsertBatch since start
+  uint64_t duplicate_batches = 0;  // dropped by InsertBatch since start
+  Watermarks watermarks;
+};
+
+class ReplayService {
+ public:
+  // Tables and limits from cfg.replay(), scans of cfg.laser().beams(), stacks of
+  // cfg.map().frames(). Throws std::invalid_argument on an unusable rate limiter setting.
+  explicit ReplayService(const config::Config& cfg);
+  ~ReplayService();
+
+  // Opens (or creates) the segment log in `dir`, replays it into "env" and restores the
+  // watermarks; call once, before InsertBatch. Throws SegmentLogError or CodecError naming the
+  // file on data it cannot use; a torn tail is cut and reported, not thrown.
+  RecoveryReport Recover(const std::string& dir);
+
+  // Stores one actor batch: waits (up to `timeout`) until the "env" rate limiter lets one insert
+  // go ahead, appends the whole batch to the log (durable on return when fsync is on), then
+  // inserts it into "env". A batch is atomic, so it may overshoot max_diff by its size - 1.
+  InsertResult InsertBatch(uint32_t actor, uint64_t sequence,
+                           const std::vector<StepRecord>& records,
+                           std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
+
+  // Stores imagined items in "model" once its rate limiter lets one insert go ahead (waiting up
+  // to `timeout`); the items go in whole.
+  WaitStatus InsertImagined(std::vector<ImaginedItem> items,
+                            std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
+
+  // Draws n items from `table` ("env" or "model", else std::invalid_argument) once its rate
+  // limiter allows n samples, waiting up to `timeout`.
+  SampleResult Sample(const std::string& table, std::size_t n, std::mt19937_64& rng,
+                      std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
+
+  // The actor's watermark (0: nothing stored).
+  uint64_t Watermark(uint32_t actor) const;
+
+  // A consistent snapshot of every counter.
+  ServiceCounters Counters() const;
+
+  // Wakes every rate-limited wait with kCancelled, now and later (for shutdown).
+  void Cancel();
+
+ private:
+  void ReplayRecord(const LogPosition& where, std::string_view payload);
+  void DeleteEvictedSegments();
+
+  config::ReplayConfig cfg_;
+  std::mutex log_mu_;
+  mutable std::mutex mu_;
+  std::unique_ptr<SegmentLog> log_;  // log_mu_
+  std::string dir_;                  // log_mu_
+  EnvTable env_;                     // mu_
+  ModelTable model_;                 // mu_
+  Watermarks watermarks_;            // written under both mutexes
+  SegmentLogCounters log_counters_;  // mu_
+  RecoveryReport recovery_;          // mu_
+  uint64_t batches_ = 0;             // mu_
+  uint64_t duplicate_batches_ = 0;   // mu_
+};
+
+}  // namespace socnav::replay

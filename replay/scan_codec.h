@@ -1,0 +1,22 @@
+#pragma once
+// Laser scans at the wire's millimetre resolution: ranges in metres <-> uint16 mm, where 0 mm
+// and anything at or beyond range_max mean "no return" (decoded as range_max, as the encoders
+// expect).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "sim/laser_geometry.h"
+
+namespace socnav::replay {
+
+// Quantizes a scan to whole millimetres (round to nearest, at least 1 mm); readings at or above
+// range_max_m become 0 ("no return").
+std::vector<uint16_t> ScanToMm(const sim::Scan& scan, double range_max_m);
+
+// Writes the metre ranges of `n` mm readings into `out` (resized to n): mm / 1000 as float, or
+// range_max_m for 0 mm and readings at or beyond range_max_m.
+void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, sim::Scan* out);
+
+}  // namespace socnav::replay

@@ -1,0 +1,38 @@
+#include "replay/table.h"
+
+namespace socnav::replay {
+
+Table::Table(const TableOptions& options)
+    : options_(options), sampler_(MakeSampler(options.sampler)), limiter_(options.limiter) {}
+
+TableCounters Table::counters() const {
+  TableCounters c = counters_;
+  c.bytes = bytes();
+  c.items = size();
+  return c;
+}
+
+std::vector<uint64_t> Table::SampleKeys(std::size_t n, std::mt19937_64& rng) {
+  std::vector<uint64_t> keys(n);
+  for (uint64_t& key : keys) key = sampler_->Sample(rng);
+  counters_.samples += n;
+  limiter_.Sample(static_cast<int64_t>(n));
+  return keys;
+}
+
+uint64_t Table::AddItem() {
+  const uint64_t key = next_key_++;
+  sampler_->Insert(key);
+  ++counters_.inserts;
+  limiter_.Insert(1);
+  while (size() > 0 && (size() > options_.max_items || bytes() > options_.max_bytes)) {
+    sampler_->Delete(first_key_);
+    ReleaseOldest();
+    ++first_key_;
+    ++counters_.evictions;
+    limiter_.Delete(1);
+  }
+  return key;
+}
+
+}  // namespace socnav::replay

@@ -1,0 +1,77 @@
+#pragma once
+// What the replay's tables share: items under increasing keys, kept in insertion order and
+// evicted oldest first once the table holds more than max_items items or max_bytes bytes; a
+// sampler over the live keys; a rate limiter; counters. Two tables sit behind this interface,
+// each owning its payload: EnvTable (real transitions over an episode store) and ModelTable
+// (imagined transitions as versioned byte blobs). Not thread-safe: the owner locks.
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "replay/rate_limiter.h"
+#include "replay/sampler.h"
+
+namespace socnav::replay {
+
+struct TableOptions {
+  std::string name;
+  uint64_t max_items = 1000000;
+  uint64_t max_bytes = UINT64_MAX;
+  SamplerKind sampler = SamplerKind::kUniform;
+  RateLimiterOptions limiter = RateLimiterOptions::MinSize(1);
+};
+
+struct TableCounters {
+  uint64_t inserts = 0;             // items added, ever
+  uint64_t samples = 0;             // items handed out, ever
+  uint64_t evictions = 0;           // items evicted, ever
+  uint64_t bytes = 0;               // payload held now
+  uint64_t items = 0;               // items held now
+  uint64_t dropped_duplicates = 0;  // inputs dropped as already stored, ever
+  uint64_t rejected = 0;            // inputs refused, ever
+};
+
+class Table {
+ public:
+  explicit Table(const TableOptions& options);
+  virtual ~Table() = default;
+  Table(const Table&) = delete;
+  Table& operator=(const Table&) = delete;
+
+  const std::string& name() const { return options_.name; }
+  // Live items.
+  std::size_t size() const { return next_key_ - first_key_; }
+  // Payload bytes held now (what max_bytes bounds).
+  virtual uint64_t bytes() const = 0;
+  TableCounters counters() const;
+  RateLimiter& limiter() { return limiter_; }
+  const RateLimiter& limiter() const { return limiter_; }
+
+  // Draws n live keys (throws std::out_of_range when empty) and counts them as samples here and
+  // in the rate limiter; the caller consults the limiter first.
+  std::vector<uint64_t> SampleKeys(std::size_t n, std::mt19937_64& rng);
+
+ protected:
+  // Registers the item a subclass has just stored as the newest key, then evicts oldest items
+  // while past capacity; returns the new item's key.
+  uint64_t AddItem();
+  // The oldest live key.
+  uint64_t first_key() const { return first_key_; }
+  // Frees the payload of the oldest item (first_key()).
+  virtual void ReleaseOldest() = 0;
+
+  TableCounters counters_;  // subclasses count dropped_duplicates and rejected
+
+ private:
+  TableOptions options_;
+  std::unique_ptr<Sampler> sampler_;
+  RateLimiter limiter_;
+  uint64_t first_key_ = 0;
+  uint64_t next_key_ = 0;
+};
+
+}  // namespace socnav::replay

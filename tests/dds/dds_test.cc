@@ -1,0 +1,407 @@
+// DDS wrappers, QoS profiles, generated Cyclone config and the StepRecord codec. Every test runs
+// on a domain id of its own (180-189), loopback only, inside this process.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/dds/cyclone_config.h"
+#include "common/dds/participant.h"
+#include "common/dds/qos.h"
+#include "common/dds/reader.h"
+#include "common/dds/step_codec.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+
+namespace socnav::common::dds {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+// Loopback options on `domain` with a receive buffer this machine grants.
+CycloneOptions TestOptions(uint32_t domain) {
+  CycloneOptions options;
+  options.domain_id = domain;
+  options.receive_buffer_bytes =
+      std::min<uint64_t>(4ull << 20, GrantableReceiveBuffer(ReadRmemMax()));
+  return options;
+}
+
+replay::StepRecord RandomStep(std::mt19937& rng, uint32_t actor, uint32_t step, uint32_t beams) {
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::uniform_int_distribution<int> mm(210, 4000);
+  replay::StepRecord r;
+  r.actor = actor;
+  r.world = rng() % 8;
+  r.agent = rng() % 4;
+  r.episode = (uint64_t{rng()} << 32) | rng();
+  r.step = step;
+  r.scan_mm.resize(beams);
+  for (uint16_t& v : r.scan_mm) v = static_cast<uint16_t>(mm(rng));
+  r.pose = {10 * unit(rng), 10 * unit(rng), 3 * unit(rng)};
+  r.velocity = {unit(rng), 1.5f * unit(rng)};
+  r.goal_local = {5 * unit(rng), 5 * unit(rng)};
+  r.action = {unit(rng), unit(rng)};
+  r.reward = 20 * unit(rng);
+  r.terminal = rng() % 2;
+  r.truncated = rng() % 2;
+  r.policy_version = rng() % 1000;
+  return r;
+}
+
+void ExpectSameStep(const replay::StepRecord& a, const replay::StepRecord& b) {
+  EXPECT_EQ(a.actor, b.actor);
+  EXPECT_EQ(a.world, b.world);
+  EXPECT_EQ(a.agent, b.agent);
+  EXPECT_EQ(a.episode, b.episode);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_EQ(a.scan_mm, b.scan_mm);
+  EXPECT_EQ(a.pose, b.pose);
+  EXPECT_EQ(a.velocity, b.velocity);
+  EXPECT_EQ(a.goal_local, b.goal_local);
+  EXPECT_EQ(a.action, b.action);
+  EXPECT_EQ(a.reward, b.reward);
+  EXPECT_EQ(a.terminal, b.terminal);
+  EXPECT_EQ(a.truncated, b.truncated);
+  EXPECT_EQ(a.policy_version, b.policy_version);
+}
+
+TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
+  Domain domain(TestOptions(180));
+  Participant participant(domain);
+  Topic<wire::TransitionBatch> topic(participant);
+  Reader<wire::TransitionBatch> reader(participant, topic, qos::Transitions());
+  Writer<wire::TransitionBatch> writer(participant, topic, qos::Transitions());
+  ASSERT_TRUE(writer.WaitForMatch(1, seconds(5)));
+
+  std::mt19937 rng(1);
+  std::vector<replay::StepRecord> steps;
+  for (uint32_t i = 0; i < 64; ++i) steps.push_back(RandomStep(rng, 7, i, 360));
+  BatchEncoder encoder;
+  writer.Write(encoder.Encode(7, 42, steps));
+
+  ASSERT_TRUE(reader.WaitForData(seconds(5)));
+  Samples<wire::TransitionBatch> samples(4);
+  ASSERT_EQ(reader.Take(samples), 1u);
+  ASSERT_TRUE(samples.valid(0));
+  const wire::TransitionBatch& got = samples[0];
+  EXPECT_EQ(got.actor, 7u);
+  EXPECT_EQ(got.sequence_number, 42u);
+  ASSERT_EQ(got.steps._length, 64u);
+  for (uint32_t i = 0; i < 64; ++i) {
+    replay::StepRecord decoded;
+    FromWire(got.steps._buffer[i], &decoded);
+    ExpectSameStep(decoded, steps[i]);
+  }
+}
+
+// A PolicyWeights sample with a `bytes`-long bundle whose content depends on `version`.
+struct OwnedWeights {
+  std::vector<uint8_t> bundle;
+  std::string arch = "td3-seed";
+  wire::PolicyWeights sample{};
+};
+
+void FillWeights(uint64_t version, std::size_t bytes, OwnedWeights* w) {
+  w->bundle.resize(bytes);
+  for (std::size_t i = 0; i < bytes; ++i) w->bundle[i] = static_cast<uint8_t>(i * 31 + version);
+  w->sample.policy_id = 0;
+  w->sample.version = version;
+  w->sample.architecture_id = w->arch.data();
+  w->sample.architecture_hash = 0x1234abcd5678ef00ull;
+  w->sample.bundle._buffer = w->bundle.data();
+  w->sample.bundle._length = w->sample.bundle._maximum = static_cast<uint32_t>(bytes);
+  w->sample.bundle._release = false;
+  w->sample.checksum = static_cast<uint32_t>(version * 7);
+}
+
+TEST(DdsTransport, LateWeightsReaderGetsOnlyTheNewestVersionIntact) {
+  Domain domain(TestOptions(181));
+  Participant learner(domain);
+  Participant robot(domain);
+  Topic<wire::PolicyWeights> learner_topic(learner);
+  Writer<wire::PolicyWeights> writer(learner, learner_topic, qos::Weights());
+  constexpr std::size_t kBundle = 2u << 20;
+  OwnedWeights w;
+  for (uint64_t version = 1; version <= 3; ++version) {
+    FillWeights(version, kBundle, &w);
+    writer.Write(w.sample);
+  }
+
+  Topic<wire::PolicyWeights> robot_topic(robot);
+  Reader<wire::PolicyWeights> reader(robot, robot_topic, qos::Weights());
+  ASSERT_TRUE(reader.WaitForData(seconds(5)));
+  {
+    Loan<wire::PolicyWeights> loan = reader.TakeLoan(8);
+    ASSERT_EQ(loan.size(), 1u);
+    ASSERT_TRUE(loan.valid(0));
+    const wire::PolicyWeights& got = loan[0];
+    EXPECT_EQ(got.version, 3u);
+    EXPECT_STREQ(got.architecture_id, "td3-seed");
+    EXPECT_EQ(got.architecture_hash, 0x1234abcd5678ef00ull);
+    EXPECT_EQ(got.checksum, 21u);
+    ASSERT_EQ(got.bundle._length, kBundle);
+    EXPECT_EQ(std::memcmp(got.bundle._buffer, w.bundle.data(), kBundle), 0);
+  }
+  EXPECT_FALSE(reader.WaitForData(milliseconds(200)));
+}
+
+// One request/reply client: its own partition for both directions.
+struct Client {
+  Client(const Participant& p, const Topic<wire::SampleRequest>& requests,
+         const Topic<wire::SampleReply>& replies, const std::string& id)
+      : id(id),
+        writer(p, requests, qos::RequestReply(qos::ClientPartition(id))),
+        reader(p, replies, qos::RequestReply(qos::ClientPartition(id))) {}
+  std::string id;
+  Writer<wire::SampleRequest> writer;
+  Reader<wire::SampleReply> reader;
+};
+
+TEST(DdsTransport, RequestReplyClientsGetOnlyTheirOwnReplies) {
+  Domain domain(TestOptions(182));
+  Participant server(domain);
+  Topic<wire::SampleRequest> server_requests(server);
+  Topic<wire::SampleReply> server_replies(server);
+  Reader<wire::SampleRequest> request_reader(server, server_requests,
+                                             qos::RequestReply(qos::kAllClientsPartition));
+  std::map<std::string, Writer<wire::SampleReply>> reply_writers;
+  for (const char* id : {"learner", "modelserver"}) {
+    reply_writers.emplace(id,
+                          Writer<wire::SampleReply>(server, server_replies,
+                                                    qos::RequestReply(qos::ClientPartition(id))));
+  }
+
+  Participant clients_participant(domain);
+  Topic<wire::SampleRequest> requests(clients_participant);
+  Topic<wire::SampleReply> replies(clients_participant);
+  Client a(clients_participant, requests, replies, "learner");
+  Client b(clients_participant, requests, replies, "modelserver");
+  for (Client* c : {&a, &b}) {
+    ASSERT_TRUE(c->writer.WaitForMatch(1, seconds(5)));
+    ASSERT_TRUE(c->reader.WaitForMatch(1, seconds(5)));
+  }
+  // Partitions keep each reply writer matched with its own client only.
+  for (auto& [id, w] : reply_writers) EXPECT_EQ(w.MatchedReaders(), 1u) << id;
+
+  std::string table = "env";
+  for (Client* c : {&a, &b}) {
+    for (uint64_t corr = 1; corr <= 3; ++corr) {
+      wire::SampleRequest req{};
+      req.header.client_id = c->id.data();
+      req.header.correlation_id = corr + (c == &b ? 100 : 0);
+      req.table = table.data();
+      req.batch_size = 2;
+      c->writer.Write(req);
+    }
+  }
+
+  // The server answers each request on the requester's partition.
+  int answered = 0;
+  const auto deadline = std::chrono::steady_clock::now() + seconds(5);
+  Samples<wire::SampleRequest> taken(16);
+  std::string no_error;
+  while (answered < 6 && std::chrono::steady_clock::now() < deadline) {
+    if (!request_reader.WaitForData(milliseconds(100))) continue;
+    request_reader.Take(taken);
+    for (std::size_t i = 0; i < taken.size(); ++i) {
+      if (!taken.valid(i)) continue;
+      const wire::SampleRequest& req = taken[i];
+      std::vector<wire::SampledTransition> items(req.batch_size);
+      for (auto& item : items) item.reward = static_cast<float>(req.header.correlation_id);
+      wire::SampleReply reply{};
+      reply.header = req.header;
+      reply.items._buffer = items.data();
+      reply.items._length = reply.items._maximum = req.batch_size;
+      reply.error = no_error.data();
+      reply_writers.at(req.header.client_id).Write(reply);
+      ++answered;
+    }
+  }
+  ASSERT_EQ(answered, 6);
+
+  for (Client* c : {&a, &b}) {
+    std::set<uint64_t> got;
+    Samples<wire::SampleReply> samples(16);
+    const auto until = std::chrono::steady_clock::now() + seconds(5);
+    while (got.size() < 3 && std::chrono::steady_clock::now() < until) {
+      if (!c->reader.WaitForData(milliseconds(100))) continue;
+      c->reader.Take(samples);
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (!samples.valid(i)) continue;
+        EXPECT_STREQ(samples[i].header.client_id, c->id.c_str());
+        ASSERT_EQ(samples[i].items._length, 2u);
+        EXPECT_EQ(samples[i].items._buffer[0].reward,
+                  static_cast<float>(samples[i].header.correlation_id));
+        got.insert(samples[i].header.correlation_id);
+      }
+    }
+    const uint64_t base = c == &b ? 100 : 0;
+    EXPECT_EQ(got, (std::set<uint64_t>{base + 1, base + 2, base + 3})) << c->id;
+    EXPECT_FALSE(c->reader.WaitForData(milliseconds(100))) << c->id << " got a stray reply";
+  }
+}
+
+TEST(DdsStepCodec, RoundTripKeepsEveryField) {
+  std::mt19937 rng(2);
+  const replay::StepRecord in = RandomStep(rng, 3, 17, 360);
+  wire::AgentStep wire_step{};
+  BorrowToWire(in, &wire_step);
+  EXPECT_EQ(wire_step.scan_mm._buffer, in.scan_mm.data());  // borrowed, not copied
+  EXPECT_FALSE(wire_step.scan_mm._release);
+  replay::StepRecord out;
+  FromWire(wire_step, &out);
+  ExpectSameStep(out, in);
+}
+
+TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedStep) {
+  std::mt19937 rng(3);
+  const replay::StepRecord good = RandomStep(rng, 1, 5, 360);
+  StepLimits limits;
+  limits.beams = 360;
+  limits.known_policy_version = PolicyVersionAtMost(1000);
+  wire::AgentStep step{};
+  BorrowToWire(good, &step);
+  EXPECT_EQ(ValidateStep(step, limits), std::nullopt);
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  struct Case {
+    const char* kind;
+    void (*corrupt)(wire::AgentStep*, float, float);
+  };
+  const Case cases[] = {
+      {"scan_length", [](wire::AgentStep* s, float, float) { s->scan_mm._length = 359; }},
+      {"non_finite", [](wire::AgentStep* s, float n, float) { s->reward = n; }},
+      {"non_finite", [](wire::AgentStep* s, float, float i) { s->pose[2] = i; }},
+      {"non_finite", [](wire::AgentStep* s, float n, float) { s->velocity[0] = n; }},
+      {"non_finite", [](wire::AgentStep* s, float, float i) { s->goal_local[1] = -i; }},
+      {"non_finite", [](wire::AgentStep* s, float n, float) { s->action[1] = n; }},
+      {"action_range", [](wire::AgentStep* s, float, float) { s->action[0] = 1.5f; }},
+      {"action_range", [](wire::AgentStep* s, float, float) { s->action[1] = -1.01f; }},
+      {"policy_version", [](wire::AgentStep* s, float, float) { s->policy_version = 1001; }},
+  };
+  for (const Case& c : cases) {
+    wire::AgentStep bad{};
+    BorrowToWire(good, &bad);
+    c.corrupt(&bad, nan, inf);
+    const std::optional<std::string> reason = ValidateStep(bad, limits);
+    ASSERT_TRUE(reason.has_value()) << c.kind;
+    EXPECT_EQ(ReasonKind(*reason), c.kind) << *reason;
+  }
+
+  // Without a version policy any version is accepted.
+  wire::AgentStep future{};
+  BorrowToWire(good, &future);
+  future.policy_version = 1u << 30;
+  EXPECT_EQ(ValidateStep(future, StepLimits{360, {}}), std::nullopt);
+
+  std::vector<replay::StepRecord> steps = {good, good};
+  BatchEncoder encoder;
+  EXPECT_EQ(ValidateBatch(encoder.Encode(1, 9, steps), limits), std::nullopt);
+  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 0, steps), limits).value()), "sequence");
+  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(2, 9, steps), limits).value()),
+            "actor_mismatch");
+  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 9, {}), limits).value()), "empty");
+  steps[1].action[0] = 2.0f;
+  const std::string reason = ValidateBatch(encoder.Encode(1, 9, steps), limits).value();
+  EXPECT_EQ(ReasonKind(reason), "action_range");
+  EXPECT_NE(reason.find("(step 1)"), std::string::npos) << reason;
+}
+
+TEST(DdsConfigTest, ReceiveBufferCheckNamesTheSysctlToRun) {
+  constexpr uint64_t kWanted = 64ull << 20;
+  try {
+    CheckReceiveBuffer(kWanted, 4194304);
+    FAIL() << "a 4 MB rmem_max cannot hold a 64 MB buffer";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("sysctl -w net.core.rmem_max=67108864"), std::string::npos) << what;
+    EXPECT_NE(what.find("net.core.rmem_max is 4194304"), std::string::npos) << what;
+  }
+  // Linux doubles the requested size: rmem_max 4 MB grants an 8 MB buffer.
+  EXPECT_NO_THROW(CheckReceiveBuffer(8ull << 20, 4194304));
+  EXPECT_THROW(CheckReceiveBuffer((8ull << 20) + 1, 4194304), std::runtime_error);
+  EXPECT_GT(ReadRmemMax(), 0u);
+}
+
+TEST(DdsConfigTest, CheckPredictsWhetherCycloneGetsItsBuffer) {
+  const uint64_t grantable = GrantableReceiveBuffer(ReadRmemMax());
+  if (grantable > (1ull << 30)) GTEST_SKIP() << "rmem_max too large to exceed here";
+  CycloneOptions options = TestOptions(183);
+  options.receive_buffer_bytes = grantable;
+  EXPECT_NO_THROW(CheckReceiveBuffer(options.receive_buffer_bytes));
+  { EXPECT_NO_THROW(Participant(Domain(options))); }
+  options.receive_buffer_bytes = grantable + (1u << 20);
+  EXPECT_THROW(CheckReceiveBuffer(options.receive_buffer_bytes), std::runtime_error);
+  EXPECT_THROW(Participant(Domain(options)), DdsError);
+}
+
+TEST(DdsConfigTest, GeneratedXmlCreatesADomain) {
+  const CycloneOptions loopback = TestOptions(184);
+  const std::string xml = CycloneXml(loopback);
+  for (const char* part :
+       {R"(<NetworkInterface address="127.0.0.1"/>)", "<AllowMulticast>false</AllowMulticast>",
+        "<ParticipantIndex>auto</ParticipantIndex>", R"(<Peer Address="127.0.0.1"/>)",
+        "<MaxMessageSize>65500B", "<FragmentSize>62000B", "<SocketReceiveBufferSize min="}) {
+    EXPECT_NE(xml.find(part), std::string::npos) << part << " not in " << xml;
+  }
+  {
+    Domain domain(loopback);
+    Participant participant(domain);
+    EXPECT_GT(participant.handle(), 0);
+  }
+
+  CycloneOptions multi = TestOptions(185);
+  multi.interface = "lo";
+  multi.peers = {"127.0.0.1", "localhost"};
+  const std::string multi_xml = CycloneXml(multi);
+  EXPECT_NE(multi_xml.find(R"(<NetworkInterface name="lo"/>)"), std::string::npos) << multi_xml;
+  EXPECT_NE(multi_xml.find(R"(<Peer Address="localhost"/>)"), std::string::npos) << multi_xml;
+  {
+    Domain domain(multi);
+    Participant participant(domain);
+  }
+
+  try {
+    Domain broken(186, xml.substr(0, xml.size() - 21) + "<Bogus/></CycloneDDS>");
+    FAIL() << "an unknown element must fail";
+  } catch (const DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("dds_create_domain(186)"), std::string::npos);
+  }
+
+  CycloneOptions bad = loopback;
+  bad.domain_id = 233;
+  EXPECT_THROW(CycloneXml(bad), std::invalid_argument);
+  bad = loopback;
+  bad.peers = {"10.0.0.2"};
+  EXPECT_THROW(CycloneXml(bad), std::invalid_argument);
+}
+
+TEST(DdsConfigTest, OptionsFromConfigUsesEveryField) {
+  config::DdsConfig cfg;
+  cfg.set_domain_id(12);
+  cfg.add_peers("10.0.0.1");
+  cfg.add_peers("10.0.0.2");
+  cfg.set_interface("eth0");
+  cfg.set_receive_buffer_mb(16);
+  const CycloneOptions options = OptionsFromConfig(cfg);
+  EXPECT_EQ(options.domain_id, 12u);
+  EXPECT_EQ(options.peers, (std::vector<std::string>{"10.0.0.1", "10.0.0.2"}));
+  EXPECT_EQ(options.interface, "eth0");
+  EXPECT_EQ(options.receive_buffer_bytes, 16ull << 20);
+  EXPECT_EQ(OptionsFromConfig(config::DdsConfig()).receive_buffer_bytes, 8ull << 20);
+}
+
+}  // namespace
+}  // namespace socnav::common::dds

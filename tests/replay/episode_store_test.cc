@@ -1,0 +1,86 @@
+#include "replay/episode_store.h"
+
+#include <gtest/gtest.h>
+
+#include "test_records.h"
+
+namespace socnav::replay {
+namespace {
+
+using testing_records::MakeRecord;
+
+constexpr uint32_t kBeams = 8;
+
+TEST(ReplayEpisodeStore, StoresContiguousStepsOnce) {
+  EpisodeStore store(kBeams);
+  for (uint32_t k = 0; k < 5; ++k) {
+    EXPECT_EQ(store.Append(MakeRecord(1, 7, k, kBeams), 0).status, AppendStatus::kStored);
+  }
+  const Episode* e = store.Find({1, 1, 0, 7});
+  ASSERT_NE(e, nullptr);
+  ASSERT_EQ(e->size(), 5u);
+  const StepRecord want = MakeRecord(1, 7, 3, kBeams);
+  EXPECT_TRUE(std::equal(want.scan_mm.begin(), want.scan_mm.end(), e->step(3).scan_mm.get()));
+  EXPECT_EQ(e->step(3).pose, want.pose);
+  EXPECT_EQ(e->step(3).policy_version, want.policy_version);
+  EXPECT_EQ(store.counters().records, 5u);
+  EXPECT_EQ(store.counters().episodes, 1u);
+}
+
+TEST(ReplayEpisodeStore, DuplicatesAreDroppedAndCounted) {
+  EpisodeStore store(kBeams);
+  store.Append(MakeRecord(1, 7, 0, kBeams), 0);
+  store.Append(MakeRecord(1, 7, 1, kBeams), 0);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 1, kBeams), 0).status, AppendStatus::kDuplicate);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 0, kBeams), 0).status, AppendStatus::kDuplicate);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 2, kBeams), 0).status, AppendStatus::kStored);
+  EXPECT_EQ(store.counters().duplicates, 2u);
+  EXPECT_EQ(store.counters().records, 3u);
+  EXPECT_EQ(store.counters().rejected, 0u);
+}
+
+TEST(ReplayEpisodeStore, AGapCutsTheEpisodeThere) {
+  EpisodeStore store(kBeams);
+  store.Append(MakeRecord(1, 7, 0, kBeams), 0);
+  store.Append(MakeRecord(1, 7, 1, kBeams), 0);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 3, kBeams), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 2, kBeams), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.Find({1, 1, 0, 7})->size(), 2u);
+  EXPECT_EQ(store.counters().gaps, 1u);
+  EXPECT_EQ(store.counters().rejected, 2u);
+  // An episode that does not start at step 0 is a gap too; other episodes are unaffected.
+  EXPECT_EQ(store.Append(MakeRecord(1, 8, 1, kBeams), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.Append(MakeRecord(1, 9, 0, kBeams), 0).status, AppendStatus::kStored);
+  EXPECT_EQ(store.counters().gaps, 2u);
+}
+
+TEST(ReplayEpisodeStore, RejectsRecordsAfterTheEndAndWrongScans) {
+  EpisodeStore store(kBeams);
+  store.Append(MakeRecord(1, 7, 0, kBeams), 0);
+  StepRecord last = MakeRecord(1, 7, 1, kBeams);
+  last.terminal = true;
+  store.Append(last, 0);
+  EXPECT_EQ(store.Append(MakeRecord(1, 7, 2, kBeams), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.Append(MakeRecord(1, 9, 0, kBeams + 1), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.counters().rejected, 2u);
+  EXPECT_EQ(store.counters().gaps, 0u);
+}
+
+TEST(ReplayEpisodeStore, ReleasingTheLastTransitionFreesTheEpisode) {
+  EpisodeStore store(kBeams);
+  Episode* e = store.Append(MakeRecord(1, 7, 0, kBeams), 5).episode;
+  store.Append(MakeRecord(1, 7, 1, kBeams), 6);
+  store.Append(MakeRecord(1, 7, 2, kBeams), 6);
+  store.Append(MakeRecord(2, 7, 0, kBeams), 6);
+  EXPECT_EQ(store.MinLiveOrigin(), 5u);
+  store.ReleaseTransition(e);
+  EXPECT_NE(store.Find({1, 1, 0, 7}), nullptr);
+  store.ReleaseTransition(e);
+  EXPECT_EQ(store.Find({1, 1, 0, 7}), nullptr);
+  EXPECT_EQ(store.counters().records, 1u);
+  EXPECT_EQ(store.counters().episodes, 1u);
+  EXPECT_EQ(store.MinLiveOrigin(), 6u);
+}
+
+}  // namespace
+}  // namespace socnav::replay

@@ -1,0 +1,186 @@
+#include "replay/replay_service.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <thread>
+
+#include "test_records.h"
+
+namespace socnav::replay {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+using testing_records::MakeEpisode;
+using testing_records::MakeRecord;
+
+constexpr uint32_t kBeams = 16;
+
+config::Config Cfg(uint64_t segment_bytes = 1 << 20) {
+  config::Config cfg;
+  cfg.mutable_laser()->set_beams(kBeams);
+  cfg.mutable_map()->set_frames(4);
+  config::ReplayConfig* r = cfg.mutable_replay();
+  r->set_min_size_to_sample(1);
+  r->set_segment_bytes(segment_bytes);
+  r->set_fsync(false);
+  return cfg;
+}
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/socnav_replay_service_" + name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+// Batch `seq` of actor `actor`: steps [3 * (seq - 1), 3 * seq) of one long episode.
+std::vector<StepRecord> Batch(uint32_t actor, uint64_t seq) {
+  std::vector<StepRecord> out;
+  for (uint32_t k = 3 * (seq - 1); k < 3 * seq; ++k) out.push_back(MakeRecord(actor, 1, k, kBeams));
+  return out;
+}
+
+TEST(ReplayService, InsertSampleAndWatermarks) {
+  ReplayService service(Cfg());
+  EXPECT_THROW(service.InsertBatch(1, 1, Batch(1, 1)), std::logic_error);
+  service.Recover(FreshDir("basic"));
+  const InsertResult first = service.InsertBatch(1, 1, Batch(1, 1));
+  EXPECT_TRUE(first.stored);
+  EXPECT_EQ(first.transitions, 2u);
+  EXPECT_EQ(first.watermark, 1u);
+  EXPECT_EQ(service.InsertBatch(1, 2, Batch(1, 2)).transitions, 3u);
+  const InsertResult again = service.InsertBatch(1, 1, Batch(1, 1));
+  EXPECT_TRUE(again.duplicate);
+  EXPECT_FALSE(again.stored);
+  EXPECT_EQ(again.watermark, 2u);
+  EXPECT_EQ(service.Watermark(1), 2u);
+  EXPECT_EQ(service.Watermark(9), 0u);
+  EXPECT_THROW(service.InsertBatch(1, 0, {}), std::invalid_argument);
+
+  std::mt19937_64 rng(1);
+  const SampleResult s = service.Sample(kEnvTable, 8, rng);
+  ASSERT_EQ(s.wait, WaitStatus::kOk);
+  ASSERT_EQ(s.items.size(), 8u);
+  for (const SampledItem& item : s.items) {
+    const auto& t = std::get<TransitionSample>(item);
+    EXPECT_GE(t.step, 1u);
+    EXPECT_LE(t.step, 5u);
+    EXPECT_EQ(t.frames.size(), std::min<std::size_t>(t.step, 4) + 1);
+  }
+  EXPECT_THROW(service.Sample("nope", 1, rng), std::invalid_argument);
+
+  EXPECT_EQ(service.InsertImagined({{"blob", 2, 3}}), WaitStatus::kOk);
+  const SampleResult m = service.Sample(kModelTable, 2, rng);
+  ASSERT_EQ(m.items.size(), 2u);
+  EXPECT_EQ(std::get<ImaginedItem>(m.items[0]).data, "blob");
+  EXPECT_EQ(std::get<ImaginedItem>(m.items[1]).model_version, 2u);
+
+  const ServiceCounters c = service.Counters();
+  EXPECT_EQ(c.env.inserts, 5u);
+  EXPECT_EQ(c.env.samples, 8u);
+  EXPECT_EQ(c.model.items, 1u);
+  EXPECT_EQ(c.batches, 2u);
+  EXPECT_EQ(c.duplicate_batches, 1u);
+  EXPECT_EQ(c.log.appends, 3u);  // the two batches after segment 0's watermark preamble
+  EXPECT_EQ(c.watermarks.at(1), 2u);
+}
+
+TEST(ReplayService, SamplingWaitsForMinSizeAndCancels) {
+  config::Config cfg = Cfg();
+  cfg.mutable_replay()->set_min_size_to_sample(4);
+  ReplayService service(cfg);
+  service.Recover(FreshDir("wait"));
+  std::mt19937_64 rng(1);
+  service.InsertBatch(1, 1, Batch(1, 1));  // 2 transitions
+  EXPECT_EQ(service.Sample(kEnvTable, 1, rng, milliseconds(20)).wait, WaitStatus::kTimeout);
+  std::thread inserter([&] {
+    std::this_thread::sleep_for(milliseconds(10));
+    service.InsertBatch(1, 2, Batch(1, 2));
+  });
+  EXPECT_EQ(service.Sample(kEnvTable, 3, rng, std::chrono::seconds(30)).items.size(), 3u);
+  inserter.join();
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(milliseconds(10));
+    service.Cancel();
+  });
+  EXPECT_EQ(service.Sample(kModelTable, 1, rng).wait, WaitStatus::kCancelled);
+  canceller.join();
+}
+
+TEST(ReplayService, RecoveryRestoresEveryAcknowledgedBatch) {
+  const std::string dir = FreshDir("recover");
+  const config::Config cfg = Cfg(2048);  // several segments
+  std::map<uint32_t, uint64_t> acked;
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    for (uint64_t seq = 1; seq <= 8; ++seq) {
+      for (uint32_t actor : {1u, 2u})
+        acked[actor] = service.InsertBatch(actor, seq, Batch(actor, seq)).watermark;
+    }
+    EXPECT_GT(service.Counters().log.segments, 2u);
+  }  // dropped without any close: what is on disk is all there is
+  ReplayService service(cfg);
+  const RecoveryReport report = service.Recover(dir);
+  EXPECT_EQ(report.corrupt_records, 0u);
+  EXPECT_EQ(service.Watermark(1), acked[1]);
+  EXPECT_EQ(service.Watermark(2), acked[2]);
+  const ServiceCounters c = service.Counters();
+  EXPECT_EQ(c.env.items, 2u * (3 * 8 - 1));
+  EXPECT_EQ(c.episodes.records, 2u * 3 * 8);
+  EXPECT_EQ(c.env_limiter.inserts, static_cast<int64_t>(c.env.items));
+  // Resent batches are duplicates after the restart too; the next one goes on.
+  EXPECT_TRUE(service.InsertBatch(1, 8, Batch(1, 8)).duplicate);
+  EXPECT_TRUE(service.InsertBatch(2, 3, Batch(2, 3)).duplicate);
+  const InsertResult next = service.InsertBatch(1, 9, Batch(1, 9));
+  EXPECT_TRUE(next.stored);
+  EXPECT_EQ(next.transitions, 3u);
+  std::mt19937_64 rng(2);
+  const SampleResult s = service.Sample(kEnvTable, 4, rng);
+  EXPECT_EQ(s.items.size(), 4u);
+}
+
+TEST(ReplayService, TornLastBatchIsNotAcknowledgedAndResendIsStored) {
+  const std::string dir = FreshDir("torn");
+  const config::Config cfg = Cfg();
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    for (uint64_t seq = 1; seq <= 3; ++seq) service.InsertBatch(7, seq, Batch(7, seq));
+  }
+  const std::string path = SegmentLog::SegmentPath(dir, 0);
+  fs::resize_file(path, fs::file_size(path) - 10);  // a crash inside the write of batch 3
+  ReplayService service(cfg);
+  const RecoveryReport report = service.Recover(dir);
+  EXPECT_EQ(report.torn_tail_bytes, 12u + EncodeStepBatch(7, 3, Batch(7, 3)).size() - 10);
+  EXPECT_EQ(service.Watermark(7), 2u);
+  EXPECT_TRUE(service.InsertBatch(7, 3, Batch(7, 3)).stored);
+  EXPECT_EQ(service.Counters().env.items, 8u);
+}
+
+TEST(ReplayService, EvictedSegmentsAreDeletedAndWatermarksSurvive) {
+  const std::string dir = FreshDir("delete");
+  config::Config cfg = Cfg(4096);
+  cfg.mutable_replay()->set_env_max_items(20);
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    // Short episodes (one per batch) so that whole episodes, and then segments, fall out.
+    for (uint64_t seq = 1; seq <= 60; ++seq) {
+      service.InsertBatch(3, seq, MakeEpisode(3, seq, 4, kBeams));
+    }
+    const ServiceCounters c = service.Counters();
+    EXPECT_EQ(c.env.items, 20u);
+    EXPECT_GT(c.log.segments_deleted, 0u);
+    EXPECT_LT(c.log.segments, c.log.segments_created);
+  }
+  ReplayService service(cfg);
+  service.Recover(dir);
+  EXPECT_EQ(service.Watermark(3), 60u);
+  EXPECT_EQ(service.Counters().env.items, 20u);
+  EXPECT_TRUE(service.InsertBatch(3, 1, MakeEpisode(3, 1, 4, kBeams)).duplicate);
+}
+
+}  // namespace
+}  // namespace socnav::replay
