@@ -1,6 +1,6 @@
-// Policy inference and TD3 update at the seed architecture (DESIGN §5, §9), plus a per-block
-// breakdown of the 3D-CNN trunk. Run with OPENBLAS_NUM_THREADS=1 (DESIGN §7);
-// SOCNAV_THREADS sets the intra-op thread count (default 1).
+// Policy inference and TD3 update at the seed architecture (DESIGN §5, §9), plus per-block
+// breakdowns of the 3D-CNN trunk and of the twin critics' fused trunks. Run with
+// OPENBLAS_NUM_THREADS=1 (DESIGN §7); SOCNAV_THREADS sets the intra-op thread count (default 1).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -137,6 +137,48 @@ void BM_TrunkBlock(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 32);
 }
 BENCHMARK(BM_TrunkBlock)->ArgsProduct({{1, 2, 3, 4, 5}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+// Blocks 2..4 of two trunks at batch 32 on one stacked input: arg0 = block 2..4, arg1 = 0 two
+// separate convs, 1 one grouped conv (groups 2) as in LaserTrunk::ForwardTwin; arg2 = 0 forward
+// only, 1 forward + backward (weight and input grads).
+void BM_TwinBlock(benchmark::State& state) {
+  SetThreads();
+  torch::manual_seed(3);
+  const int64_t block = state.range(0);
+  const bool grouped = state.range(1) != 0;
+  const bool backward = state.range(2) != 0;
+  const std::vector<int64_t> channels = {1, 4, 8, 16, 32};
+  const int64_t in = channels[block - 1], out = channels[block];
+  const int64_t h = 80 >> (block - 1), w = 160 >> (block - 1);
+  torch::Tensor x = (torch::rand({32, 2 * in, 5, h, w}) < 0.3).to(torch::kFloat);
+  x.set_requires_grad(backward);
+  torch::Tensor w1 = torch::randn({out, in, 3, 3, 3}, torch::requires_grad());
+  torch::Tensor w2 = torch::randn({out, in, 3, 3, 3}, torch::requires_grad());
+  torch::Tensor b = torch::randn({2 * out}, torch::requires_grad());
+  const std::vector<int64_t> pool = {1, 2, 2};
+  auto run = [&] {
+    torch::Tensor y;
+    if (!grouped) {
+      auto xs = x.chunk(2, 1);
+      auto bs = b.chunk(2, 0);
+      y = torch::cat({torch::conv3d(xs[0], w1, bs[0], 1, 1), torch::conv3d(xs[1], w2, bs[1], 1, 1)},
+                     1);
+    } else {
+      y = torch::conv3d(x, torch::cat({w1, w2}), b, 1, 1, 1, 2);
+    }
+    return torch::leaky_relu(torch::max_pool3d(y, pool, pool), 0.01);
+  };
+  for (auto _ : state) {
+    if (backward) {
+      run().sum().backward();
+    } else {
+      torch::NoGradGuard no_grad;
+      benchmark::DoNotOptimize(run());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * 32);
+}
+BENCHMARK(BM_TwinBlock)->ArgsProduct({{2, 3, 4}, {0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace socnav

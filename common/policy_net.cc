@@ -1,5 +1,6 @@
 #include "common/policy_net.h"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -20,6 +21,89 @@ std::vector<int64_t> ConvChannels(const config::PolicyNetConfig& policy) {
 }
 
 torch::Tensor Leaky(const torch::Tensor& x, double slope) { return torch::leaky_relu(x, slope); }
+
+// LeakyReLU(MaxPool3d(x, (1, 2, 2), (1, 2, 2))) on CPU float: one pass that writes the pooled
+// activations and a one-byte code per output (window element | activation slope bit) instead of
+// max_pool3d's int64 indices. The same values and gradients as the composition: the first of
+// equal maxima wins and NaNs propagate as in max_pool3d.
+class LeakyMaxPool122 : public torch::autograd::Function<LeakyMaxPool122> {
+ public:
+  static constexpr uint8_t kPositive = 4;  // code bit: the max was > 0 (activation slope 1)
+
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               double slope) {
+    const torch::Tensor in = x.contiguous();
+    const int64_t h = in.size(3), w = in.size(4), oh = h / 2, ow = w / 2;
+    const int64_t planes = in.size(0) * in.size(1) * in.size(2);
+    torch::Tensor out = torch::empty({in.size(0), in.size(1), in.size(2), oh, ow}, in.options());
+    torch::Tensor codes = torch::empty(out.sizes(), in.options().dtype(torch::kUInt8));
+    const float* src = in.data_ptr<float>();
+    float* dst = out.data_ptr<float>();
+    uint8_t* code = codes.data_ptr<uint8_t>();
+    const float s = static_cast<float>(slope);
+    for (int64_t p = 0; p < planes; ++p) {
+      for (int64_t r = 0; r < oh; ++r) {
+        const float* row0 = src + (p * h + 2 * r) * w;
+        const float* row1 = row0 + w;
+        float* o = dst + (p * oh + r) * ow;
+        uint8_t* c = code + (p * oh + r) * ow;
+        for (int64_t i = 0; i < ow; ++i) {
+          const float v[4] = {row0[2 * i], row0[2 * i + 1], row1[2 * i], row1[2 * i + 1]};
+          float m = v[0];
+          uint8_t k = 0;
+          for (uint8_t e = 1; e < 4; ++e) {
+            const bool take = v[e] > m || std::isnan(v[e]);
+            m = take ? v[e] : m;
+            k = take ? e : k;
+          }
+          o[i] = m > 0 ? m : m * s;
+          c[i] = m > 0 ? static_cast<uint8_t>(k | kPositive) : k;
+        }
+      }
+    }
+    ctx->save_for_backward({codes});
+    ctx->saved_data["slope"] = slope;
+    ctx->saved_data["height"] = h;
+    ctx->saved_data["width"] = w;
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad_outputs) {
+    const torch::Tensor codes = ctx->get_saved_variables()[0];
+    const torch::Tensor grad = grad_outputs[0].contiguous();
+    const float s = static_cast<float>(ctx->saved_data["slope"].toDouble());
+    const int64_t h = ctx->saved_data["height"].toInt(), w = ctx->saved_data["width"].toInt();
+    const int64_t oh = codes.size(3), ow = codes.size(4);
+    const int64_t planes = codes.size(0) * codes.size(1) * codes.size(2);
+    torch::Tensor grad_in =
+        torch::zeros({codes.size(0), codes.size(1), codes.size(2), h, w}, grad.options());
+    const float* g = grad.data_ptr<float>();
+    const uint8_t* code = codes.data_ptr<uint8_t>();
+    float* dst = grad_in.data_ptr<float>();
+    for (int64_t p = 0; p < planes; ++p) {
+      for (int64_t r = 0; r < oh; ++r) {
+        for (int64_t i = 0; i < ow; ++i) {
+          const int64_t j = (p * oh + r) * ow + i;
+          const uint8_t k = code[j];
+          const int64_t at = (p * h + 2 * r + (k >> 1 & 1)) * w + 2 * i + (k & 1);
+          dst[at] = (k & kPositive) != 0 ? g[j] : g[j] * s;
+        }
+      }
+    }
+    return {grad_in, torch::Tensor()};
+  }
+};
+
+// LeakyReLU after MaxPool3d(pool, pool) (equal to pooling after the activation, which is
+// monotone for slope >= 0), by LeakyMaxPool122 where it applies.
+torch::Tensor PoolLeaky(const torch::Tensor& x, const std::vector<int64_t>& pool, double slope) {
+  if (pool == std::vector<int64_t>{1, 2, 2} && x.device().is_cpu() &&
+      x.scalar_type() == torch::kFloat && x.dim() == 5) {
+    return LeakyMaxPool122::apply(x, slope);
+  }
+  return Leaky(torch::max_pool3d(x, pool, pool), slope);
+}
 
 // Output length of a convolution along one axis; throws if the input is too small.
 int64_t ConvOut(int64_t in, int64_t kernel, int64_t stride, int64_t pad, const char* what) {
@@ -53,9 +137,8 @@ class FcHead {
 nn::AnyModule MakeFirstBlock(int64_t in, int64_t out, double slope, std::vector<int64_t> pool,
                              bool sparse) {
   if (sparse && in == 1) {
-    return nn::AnyModule(SparseConvLeakyPool3d(SparseConvLeakyPool3dOptions(out)
-                                                   .negative_slope(slope)
-                                                   .pool({pool[0], pool[1], pool[2]})));
+    return nn::AnyModule(SparseConvLeakyPool3d(
+        SparseConvLeakyPool3dOptions(out).negative_slope(slope).pool({pool[0], pool[1], pool[2]})));
   }
   return nn::AnyModule(ConvLeakyPool3d(in, out, slope, std::move(pool)));
 }
@@ -64,7 +147,8 @@ nn::AnyModule MakeFirstBlock(int64_t in, int64_t out, double slope, std::vector<
 // (2,2,2) then (1,2,2), flatten, FC trunk_hidden, FC trunk_hidden.
 class ObstacleMapTrunk : public LaserTrunk {
  public:
-  explicit ObstacleMapTrunk(const config::Config& cfg) {
+  explicit ObstacleMapTrunk(const config::Config& cfg)
+      : slope_(cfg.policy().leaky_slope()), sparse_first_(cfg.policy().sparse_first_layer()) {
     const auto& p = cfg.policy();
     const std::vector<int64_t> channels = ConvChannels(p);
     int64_t d = cfg.map().frames(), h = cfg.map().rows(), w = cfg.map().cols();
@@ -82,7 +166,8 @@ class ObstacleMapTrunk : public LaserTrunk {
       }
       const std::string name = "block" + std::to_string(i + 1);
       if (i == 0) {
-        first_ = MakeFirstBlock(in, channels[i], p.leaky_slope(), pool, p.sparse_first_layer());
+        first_pool_ = pool;
+        first_ = MakeFirstBlock(in, channels[i], p.leaky_slope(), pool, sparse_first_);
         register_module(name, first_.ptr());
       } else {
         rest_.push_back(register_module(
@@ -99,7 +184,44 @@ class ObstacleMapTrunk : public LaserTrunk {
   }
   int64_t out_features() const override { return head_->out_features(); }
 
+  // Both trunks as one network of twice the channels: the first block with the stacked weights
+  // of both (they share the input), every later block as one two-group convolution.
+  std::array<torch::Tensor, 2> ForwardTwin(LaserTrunk& other, const torch::Tensor& laser) override {
+    auto* twin = dynamic_cast<ObstacleMapTrunk*>(&other);
+    if (twin == nullptr || twin->sparse_first_ != sparse_first_ ||
+        twin->rest_.size() != rest_.size()) {
+      return LaserTrunk::ForwardTwin(other, laser);
+    }
+    auto params = first_.ptr()->named_parameters();
+    auto twin_params = twin->first_.ptr()->named_parameters();
+    const torch::Tensor weight = torch::cat({params["conv.weight"], twin_params["conv.weight"]});
+    const torch::Tensor bias = torch::cat({params["conv.bias"], twin_params["conv.bias"]});
+    const torch::Tensor in = laser.unsqueeze(1);
+    torch::Tensor x;
+    if (sparse_first_) {
+      x = SparseBinaryConv3dLeakyPool(in, weight, bias, slope_,
+                                      {first_pool_[0], first_pool_[1], first_pool_[2]});
+    } else {
+      x = torch::max_pool3d(torch::conv3d(in, weight, bias, 1, 1), first_pool_, first_pool_);
+      x = Leaky(x, slope_);
+    }
+    for (std::size_t i = 0; i < rest_.size(); ++i) x = TwinBlock(rest_[i], twin->rest_[i], x);
+    const std::vector<torch::Tensor> halves = x.chunk(2, 1);
+    return {(*head_)(halves[0]), (*twin->head_)(halves[1])};
+  }
+
  private:
+  // Blocks `a` and `b` on x = [B, in_a ++ in_b, ...] as one convolution: [B, out_a ++ out_b, ...].
+  static torch::Tensor TwinBlock(const ConvLeakyPool3d& a, const ConvLeakyPool3d& b,
+                                 const torch::Tensor& x) {
+    const torch::Tensor weight = torch::cat({a->conv->weight, b->conv->weight});
+    const torch::Tensor bias = torch::cat({a->conv->bias, b->conv->bias});
+    return PoolLeaky(torch::conv3d(x, weight, bias, 1, 1, 1, 2), a->pool(), a->slope());
+  }
+
+  double slope_;
+  bool sparse_first_;
+  std::vector<int64_t> first_pool_;
   nn::AnyModule first_;
   std::vector<ConvLeakyPool3d> rest_;
   std::unique_ptr<FcHead> head_;
@@ -184,6 +306,16 @@ void CheckState(const PolicyInput& s) {
 
 }  // namespace
 
+std::array<torch::Tensor, 2> LaserTrunk::ForwardTwin(LaserTrunk& other,
+                                                     const torch::Tensor& laser) {
+  return {forward(laser), other.forward(laser)};
+}
+
+std::array<torch::Tensor, 2> CriticNet::ForwardTwin(CriticNet& other, const PolicyInput& state,
+                                                    const torch::Tensor& action) {
+  return {forward(state, action), other.forward(state, action)};
+}
+
 PolicyInput PolicyInput::To(const torch::Device& device) const {
   return {laser.to(device), velocity.to(device), goal.to(device)};
 }
@@ -251,7 +383,7 @@ ConvLeakyPool3dImpl::ConvLeakyPool3dImpl(int64_t in_channels, int64_t out_channe
 // LeakyReLU (slope >= 0) is monotone, so it commutes with max-pooling: pooling first gives the
 // same values and gradients and applies the activation to 1/8 (1/4) of the voxels.
 torch::Tensor ConvLeakyPool3dImpl::forward(const torch::Tensor& x) {
-  return Leaky(torch::max_pool3d(conv(x), pool_, pool_), slope_);
+  return PoolLeaky(conv(x), pool_, slope_);
 }
 
 PolicyActor::PolicyActor(const config::Config& cfg)
@@ -286,7 +418,21 @@ PolicyCritic::PolicyCritic(const config::Config& cfg)
 
 torch::Tensor PolicyCritic::forward(const PolicyInput& s, const torch::Tensor& action) {
   CheckState(s);
-  torch::Tensor x = torch::cat({trunk_->forward(s.laser), Leaky(velocity_(s.velocity), slope_),
+  return Head(trunk_->forward(s.laser), s, action);
+}
+
+std::array<torch::Tensor, 2> PolicyCritic::ForwardTwin(CriticNet& other, const PolicyInput& s,
+                                                       const torch::Tensor& action) {
+  auto* twin = dynamic_cast<PolicyCritic*>(&other);
+  if (twin == nullptr) return CriticNet::ForwardTwin(other, s, action);
+  CheckState(s);
+  const std::array<torch::Tensor, 2> features = trunk_->ForwardTwin(*twin->trunk_, s.laser);
+  return {Head(features[0], s, action), twin->Head(features[1], s, action)};
+}
+
+torch::Tensor PolicyCritic::Head(const torch::Tensor& features, const PolicyInput& s,
+                                 const torch::Tensor& action) {
+  torch::Tensor x = torch::cat({features, Leaky(velocity_(s.velocity), slope_),
                                 Leaky(goal_(s.goal), slope_), Leaky(action_(action), slope_)},
                                1);
   x = Leaky(fc2_(Leaky(fc1_(x), slope_)), slope_);

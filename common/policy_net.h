@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -43,6 +44,9 @@ class LaserTrunk : public torch::nn::Module {
   virtual torch::Tensor forward(const torch::Tensor& laser) = 0;
   // Width of the features.
   virtual int64_t out_features() const = 0;
+  // Features of this trunk and of `other` (same architecture) on one laser batch: {this, other}.
+  // The default runs the two one after the other; the 3D-CNN trunk runs both as one network.
+  virtual std::array<torch::Tensor, 2> ForwardTwin(LaserTrunk& other, const torch::Tensor& laser);
 };
 
 // The trunk for cfg.encoder().kind() with the sizes of cfg.policy.
@@ -56,6 +60,10 @@ class ConvLeakyPool3dImpl : public torch::nn::Module {
                       std::vector<int64_t> pool);
   // [B, in, D, H, W] -> [B, out, D / pool[0], H / pool[1], W / pool[2]].
   torch::Tensor forward(const torch::Tensor& x);
+  // The LeakyReLU slope.
+  double slope() const { return slope_; }
+  // The pooling window (= stride).
+  const std::vector<int64_t>& pool() const { return pool_; }
 
   torch::nn::Conv3d conv{nullptr};
 
@@ -77,6 +85,10 @@ class CriticNet : public torch::nn::Module {
  public:
   // Values [B, 1].
   virtual torch::Tensor forward(const PolicyInput& state, const torch::Tensor& action) = 0;
+  // {Q_this, Q_other}, each [B, 1], of this critic and `other` (same architecture) on one batch.
+  // The default runs the two one after the other; PolicyCritic fuses their trunks.
+  virtual std::array<torch::Tensor, 2> ForwardTwin(CriticNet& other, const PolicyInput& state,
+                                                   const torch::Tensor& action);
 };
 
 // The paper's actor: trunk ++ FC(velocity) ++ FC(goal) -> 256 -> head_hidden -> 2, tanh.
@@ -98,8 +110,14 @@ class PolicyCritic : public CriticNet {
  public:
   explicit PolicyCritic(const config::Config& cfg);
   torch::Tensor forward(const PolicyInput& state, const torch::Tensor& action) override;
+  std::array<torch::Tensor, 2> ForwardTwin(CriticNet& other, const PolicyInput& state,
+                                           const torch::Tensor& action) override;
 
  private:
+  // The value [B, 1] from trunk features [B, trunk out_features()].
+  torch::Tensor Head(const torch::Tensor& features, const PolicyInput& state,
+                     const torch::Tensor& action);
+
   std::shared_ptr<LaserTrunk> trunk_;
   torch::nn::Linear velocity_{nullptr}, goal_{nullptr}, action_{nullptr};
   torch::nn::Linear fc1_{nullptr}, fc2_{nullptr}, out_{nullptr};

@@ -73,8 +73,7 @@ torch::Tensor Td3::Target(const Td3Batch& batch) {
         next_action + (torch::randn_like(next_action) * cfg_.target_noise()).clamp(-clip, clip);
   }
   next_action = next_action.clamp(-1.0, 1.0);
-  const torch::Tensor q1 = target_critics_[0]->forward(next, next_action);
-  const torch::Tensor q2 = target_critics_[1]->forward(next, next_action);
+  const auto [q1, q2] = target_critics_[0]->ForwardTwin(*target_critics_[1], next, next_action);
   CheckShape(q1, {b, 1}, "Td3 target critic 1 output");
   CheckShape(q2, {b, 1}, "Td3 target critic 2 output");
   const torch::Tensor reward = batch.reward.to(device_, torch::kFloat);
@@ -111,8 +110,7 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   const common::PolicyInput state = batch.state.To(device_);
   const torch::Tensor action = batch.action.to(device_, torch::kFloat);
 
-  const torch::Tensor q1 = critics_[0]->forward(state, action);
-  const torch::Tensor q2 = critics_[1]->forward(state, action);
+  const auto [q1, q2] = critics_[0]->ForwardTwin(*critics_[1], state, action);
   CheckShape(q1, {b, 1}, "Td3 critic 1 output");
   CheckShape(q2, {b, 1}, "Td3 critic 2 output");
   const torch::Tensor critic_loss = torch::mse_loss(q1, target) + torch::mse_loss(q2, target);

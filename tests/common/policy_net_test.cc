@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "common/compute.h"
 
@@ -126,6 +129,100 @@ TEST(PolicyNetTest, TwinCriticsAreSeparateNetworks) {
   const PolicyInput in = RandomInput(cfg, 2);
   const torch::Tensor a = torch::zeros({2, 2});
   EXPECT_FALSE(torch::allclose(c1.forward(in, a), c2.forward(in, a)));
+}
+
+// Output, input gradient and parameter gradients of `f` on x with a fixed upstream gradient.
+std::vector<torch::Tensor> OutputAndGrads(const std::function<torch::Tensor()>& f,
+                                          const torch::Tensor& x, ConvLeakyPool3d& block) {
+  block->zero_grad();
+  x.mutable_grad() = torch::Tensor();
+  const torch::Tensor y = f();
+  torch::manual_seed(11);
+  (y * torch::randn_like(y)).sum().backward();
+  return {y.detach(), x.grad().clone(), block->conv->weight.grad().clone(),
+          block->conv->bias.grad().clone()};
+}
+
+TEST(PolicyNetTest, FusedPoolBlockEqualsTheDenseComposition) {
+  torch::manual_seed(12);
+  ConvLeakyPool3d block(4, 8, 0.01, std::vector<int64_t>{1, 2, 2});
+  // Binary input: many equal maxima (ties) and negative maxima; odd sizes drop a row and column.
+  const torch::Tensor x =
+      (torch::rand({2, 4, 3, 7, 9}) < 0.2).to(torch::kFloat).set_requires_grad(true);
+  const auto fused = OutputAndGrads([&] { return block(x); }, x, block);
+  const auto dense = OutputAndGrads(
+      [&] {
+        return torch::leaky_relu(torch::max_pool3d(block->conv(x), {1, 2, 2}, {1, 2, 2}), 0.01);
+      },
+      x, block);
+  EXPECT_EQ(fused[0].sizes(), torch::IntArrayRef({2, 8, 3, 3, 4}));
+  EXPECT_GT((fused[0] < 0).sum().item<int64_t>(), 0);
+  for (std::size_t i = 0; i < fused.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(fused[i], dense[i], 1e-5, 1e-5))
+        << "tensor " << i << ": max diff " << (fused[i] - dense[i]).abs().max().item<float>();
+  }
+}
+
+// A small obstacle map (4 frames of 16 x 32) so that the twin tests stay quick under ASan.
+config::Config SmallMap(bool sparse_first_layer) {
+  config::Config cfg;
+  cfg.mutable_map()->set_frames(4);
+  cfg.mutable_map()->set_rows(16);
+  cfg.mutable_map()->set_cols(32);
+  cfg.mutable_policy()->set_sparse_first_layer(sparse_first_layer);
+  return cfg;
+}
+
+// Q values and every parameter gradient of both critics, by ForwardTwin or one at a time.
+std::vector<torch::Tensor> TwinOutputsAndGrads(PolicyCritic& c1, PolicyCritic& c2,
+                                               const PolicyInput& in, const torch::Tensor& a,
+                                               bool fused) {
+  c1.zero_grad();
+  c2.zero_grad();
+  std::array<torch::Tensor, 2> q;
+  if (fused) {
+    q = c1.ForwardTwin(c2, in, a);
+  } else {
+    q = {c1.forward(in, a), c2.forward(in, a)};
+  }
+  (q[0].square().sum() + 3.0 * q[1].sum()).backward();
+  std::vector<torch::Tensor> out = {q[0].detach(), q[1].detach()};
+  for (const auto* net : {&c1, &c2}) {
+    for (const auto& p : net->parameters()) out.push_back(p.grad().clone());
+  }
+  return out;
+}
+
+class PolicyNetTwinTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(PolicyNetTwinTest, FusedTwinEqualsTwoSeparateCritics) {
+  torch::manual_seed(5);
+  const config::Config cfg = SmallMap(GetParam());
+  PolicyCritic c1(cfg), c2(cfg);
+  const PolicyInput in = RandomInput(cfg, 3);
+  const torch::Tensor a = torch::rand({3, 2}) * 2 - 1;
+  const auto fused = TwinOutputsAndGrads(c1, c2, in, a, true);
+  const auto separate = TwinOutputsAndGrads(c1, c2, in, a, false);
+  ASSERT_EQ(fused.size(), separate.size());
+  EXPECT_FALSE(torch::allclose(fused[0], fused[1]));
+  for (std::size_t i = 0; i < fused.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(fused[i], separate[i], 1e-5, 1e-5))
+        << "tensor " << i << ": max diff " << (fused[i] - separate[i]).abs().max().item<float>();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(FirstLayer, PolicyNetTwinTest, ::testing::Values(true, false),
+                         [](const auto& info) { return info.param ? "Sparse" : "Dense"; });
+
+TEST(PolicyNetTest, TwinOfOtherTrunksRunsThemSeparately) {
+  torch::manual_seed(6);
+  const config::Config cfg = WithKind(config::RAW_SCANS);
+  PolicyCritic c1(cfg), c2(cfg);
+  const PolicyInput in = RandomInput(cfg, 2);
+  const torch::Tensor a = torch::zeros({2, 2});
+  const auto q = c1.ForwardTwin(c2, in, a);
+  EXPECT_TRUE(torch::equal(q[0], c1.forward(in, a)));
+  EXPECT_TRUE(torch::equal(q[1], c2.forward(in, a)));
 }
 
 TEST(PolicyNetTest, RejectsMismatchedInputs) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -358,6 +359,67 @@ TEST(Td3Test, UpdatesThePaperNetworks) {
   EXPECT_FALSE(stats.skipped);
   EXPECT_TRUE(stats.actor_loss.has_value());
   EXPECT_TRUE(std::isfinite(stats.critic_loss));
+}
+
+// The paper's critic evaluated one twin at a time (CriticNet's default ForwardTwin).
+class SeparateTwinCritic : public common::PolicyCritic {
+ public:
+  using PolicyCritic::PolicyCritic;
+  std::array<torch::Tensor, 2> ForwardTwin(common::CriticNet& other, const PolicyInput& state,
+                                           const torch::Tensor& action) override {
+    return CriticNet::ForwardTwin(other, state, action);
+  }
+};
+
+// The gradients the last Update applied to every parameter of `net` (clipped).
+std::vector<torch::Tensor> AppliedGrads(const nn::Module& net) {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : net.parameters()) out.push_back(p.grad().clone());
+  return out;
+}
+
+void ExpectClose(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b,
+                 const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(a[i], b[i], 1e-4, 1e-6))
+        << what << " " << i << ": max diff " << (a[i] - b[i]).abs().max().item<float>();
+  }
+}
+
+// Same seeds, same batch: the fused twin critics give the losses and gradients of separate ones
+// (Adam's steps amplify rounding in near-zero gradients, so parameters are not compared).
+TEST(Td3Test, FusedTwinCriticsUpdateLikeSeparateOnes) {
+  config::Config cfg;
+  cfg.mutable_map()->set_frames(4);
+  cfg.mutable_map()->set_rows(16);
+  cfg.mutable_map()->set_cols(32);
+  const auto actors = [&] { return std::make_shared<common::PolicyActor>(cfg); };
+  torch::manual_seed(8);
+  Td3 fused(
+      cfg.td3(), actors, [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+  torch::manual_seed(8);
+  Td3 separate(
+      cfg.td3(), actors, [&] { return std::make_shared<SeparateTwinCritic>(cfg); }, torch::kCPU);
+  auto state = [] {
+    return PolicyInput{(torch::rand({4, 4, 16, 32}) < 0.1).to(torch::kFloat), torch::rand({4, 2}),
+                       torch::rand({4, 2})};
+  };
+  const Td3Batch batch{state(), torch::rand({4, 2}) * 2 - 1, torch::rand({4, 1}),
+                       torch::zeros({4, 1}), state()};
+  for (int i = 0; i < 2; ++i) {  // the second update also updates the actor (policy_delay 2)
+    torch::manual_seed(9 + i);
+    const auto a = fused.Update(batch);
+    torch::manual_seed(9 + i);
+    const auto b = separate.Update(batch);
+    EXPECT_NEAR(a.critic_loss, b.critic_loss, 1e-5 * (1.0 + std::abs(b.critic_loss)));
+    for (int c = 0; c < 2; ++c) {
+      ExpectClose(AppliedGrads(*fused.critic(c)), AppliedGrads(*separate.critic(c)), "critic");
+    }
+    ASSERT_EQ(a.actor_loss.has_value(), i == 1);
+    ASSERT_EQ(b.actor_loss.has_value(), i == 1);
+  }
+  ExpectClose(AppliedGrads(*fused.actor()), AppliedGrads(*separate.actor()), "actor");
 }
 
 }  // namespace
