@@ -40,3 +40,13 @@ target_include_directories(socnav_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS::ddsc
                       PRIVATE fmt::fmt)
 # --- end dds wrappers ---
+
+# --- monitor ---
+# Latest Stats per process and recent EpisodeResults: live table and CSV (DDS-free), plus the
+# socnav-monitor executable that feeds them from DDS.
+add_library(socnav_monitor STATIC monitor/monitor_state.cc monitor/monitor_render.cc
+                                  monitor/csv_sink.cc monitor/from_wire.cc)
+target_link_libraries(socnav_monitor PUBLIC socnav_dds PRIVATE fmt::fmt)
+add_executable(socnav-monitor monitor/socnav_monitor_main.cc)
+target_link_libraries(socnav-monitor PRIVATE socnav_monitor CLI11::CLI11 spdlog::spdlog)
+# --- end monitor ---

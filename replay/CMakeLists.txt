@@ -9,3 +9,11 @@ add_library(socnav_replay STATIC
 target_include_directories(socnav_replay PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_replay PUBLIC socnav_sim_encoders socnav_common ZLIB::ZLIB)
 # --- end replay library ---
+
+# --- replay process ---
+# The DDS adapter around ReplayService and the socnav-replay executable.
+add_library(socnav_replay_dds STATIC dds_replay_server.cc)
+target_link_libraries(socnav_replay_dds PUBLIC socnav_replay socnav_dds spdlog::spdlog)
+add_executable(socnav-replay socnav_replay_main.cc)
+target_link_libraries(socnav-replay PRIVATE socnav_replay_dds CLI11::CLI11)
+# --- end replay process ---

@@ -68,3 +68,19 @@ socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limi
                 replay/step_record_codec_test.cc replay/table_test.cc
                 LIBS socnav_replay socnav_sim)
 # --- end replay library ---
+
+# --- actor ---
+# --- end actor ---
+
+# --- replay process ---
+socnav_add_test(socnav_test_replay_dds replay/dds_replay_server_test.cc LIBS socnav_replay_dds)
+socnav_add_test(socnav_test_replay_process replay/socnav_replay_process_test.cc
+                LIBS socnav_replay_dds)
+target_compile_definitions(socnav_test_replay_process
+                           PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>")
+add_dependencies(socnav_test_replay_process socnav-replay)
+# --- end replay process ---
+
+# --- monitor ---
+socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)
+# --- end monitor ---

@@ -1,0 +1,29 @@
+#pragma once
+// The live table of socnav-monitor (DDS-free): one row per process, then the recent outcome
+// rates per scenario.
+
+#include <cstdint>
+#include <string>
+
+#include "common/monitor/monitor_state.h"
+
+namespace socnav::common::monitor {
+
+// The stat names the table shows when a process reports them.
+namespace stat_names {
+inline constexpr char kStepsPerS[] = "steps_per_s";
+inline constexpr char kInsertsPerS[] = "inserts_per_s";
+inline constexpr char kSamplesPerS[] = "samples_per_s";
+inline constexpr char kQueuePrefix[] = "queue_";  // each queue_<name> shows as <name>=<value>
+inline constexpr char kPolicyVersion[] = "policy_version";
+inline constexpr char kPolicyLag[] = "policy_lag";
+}  // namespace stat_names
+
+// The process table and the scenario table as plain text lines; "-" where a value is not
+// reported. AGE is how old each process's stats are at `now_ns` (wall clock).
+std::string RenderTable(const MonitorState& state, int64_t now_ns);
+
+// The ANSI sequence that clears the terminal and homes the cursor (for the live view).
+inline constexpr char kClearScreen[] = "\x1b[2J\x1b[H";
+
+}  // namespace socnav::common::monitor

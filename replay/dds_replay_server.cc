@@ -1,0 +1,375 @@
+#include "replay/dds_replay_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <exception>
+#include <numeric>
+#include <utility>
+
+#include "common/dds/dds_error.h"
+#include "common/dds/qos.h"
+#include "common/dds/reader.h"
+#include "common/dds/step_codec.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+
+namespace socnav::replay {
+namespace {
+
+namespace dds = common::dds;
+using std::chrono::milliseconds;
+
+// How long a loop waits for data before it looks at the stop flag again.
+constexpr milliseconds kPoll{100};
+// The most transitions one reply may carry (a reply of 4096 is about 30 MB).
+constexpr uint32_t kMaxBatchSize = 4096;
+
+// Points a C sequence at `n` elements of caller-owned storage (not released by DDS).
+template <class Seq, class T>
+void Borrow(Seq* seq, T* data, std::size_t n) {
+  seq->_maximum = static_cast<uint32_t>(n);
+  seq->_length = static_cast<uint32_t>(n);
+  seq->_buffer = data;
+  seq->_release = false;
+}
+
+// A C string field pointing at `s` (dds_write only reads it).
+char* CString(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+template <std::size_t N>
+void CopyTo(const std::array<float, N>& in, float (&out)[N]) {
+  std::copy(in.begin(), in.end(), out);
+}
+
+template <std::size_t N>
+std::array<float, N> FromArray(const float (&in)[N]) {
+  std::array<float, N> out{};
+  std::copy(in, in + N, out.begin());
+  return out;
+}
+
+int64_t WallClockNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* frames,
+                  wire::SampledTransition* out) {
+  frames->resize(sample.frames.size());
+  for (std::size_t i = 0; i < sample.frames.size(); ++i) {
+    const SampleFrame& in = sample.frames[i];
+    wire::ScanFrame& f = (*frames)[i];
+    Borrow(&f.scan_mm, const_cast<uint16_t*>(in.scan_mm.data()), in.scan_mm.size());
+    CopyTo(in.pose, f.pose);
+  }
+  Borrow(&out->frames, frames->data(), frames->size());
+  CopyTo(sample.obs_velocity, out->obs_velocity);
+  CopyTo(sample.obs_goal, out->obs_goal);
+  CopyTo(sample.next_velocity, out->next_velocity);
+  CopyTo(sample.next_goal, out->next_goal);
+  CopyTo(sample.action, out->action);
+  out->reward = sample.reward;
+  out->terminal = sample.terminal;
+  out->truncated = sample.truncated;
+  out->policy_version = sample.policy_version;
+}
+
+TransitionSample FromWire(const wire::SampledTransition& in) {
+  TransitionSample s;
+  s.frames.resize(in.frames._length);
+  for (uint32_t i = 0; i < in.frames._length; ++i) {
+    const wire::ScanFrame& f = in.frames._buffer[i];
+    s.frames[i].scan_mm.assign(f.scan_mm._buffer, f.scan_mm._buffer + f.scan_mm._length);
+    s.frames[i].pose = FromArray(f.pose);
+  }
+  s.obs_velocity = FromArray(in.obs_velocity);
+  s.obs_goal = FromArray(in.obs_goal);
+  s.next_velocity = FromArray(in.next_velocity);
+  s.next_goal = FromArray(in.next_goal);
+  s.action = FromArray(in.action);
+  s.reward = in.reward;
+  s.terminal = in.terminal;
+  s.truncated = in.truncated;
+  s.policy_version = in.policy_version;
+  return s;
+}
+
+struct DdsReplayServer::Endpoints {
+  explicit Endpoints(const dds::Participant& p)
+      : batches_topic(p),
+        watermarks_topic(p),
+        requests_topic(p),
+        replies_topic(p),
+        stats_topic(p),
+        batches(p, batches_topic, dds::qos::Transitions()),
+        watermarks(p, watermarks_topic, dds::qos::Watermarks()),
+        requests(p, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition)),
+        stats(p, stats_topic, dds::qos::Stats()) {}
+
+  dds::Topic<wire::TransitionBatch> batches_topic;
+  dds::Topic<wire::Watermark> watermarks_topic;
+  dds::Topic<wire::SampleRequest> requests_topic;
+  dds::Topic<wire::SampleReply> replies_topic;
+  dds::Topic<wire::Stats> stats_topic;
+  dds::Reader<wire::TransitionBatch> batches;
+  dds::Writer<wire::Watermark> watermarks;
+  dds::Reader<wire::SampleRequest> requests;
+  dds::Writer<wire::Stats> stats;
+  // One reply writer per client partition; used by the request thread only.
+  std::map<std::string, std::unique_ptr<dds::Writer<wire::SampleReply>>> replies;
+  std::vector<StepRecord> records;  // the ingest thread's conversion buffer
+};
+
+DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* service,
+                                 const common::dds::Participant& participant,
+                                 DdsReplayServerOptions options)
+    : service_(service),
+      participant_(participant),
+      options_(std::move(options)),
+      beams_(cfg.laser().beams()),
+      endpoints_(std::make_unique<Endpoints>(participant)),
+      rng_(options_.seed),
+      last_time_(std::chrono::steady_clock::now()) {
+  const ServiceCounters c = service_->Counters();
+  last_inserts_ = c.env.inserts;
+  last_samples_ = c.env.samples + c.model.samples;
+  for (const auto& [actor, sequence] : c.watermarks) PublishWatermark(actor, sequence);
+  ingest_ = std::thread([this] { IngestLoop(); });
+  requests_ = std::thread([this] { RequestLoop(); });
+  stats_ = std::thread([this] { StatsLoop(); });
+}
+
+DdsReplayServer::~DdsReplayServer() { Stop(); }
+
+void DdsReplayServer::Stop() {
+  stop_ = true;
+  service_->Cancel();
+  for (std::thread* t : {&ingest_, &requests_, &stats_}) {
+    if (t->joinable()) t->join();
+  }
+}
+
+DdsReplayServerCounters DdsReplayServer::counters() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return counters_;
+}
+
+void DdsReplayServer::IngestLoop() {
+  while (!stop_) {
+    if (!endpoints_->batches.WaitForData(kPoll)) continue;
+    const dds::Loan<wire::TransitionBatch> loan = endpoints_->batches.TakeLoan(16);
+    for (std::size_t i = 0; i < loan.size() && !stop_; ++i) {
+      if (loan.valid(i)) HandleBatch(loan[i]);
+    }
+  }
+}
+
+void DdsReplayServer::HandleBatch(const wire::TransitionBatch& batch) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++counters_.batches_received;
+  }
+  dds::StepLimits limits;
+  limits.beams = beams_;
+  limits.known_policy_version = options_.known_policy_version;
+  if (const auto reason = dds::ValidateBatch(batch, limits)) {
+    spdlog::warn("dropped batch {} of actor {}: {}", batch.sequence_number, batch.actor, *reason);
+    std::lock_guard<std::mutex> lock(mu_);
+    ++counters_.dropped[dds::ReasonKind(*reason)];
+    return;
+  }
+  std::vector<StepRecord>& records = endpoints_->records;
+  records.resize(batch.steps._length);
+  for (uint32_t i = 0; i < batch.steps._length; ++i) {
+    dds::FromWire(batch.steps._buffer[i], &records[i]);
+  }
+  try {
+    const InsertResult result = service_->InsertBatch(batch.actor, batch.sequence_number, records);
+    if (result.stored || result.duplicate) PublishWatermark(batch.actor, result.watermark);
+  } catch (const std::exception& e) {
+    spdlog::error("batch {} of actor {} not stored (the actor sends it again): {}",
+                  batch.sequence_number, batch.actor, e.what());
+  }
+}
+
+void DdsReplayServer::PublishWatermark(uint32_t actor, uint64_t sequence) {
+  wire::Watermark mark{};
+  mark.actor = actor;
+  mark.sequence_number = sequence;
+  try {
+    endpoints_->watermarks.Write(mark);
+    std::lock_guard<std::mutex> lock(mu_);
+    ++counters_.watermarks_published;
+  } catch (const dds::DdsError& e) {
+    spdlog::warn("watermark {} of actor {} not published: {}", sequence, actor, e.what());
+  }
+}
+
+void DdsReplayServer::RequestLoop() {
+  dds::Samples<wire::SampleRequest> taken(64);
+  std::vector<std::size_t> order;
+  while (!stop_) {
+    if (!endpoints_->requests.WaitForData(kPoll)) continue;
+    const std::size_t n = endpoints_->requests.Take(taken);
+    // A take groups samples by instance (one per request); the writers' timestamps restore the
+    // order each client sent them in.
+    order.resize(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      const auto ta = taken.info(a).source_timestamp;
+      const auto tb = taken.info(b).source_timestamp;
+      if (ta != tb) return ta < tb;
+      return taken[a].header.correlation_id < taken[b].header.correlation_id;
+    });
+    for (const std::size_t i : order) {
+      if (stop_) break;
+      if (taken.valid(i)) HandleRequest(taken[i]);
+    }
+  }
+}
+
+void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
+  const std::string client = request.header.client_id ? request.header.client_id : "";
+  const std::string table = request.table ? request.table : "";
+  std::string error;
+  SampleResult result;
+  if (table == kModelTable) {
+    error = "table 'model' holds imagined items, which SampleReply cannot carry; sample 'env'";
+  } else if (table != kEnvTable) {
+    error = "unknown table '" + table + "'; the tables are 'env' and 'model'";
+  } else if (request.batch_size > kMaxBatchSize) {
+    error = "batch_size " + std::to_string(request.batch_size) + " is above the limit " +
+            std::to_string(kMaxBatchSize) + "; send several requests";
+  } else {
+    try {
+      result = service_->Sample(table, request.batch_size, rng_, options_.sample_timeout);
+      if (result.wait == WaitStatus::kTimeout) {
+        error = "rate limiter timeout: table 'env' could not give " +
+                std::to_string(request.batch_size) + " samples within " +
+                std::to_string(
+                    std::chrono::duration_cast<milliseconds>(options_.sample_timeout).count()) +
+                " ms (too few items or too many samples per insert); ask again";
+      } else if (result.wait == WaitStatus::kCancelled) {
+        error = "the replay is stopping";
+      }
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+
+  // Scans are borrowed from `result`, which outlives the write.
+  std::vector<std::vector<wire::ScanFrame>> frames(result.items.size());
+  std::vector<wire::SampledTransition> items(result.items.size());
+  for (std::size_t i = 0; i < result.items.size(); ++i) {
+    BorrowToWire(std::get<TransitionSample>(result.items[i]), &frames[i], &items[i]);
+  }
+  wire::SampleReply reply{};
+  reply.header.client_id = CString(client);
+  reply.header.correlation_id = request.header.correlation_id;
+  Borrow(&reply.items, items.data(), items.size());
+  reply.error = CString(error);
+
+  try {
+    auto& writer = endpoints_->replies[client];
+    if (!writer) {
+      writer = std::make_unique<dds::Writer<wire::SampleReply>>(
+          participant_, endpoints_->replies_topic,
+          dds::qos::RequestReply(dds::qos::ClientPartition(client)));
+      if (!writer->WaitForMatch(1, options_.reply_match_timeout)) {
+        spdlog::warn("no reader of client '{}' matched its reply writer yet", client);
+      }
+    }
+    writer->Write(reply);
+  } catch (const dds::DdsError& e) {
+    spdlog::warn("reply {} to client '{}' not sent: {}", request.header.correlation_id, client,
+                 e.what());
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  ++counters_.requests;
+  if (!error.empty()) ++counters_.request_errors;
+  counters_.items_sent += items.size();
+}
+
+void DdsReplayServer::StatsLoop() {
+  auto next = std::chrono::steady_clock::now() + options_.stats_period;
+  while (!stop_) {
+    if (std::chrono::steady_clock::now() < next) {
+      std::this_thread::sleep_for(
+          std::min<std::chrono::nanoseconds>(kPoll, next - std::chrono::steady_clock::now()));
+      continue;
+    }
+    next += options_.stats_period;
+    PublishStats();
+  }
+}
+
+std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
+  namespace s = replay_stats;
+  const ServiceCounters c = service_->Counters();
+  const DdsReplayServerCounters d = counters();
+  double inserts_per_s = 0.0;
+  double samples_per_s = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(rate_mu_);
+    const auto now = std::chrono::steady_clock::now();
+    const double dt = std::chrono::duration<double>(now - last_time_).count();
+    const uint64_t samples = c.env.samples + c.model.samples;
+    if (dt > 0.0) {
+      inserts_per_s = static_cast<double>(c.env.inserts - last_inserts_) / dt;
+      samples_per_s = static_cast<double>(samples - last_samples_) / dt;
+    }
+    last_time_ = now;
+    last_inserts_ = c.env.inserts;
+    last_samples_ = samples;
+  }
+  std::vector<std::pair<std::string, double>> v = {
+      {s::kInsertsPerS, inserts_per_s},
+      {s::kSamplesPerS, samples_per_s},
+      {s::kEnvItems, static_cast<double>(c.env.items)},
+      {s::kEnvBytes, static_cast<double>(c.env.bytes)},
+      {s::kModelItems, static_cast<double>(c.model.items)},
+      {s::kModelBytes, static_cast<double>(c.model.bytes)},
+      {s::kBatches, static_cast<double>(c.batches)},
+      {s::kDuplicates, static_cast<double>(c.duplicate_batches)},
+      {s::kWatermarks, static_cast<double>(c.watermarks.size())},
+      {s::kRequests, static_cast<double>(d.requests)},
+      {s::kRequestErrors, static_cast<double>(d.request_errors)},
+      {s::kRecoveredRecords, static_cast<double>(c.recovery.records)},
+      {s::kRecoveredSegments, static_cast<double>(c.recovery.segments)},
+      {s::kTornTailBytes, static_cast<double>(c.recovery.torn_tail_bytes)},
+      {s::kCorruptRecords, static_cast<double>(c.recovery.corrupt_records)},
+  };
+  uint64_t dropped = 0;
+  for (const auto& [kind, count] : d.dropped) {
+    v.emplace_back(s::kDroppedPrefix + kind, static_cast<double>(count));
+    dropped += count;
+  }
+  v.emplace_back(std::string(s::kDroppedPrefix) + "total", static_cast<double>(dropped));
+  return v;
+}
+
+void DdsReplayServer::PublishStats() {
+  const std::vector<std::pair<std::string, double>> values = StatValues();
+  std::vector<wire::StatValue> wire_values(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    wire_values[i].name = CString(values[i].first);
+    wire_values[i].value = values[i].second;
+  }
+  const std::string role = "replay";
+  wire::Stats stats{};
+  stats.process = CString(options_.process);
+  stats.role = CString(role);
+  stats.timestamp_ns = WallClockNs();
+  Borrow(&stats.values, wire_values.data(), wire_values.size());
+  try {
+    endpoints_->stats.Write(stats);
+  } catch (const dds::DdsError& e) {
+    spdlog::warn("stats not published: {}", e.what());
+  }
+}
+
+}  // namespace socnav::replay

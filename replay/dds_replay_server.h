@@ -1,0 +1,128 @@
+#pragma once
+// The DDS side of socnav-replay around a ReplayService (DESIGN.md §3): TransitionBatch in
+// (validated, then logged and stored), per-actor Watermark out once a batch is durable,
+// SampleRequest in and SampleReply out in the requester's partition, Stats out about once a
+// second. Three threads: ingest, requests, stats; Stop() (or the destructor) ends them.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/dds/participant.h"
+#include "common/dds/wire_types.h"
+#include "idl/config.pb.h"
+#include "replay/replay_service.h"
+#include "replay/sample.h"
+
+namespace socnav::replay {
+
+struct DdsReplayServerOptions {
+  std::string process = "replay";  // Stats key; unique per process
+  // Whether a step's policy version may be stored; empty: any.
+  std::function<bool(uint64_t)> known_policy_version;
+  std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
+  // How long one SampleRequest may wait for the rate limiter before its reply says so.
+  std::chrono::nanoseconds sample_timeout = std::chrono::seconds(1);
+  // How long a new reply writer waits to match the client's reader before replying anyway.
+  std::chrono::nanoseconds reply_match_timeout = std::chrono::seconds(2);
+  uint64_t seed = 1;  // of the sampling generator
+};
+
+// What the DDS layer counted (the service counts the rest).
+struct DdsReplayServerCounters {
+  std::map<std::string, uint64_t> dropped;  // malformed batches per ValidateBatch reason kind
+  uint64_t batches_received = 0;
+  uint64_t watermarks_published = 0;
+  uint64_t requests = 0;
+  uint64_t request_errors = 0;  // replies that carried an error
+  uint64_t items_sent = 0;      // transitions sent in replies
+};
+
+// The stat names published under role "replay" (values from Stats::values).
+namespace replay_stats {
+inline constexpr char kInsertsPerS[] = "inserts_per_s";
+inline constexpr char kSamplesPerS[] = "samples_per_s";
+inline constexpr char kEnvItems[] = "env_items";
+inline constexpr char kEnvBytes[] = "env_bytes";
+inline constexpr char kModelItems[] = "model_items";
+inline constexpr char kModelBytes[] = "model_bytes";
+inline constexpr char kBatches[] = "batches";
+inline constexpr char kDuplicates[] = "duplicate_batches";
+inline constexpr char kDroppedPrefix[] = "dropped_";  // + reason kind; also "dropped_total"
+inline constexpr char kWatermarks[] = "watermarks";
+inline constexpr char kRequests[] = "requests";
+inline constexpr char kRequestErrors[] = "request_errors";
+inline constexpr char kRecoveredRecords[] = "recovery_records";
+inline constexpr char kRecoveredSegments[] = "recovery_segments";
+inline constexpr char kTornTailBytes[] = "recovery_torn_tail_bytes";
+inline constexpr char kCorruptRecords[] = "recovery_corrupt_records";
+}  // namespace replay_stats
+
+// A sampled transition as the reply's wire type; its scans borrow `sample`'s storage through
+// `frames` (sized here), so both must stay unchanged while `out` is written.
+void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* frames,
+                  wire::SampledTransition* out);
+
+// Copies a received transition back into a TransitionSample (ready for RebuildStacks); the
+// ids and key, which the wire does not carry, stay 0.
+TransitionSample FromWire(const wire::SampledTransition& in);
+
+class DdsReplayServer {
+ public:
+  // Serves `service` (already recovered) on `participant` for a config `cfg` (laser beams for
+  // validation); both must outlive this. Creates every reader and writer, publishes the
+  // recovered watermarks, and starts the threads; throws common::dds::DdsError.
+  DdsReplayServer(const config::Config& cfg, ReplayService* service,
+                  const common::dds::Participant& participant, DdsReplayServerOptions options = {});
+  // Stops the threads (as Stop does).
+  ~DdsReplayServer();
+  DdsReplayServer(const DdsReplayServer&) = delete;
+  DdsReplayServer& operator=(const DdsReplayServer&) = delete;
+
+  // Cancels the service's rate-limited waits and joins the threads; idempotent.
+  void Stop();
+
+  // A snapshot of what the DDS layer counted.
+  DdsReplayServerCounters counters() const;
+
+  // The Stats sample values as published now (name, value), for logs.
+  std::vector<std::pair<std::string, double>> StatValues();
+
+ private:
+  struct Endpoints;
+
+  void IngestLoop();
+  void RequestLoop();
+  void StatsLoop();
+  void HandleBatch(const wire::TransitionBatch& batch);
+  void PublishWatermark(uint32_t actor, uint64_t sequence);
+  void HandleRequest(const wire::SampleRequest& request);
+  void PublishStats();
+
+  ReplayService* service_;
+  const common::dds::Participant& participant_;
+  DdsReplayServerOptions options_;
+  uint32_t beams_;
+  std::unique_ptr<Endpoints> endpoints_;
+  std::mt19937_64 rng_;  // the request thread's
+  std::atomic<bool> stop_{false};
+  mutable std::mutex mu_;
+  DdsReplayServerCounters counters_;  // mu_
+  std::mutex rate_mu_;                // the previous stats snapshot, for per-second rates
+  std::chrono::steady_clock::time_point last_time_;
+  uint64_t last_inserts_ = 0;
+  uint64_t last_samples_ = 0;
+  std::thread ingest_;
+  std::thread requests_;
+  std::thread stats_;
+};
+
+}  // namespace socnav::replay

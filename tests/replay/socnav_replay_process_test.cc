@@ -1,0 +1,281 @@
+// The socnav-replay binary (SOCNAV_REPLAY_BIN), started by fork/exec on domains 205-207: batches
+// watermarked before a kill -9 are there after a restart, a truncated newest segment is
+// recovered, SIGTERM stops it cleanly, a bad config exits 2 and an impossible receive buffer 3.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/dds/cyclone_config.h"
+#include "common/dds/participant.h"
+#include "common/dds/qos.h"
+#include "common/dds/reader.h"
+#include "common/dds/step_codec.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+#include "replay/dds_replay_server.h"
+#include "tests/replay/test_records.h"
+
+namespace socnav::replay {
+namespace {
+
+namespace dds = common::dds;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+using testing_records::MakeEpisode;
+
+constexpr uint32_t kBeams = 90;
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/socnav_replay_process_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string WriteConfig(const std::string& dir, const std::string& text) {
+  const std::string path = dir + "/config.textproto";
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string GoodConfig() {
+  return "laser { beams: 90 }\n"
+         "dds { receive_buffer_mb: 2 }\n"
+         "replay { min_size_to_sample: 1 segment_bytes: 16384 }\n";
+}
+
+// A socnav-replay child started by fork/exec; killed (SIGKILL) and reaped if still running when
+// this goes.
+class ReplayProcess {
+ public:
+  ReplayProcess(const std::string& config, const std::string& run_dir, uint32_t domain) {
+    const std::vector<std::string> args = {SOCNAV_REPLAY_BIN,     "--config", config,
+                                           "--run-dir",           run_dir,    "--domain",
+                                           std::to_string(domain)};
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::vector<char*> argv;
+      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~ReplayProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      Wait();
+    }
+  }
+
+  // Sends `signal` to the child and returns its wait status once it has exited.
+  int Stop(int signal) {
+    kill(pid_, signal);
+    return Wait();
+  }
+
+  // Waits for the child to exit; its wait status.
+  int Wait() {
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+
+  bool started() const { return pid_ > 0; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+bool WaitUntil(const std::function<bool()>& done, std::chrono::nanoseconds timeout = seconds(20)) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return done();
+}
+
+// The test's side: an actor's batch writer and the watermark and stats readers.
+class Peer {
+ public:
+  explicit Peer(uint32_t domain)
+      : domain_(Options(domain)),
+        participant_(domain_),
+        batches_topic_(participant_),
+        watermarks_topic_(participant_),
+        stats_topic_(participant_),
+        batches_(participant_, batches_topic_, dds::qos::Transitions()),
+        stats_(participant_, stats_topic_, dds::qos::Stats()) {}
+
+  void Send(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& steps) {
+    batches_.Write(encoder_.Encode(actor, sequence, steps));
+  }
+
+  bool AwaitReplay() { return batches_.WaitForMatch(1, seconds(20)); }
+
+  // The watermark of `actor` a fresh (transient-local) reader gets once it equals `expected`;
+  // the last one seen otherwise, after 20 s.
+  uint64_t AwaitWatermark(uint32_t actor, uint64_t expected) {
+    dds::Reader<wire::Watermark> reader(participant_, watermarks_topic_, dds::qos::Watermarks());
+    uint64_t mark = 0;
+    WaitUntil([&] {
+      const auto loan = reader.TakeLoan();
+      for (std::size_t i = 0; i < loan.size(); ++i) {
+        if (loan.valid(i) && loan[i].actor == actor) mark = loan[i].sequence_number;
+      }
+      return mark == expected;
+    });
+    return mark;
+  }
+
+  // The values of the next Stats line for which `done` holds; the last seen after 20 s.
+  std::map<std::string, double> AwaitStats(
+      const std::function<bool(std::map<std::string, double>&)>& done) {
+    std::map<std::string, double> values;
+    WaitUntil([&] {
+      const auto loan = stats_.TakeLoan();
+      for (std::size_t i = 0; i < loan.size(); ++i) {
+        if (!loan.valid(i) || std::string(loan[i].role) != "replay") continue;
+        values.clear();
+        for (uint32_t k = 0; k < loan[i].values._length; ++k) {
+          values[loan[i].values._buffer[k].name] = loan[i].values._buffer[k].value;
+        }
+      }
+      return !values.empty() && done(values);
+    });
+    return values;
+  }
+
+ private:
+  static dds::CycloneOptions Options(uint32_t domain) {
+    dds::CycloneOptions options;
+    options.domain_id = domain;
+    options.receive_buffer_bytes =
+        std::min<uint64_t>(2ull << 20, dds::GrantableReceiveBuffer(dds::ReadRmemMax()));
+    return options;
+  }
+
+  dds::Domain domain_;
+  dds::Participant participant_;
+  dds::Topic<wire::TransitionBatch> batches_topic_;
+  dds::Topic<wire::Watermark> watermarks_topic_;
+  dds::Topic<wire::Stats> stats_topic_;
+  dds::Writer<wire::TransitionBatch> batches_;
+  dds::Reader<wire::Stats> stats_;
+  dds::BatchEncoder encoder_;
+};
+
+// The newest segment file of the log in `dir`.
+std::filesystem::path NewestSegment(const std::string& dir) {
+  std::filesystem::path newest;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (newest.empty() || entry.path().filename() > newest.filename()) newest = entry.path();
+  }
+  return newest;
+}
+
+// Runs `command` through popen; its output (stdout and stderr) and wait status.
+std::pair<std::string, int> RunCommand(const std::string& command) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[512];
+  while (pipe && fgets(buf, sizeof buf, pipe)) out += buf;
+  const int status = pipe ? pclose(pipe) : -1;
+  return {out, status};
+}
+
+TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRecovered) {
+  constexpr uint32_t kDomain = 205;
+  constexpr uint32_t kActor = 4;
+  constexpr uint64_t kBatches = 10;
+  constexpr double kItemsPerBatch = 5;  // 6-step episodes
+  const std::string dir = FreshDir("kill9");
+  const std::string config = WriteConfig(dir, GoodConfig());
+  Peer peer(kDomain);
+  {
+    ReplayProcess replay(config, dir, kDomain);
+    ASSERT_TRUE(replay.started());
+    ASSERT_TRUE(peer.AwaitReplay());
+    for (uint64_t s = 1; s <= kBatches; ++s)
+      peer.Send(kActor, s, MakeEpisode(kActor, s, 6, kBeams));
+    ASSERT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
+    const int status = replay.Stop(SIGKILL);
+    ASSERT_TRUE(WIFSIGNALED(status));
+  }
+  {
+    ReplayProcess replay(config, dir, kDomain);
+    EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
+    const auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
+    EXPECT_EQ(values.at(replay_stats::kEnvItems), kBatches * kItemsPerBatch);
+    EXPECT_GE(values.at(replay_stats::kRecoveredRecords), static_cast<double>(kBatches));
+    EXPECT_EQ(values.at(replay_stats::kTornTailBytes), 0.0);
+    const int status = replay.Stop(SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+
+  // A crash in the middle of the last write: the newest segment ends in a torn record.
+  const std::filesystem::path segment = NewestSegment(dir + "/replay");
+  ASSERT_FALSE(segment.empty());
+  std::filesystem::resize_file(segment, std::filesystem::file_size(segment) - 5);
+  {
+    ReplayProcess replay(config, dir, kDomain);
+    EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches - 1), kBatches - 1);
+    auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
+    EXPECT_EQ(values.at(replay_stats::kEnvItems), (kBatches - 1) * kItemsPerBatch);
+    EXPECT_GT(values.at(replay_stats::kTornTailBytes), 0.0);
+    // The actor sends again what is above its watermark.
+    ASSERT_TRUE(peer.AwaitReplay());
+    peer.Send(kActor, kBatches, MakeEpisode(kActor, kBatches, 6, kBeams));
+    EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
+    values = peer.AwaitStats(
+        [&](auto& v) { return v[replay_stats::kEnvItems] == kBatches * kItemsPerBatch; });
+    EXPECT_EQ(values.at(replay_stats::kEnvItems), kBatches * kItemsPerBatch);
+    const int status = replay.Stop(SIGTERM);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+}
+
+TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {
+  const std::string dir = FreshDir("bad_config");
+  const std::string config = WriteConfig(dir, "laser { beams: 0 }\n");
+  const auto [out, status] =
+      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config + " --run-dir " + dir);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_EQ(out.rfind("socnav-replay: bad config: " + config + ":1:", 0), 0u) << out;
+  EXPECT_EQ(out.find('\n'), out.size() - 1) << out;
+}
+
+TEST(SocnavReplayProcess, ReceiveBufferTheKernelRefusesExits3) {
+  if (dds::GrantableReceiveBuffer(dds::ReadRmemMax()) >= (1024ull << 20)) {
+    GTEST_SKIP() << "net.core.rmem_max allows a 1 GiB receive buffer here";
+  }
+  const std::string dir = FreshDir("no_domain");
+  const std::string config = WriteConfig(dir, "dds { receive_buffer_mb: 1024 }\n");
+  const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
+                                        " --run-dir " + dir + " --domain 207");
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 3);
+  EXPECT_EQ(out.rfind("socnav-replay: cannot create DDS domain 207: ", 0), 0u) << out;
+  EXPECT_NE(out.find("sysctl"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace socnav::replay
