@@ -1,1 +1,15 @@
-# actors: filled in by its issue (see README, 'Processes').
+# --- actor ---
+# socnav-actor: sim worlds on the shared policy (actor_loop, DDS-free), the LibTorch policy it
+# runs, and the DDS adapter (transitions with resend, episode results, stats, weight hot-swap).
+if(Torch_FOUND)
+find_package(ZLIB REQUIRED)
+add_library(socnav_actor STATIC actor_loop.cc torch_policy.cc dds_actor.cc)
+target_include_directories(socnav_actor PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_actor PUBLIC socnav_sim socnav_policy socnav_td3 socnav_bundle
+                                          socnav_dds spdlog::spdlog PRIVATE ZLIB::ZLIB)
+target_precompile_headers(socnav_actor PRIVATE <torch/torch.h>)
+
+add_executable(socnav-actor socnav_actor_main.cc)
+target_link_libraries(socnav-actor PRIVATE socnav_actor CLI11::CLI11)
+endif()
+# --- end actor ---

@@ -70,6 +70,10 @@ socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limi
 # --- end replay library ---
 
 # --- actor ---
+if(Torch_FOUND)
+socnav_add_test(socnav_test_actor actors/actor_loop_test.cc actors/dds_actor_test.cc
+                LIBS socnav_actor)
+endif()
 # --- end actor ---
 
 # --- replay process ---

@@ -1,0 +1,232 @@
+#include "actors/actor_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numeric>
+#include <stdexcept>
+#include <utility>
+
+#include "learner/td3.h"
+#include "sim/agent_state.h"
+#include "sim/state_normalization.h"
+
+namespace socnav::actors {
+namespace {
+
+uint64_t SplitMix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// The stream id of the loop's own generator (noise, warm-up actions), above any world index.
+constexpr uint32_t kLoopStream = 0xffffffffu;
+
+}  // namespace
+
+uint64_t DeriveSeed(uint64_t run_seed, uint32_t actor, uint32_t world) {
+  return SplitMix64(SplitMix64(SplitMix64(run_seed) ^ actor) ^ world);
+}
+
+std::vector<uint16_t> ScanToMillimetres(const sim::Scan& scan, double range_max_m) {
+  std::vector<uint16_t> mm(scan.size());
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    const double r = scan[i];
+    if (!(r < range_max_m)) continue;  // also NaN: no return
+    const double rounded = std::round(std::max(r, 0.0) * 1000.0);
+    mm[i] = static_cast<uint16_t>(std::clamp(rounded, 1.0, 65535.0));
+  }
+  return mm;
+}
+
+ActorLoop::ActorLoop(const config::Config& cfg, const ActorOptions& options,
+                     std::shared_ptr<Policy> policy, ActorSink* sink)
+    : cfg_(cfg),
+      options_(options),
+      sink_(sink),
+      limits_(sim::LimitsFromConfig(cfg.sim())),
+      encoder_(sim::MakeEncoder(cfg)),
+      rng_(DeriveSeed(cfg.run().seed(), options.actor_id, kLoopStream)),
+      policy_(std::move(policy)) {
+  if (options.worlds == 0) throw std::invalid_argument("ActorLoop: worlds must be at least 1");
+  if (options.batch_steps == 0) {
+    throw std::invalid_argument("ActorLoop: batch_steps must be at least 1");
+  }
+  if (!policy_) throw std::invalid_argument("ActorLoop: a policy is required");
+  if (sink_ == nullptr) throw std::invalid_argument("ActorLoop: a sink is required");
+  policy_version_ = policy_->version();
+  batch_.laser_shape = encoder_->shape();
+  worlds_.resize(options.worlds);
+  for (uint32_t w = 0; w < options.worlds; ++w) {
+    worlds_[w].env =
+        std::make_unique<sim::CrowdEnv>(cfg, DeriveSeed(cfg.run().seed(), options.actor_id, w));
+    worlds_[w].episode = options.episode_id_base;
+    StartEpisode(w);
+  }
+}
+
+void ActorLoop::StartEpisode(uint32_t w) {
+  World& world = worlds_[w];
+  world.env->Reset();
+  const std::size_t n = world.env->num_agents();
+  world.step.assign(n, 0);
+  world.returns.assign(n, 0.0);
+  for (uint32_t i = 0; i < n; ++i) {
+    if (Recorded(i)) pending_.push_back(MakeRecord(w, i));
+  }
+}
+
+replay::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
+  const World& world = worlds_[w];
+  const sim::AgentObservation& obs = world.env->observation(agent);
+  replay::StepRecord r;
+  r.actor = options_.actor_id;
+  r.world = w;
+  r.agent = agent;
+  r.episode = world.episode;
+  r.step = world.step[agent];
+  r.scan_mm = ScanToMillimetres(obs.scan, cfg_.laser().range_max_m());
+  r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
+            static_cast<float>(obs.odom.yaw)};
+  r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};
+  r.goal_local = {static_cast<float>(obs.goal_local.x), static_cast<float>(obs.goal_local.y)};
+  return r;
+}
+
+std::shared_ptr<Policy> ActorLoop::CurrentPolicy() const {
+  std::lock_guard<std::mutex> lock(policy_mu_);
+  return policy_;
+}
+
+void ActorLoop::SwapPolicy(std::shared_ptr<Policy> policy) {
+  if (!policy) throw std::invalid_argument("ActorLoop::SwapPolicy: null policy");
+  const uint64_t version = policy->version();
+  {
+    std::lock_guard<std::mutex> lock(policy_mu_);
+    policy_ = std::move(policy);
+  }
+  policy_version_ = version;
+}
+
+void ActorLoop::Step() {
+  const std::shared_ptr<Policy> policy = CurrentPolicy();
+  const uint64_t version = policy->version();
+  const uint64_t env_steps = env_steps_.load();
+  const bool warmup = env_steps < options_.warmup_steps;
+
+  // Running agents of every world, in world then agent order.
+  std::vector<std::pair<uint32_t, uint32_t>> running;
+  for (uint32_t w = 0; w < worlds_.size(); ++w) {
+    const auto& agents = worlds_[w].env->world().agents();
+    for (uint32_t i = 0; i < agents.size(); ++i) {
+      if (agents[i].status == sim::AgentStatus::kRunning) running.emplace_back(w, i);
+    }
+  }
+
+  std::vector<Action> actions;
+  if (warmup) {
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    actions.resize(running.size());
+    for (Action& a : actions) a = {unit(rng_), unit(rng_)};
+  } else {
+    const std::size_t laser_size =
+        std::accumulate(batch_.laser_shape.begin(), batch_.laser_shape.end(), std::size_t{1},
+                        std::multiplies<std::size_t>());
+    batch_.size = running.size();
+    batch_.laser.resize(running.size() * laser_size);
+    batch_.velocity.resize(running.size() * 2);
+    batch_.goal.resize(running.size() * 2);
+    for (std::size_t j = 0; j < running.size(); ++j) {
+      const auto [w, i] = running[j];
+      const sim::CrowdEnv& env = *worlds_[w].env;
+      encoder_->Encode(env.Window(i), batch_.laser.data() + j * laser_size);
+      const auto vel = sim::NormalizeVelocity(env.observation(i).velocity, limits_);
+      const auto goal = sim::NormalizeGoal(env.observation(i).goal_local);
+      std::copy(vel.begin(), vel.end(), batch_.velocity.begin() + 2 * j);
+      std::copy(goal.begin(), goal.end(), batch_.goal.begin() + 2 * j);
+    }
+    actions = policy->Act(batch_);
+    if (actions.size() != running.size()) {
+      throw std::runtime_error("ActorLoop: the policy returned a wrong number of actions");
+    }
+    const double noise_std = learner::ExplorationNoiseStd(cfg_.td3(), env_steps);
+    if (noise_std > 0) {
+      std::normal_distribution<float> noise(0.0f, static_cast<float>(noise_std));
+      for (Action& a : actions) {
+        for (float& x : a) x += noise(rng_);
+      }
+    }
+    for (Action& a : actions) {
+      for (float& x : a) x = std::clamp(x, -1.0f, 1.0f);
+    }
+  }
+
+  // Commands per world; agents that are done get zero (the world ignores them).
+  std::vector<std::vector<sim::Velocity>> commands(worlds_.size());
+  for (uint32_t w = 0; w < worlds_.size(); ++w) {
+    commands[w].assign(worlds_[w].env->num_agents(), sim::Velocity{});
+  }
+  std::vector<std::vector<Action>> taken(worlds_.size());
+  for (uint32_t w = 0; w < worlds_.size(); ++w) taken[w].resize(commands[w].size());
+  for (std::size_t j = 0; j < running.size(); ++j) {
+    const auto [w, i] = running[j];
+    commands[w][i] = sim::ActionToCommand(actions[j][0], actions[j][1], limits_);
+    taken[w][i] = actions[j];
+  }
+
+  for (uint32_t w = 0; w < worlds_.size(); ++w) {
+    World& world = worlds_[w];
+    const std::vector<sim::AgentStep>& steps = world.env->Step(commands[w]);
+    for (uint32_t i = 0; i < steps.size(); ++i) {
+      if (!steps[i].active) continue;
+      ++agent_steps_;
+      world.returns[i] += steps[i].reward.total();
+      ++world.step[i];
+      if (!Recorded(i)) continue;
+      replay::StepRecord r = MakeRecord(w, i);
+      r.action = taken[w][i];
+      r.reward = static_cast<float>(steps[i].reward.total());
+      r.terminal = steps[i].terminal;
+      r.truncated = steps[i].truncated;
+      r.policy_version = version;
+      pending_.push_back(std::move(r));
+    }
+    ++env_steps_;
+    if (world.env->done()) {
+      const std::vector<sim::EpisodeMetrics> results = world.env->EpisodeResults();
+      for (uint32_t i = 0; i < results.size(); ++i) {
+        if (!Recorded(i)) continue;
+        sink_->OnEpisode(
+            {options_.actor_id, w, i, world.episode, results[i], world.returns[i], version});
+      }
+      ++episodes_;
+      ++world.episode;
+      StartEpisode(w);
+    }
+  }
+
+  ++loop_steps_;
+  if (++steps_in_batch_ >= options_.batch_steps) Flush();
+}
+
+void ActorLoop::Flush() {
+  steps_in_batch_ = 0;
+  if (pending_.empty()) return;
+  std::vector<replay::StepRecord> batch;
+  batch.swap(pending_);
+  sink_->OnBatch(std::move(batch));
+}
+
+ActorCounters ActorLoop::counters() const {
+  ActorCounters c;
+  c.loop_steps = loop_steps_.load();
+  c.env_steps = env_steps_.load();
+  c.agent_steps = agent_steps_.load();
+  c.episodes = episodes_.load();
+  c.policy_version = policy_version_.load();
+  return c;
+}
+
+}  // namespace socnav::actors

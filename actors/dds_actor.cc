@@ -1,0 +1,306 @@
+#include "actors/dds_actor.h"
+
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <utility>
+
+#include "actors/torch_policy.h"
+#include "common/dds/dds_error.h"
+#include "common/dds/qos.h"
+#include "common/policy_net.h"
+#include "common/tensor_bundle.h"
+
+namespace socnav::actors {
+namespace {
+
+namespace dds = common::dds;
+
+// The stream id of the untrained policy's initialization seed.
+constexpr uint32_t kPolicyInitStream = 0xfffffffeu;
+
+uint32_t Crc32(const uint8_t* data, std::size_t size) {
+  uLong crc = crc32_z(0L, Z_NULL, 0);
+  if (size > 0) crc = crc32_z(crc, data, size);
+  return static_cast<uint32_t>(crc);
+}
+
+int64_t WallClockNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+class DdsActor::Sink : public ActorSink {
+ public:
+  explicit Sink(DdsActor* owner) : owner_(owner) {}
+  void OnBatch(std::vector<replay::StepRecord> records) override {
+    owner_->Enqueue(std::move(records));
+  }
+  void OnEpisode(const EpisodeReport& report) override { owner_->PublishEpisode(report); }
+
+ private:
+  DdsActor* owner_;
+};
+
+DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
+                   const dds::Domain& domain)
+    : cfg_(cfg),
+      options_(options),
+      process_("actor-" + std::to_string(options.actor.actor_id)),
+      participant_(domain),
+      transitions_topic_(participant_),
+      watermark_topic_(participant_),
+      episode_topic_(participant_),
+      stats_topic_(participant_),
+      weights_topic_(participant_),
+      transitions_(participant_, transitions_topic_, dds::qos::Transitions()),
+      watermarks_(participant_, watermark_topic_, dds::qos::Watermarks()),
+      episodes_(participant_, episode_topic_, dds::qos::EpisodeResults()),
+      stats_(participant_, stats_topic_, dds::qos::Stats()),
+      weights_(participant_, weights_topic_, dds::qos::Weights()),
+      sink_(std::make_unique<Sink>(this)),
+      architecture_id_(common::ArchitectureId(cfg)),
+      last_stats_(std::chrono::steady_clock::now()) {
+  const torch::Device device(cfg.compute().device());
+  torch::manual_seed(DeriveSeed(cfg.run().seed(), options.actor.actor_id, kPolicyInitStream));
+  auto net = std::make_shared<common::PolicyActor>(cfg);
+  net->to(device);
+  architecture_hash_ = common::ArchitectureHash(*net);
+  loop_ = std::make_unique<ActorLoop>(cfg, options.actor,
+                                      std::make_shared<TorchPolicy>(net, 0, device), sink_.get());
+  loader_ = std::thread([this] { LoaderLoop(); });
+}
+
+DdsActor::~DdsActor() {
+  stop_loader_ = true;
+  loader_.join();
+}
+
+void DdsActor::Step() {
+  loop_->Step();
+  PollWatermarks();
+  DetectNewReaders();
+  SendUnsent();
+  if (std::chrono::steady_clock::now() - last_stats_ >= options_.stats_period) PublishStats();
+}
+
+void DdsActor::Flush() {
+  loop_->Flush();
+  PollWatermarks();
+  DetectNewReaders();
+  SendUnsent();
+}
+
+void DdsActor::Run(const std::atomic<bool>& stop, uint64_t max_steps,
+                   std::chrono::nanoseconds duration) {
+  const auto start = std::chrono::steady_clock::now();
+  for (uint64_t steps = 0; !stop.load(); ++steps) {
+    if (max_steps > 0 && steps >= max_steps) break;
+    if (duration.count() > 0 && std::chrono::steady_clock::now() - start >= duration) break;
+    Step();
+  }
+  Flush();
+  const auto deadline = std::chrono::steady_clock::now() + options_.final_ack_wait;
+  while (!buffer_.empty() && transitions_.MatchedReaders() > 0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    PollWatermarks();
+    DetectNewReaders();
+    SendUnsent();
+  }
+  PublishStats();
+  if (!buffer_.empty()) {
+    spdlog::warn("{}: stopping with {} batches not acknowledged by a replay", process_,
+                 buffer_.size());
+  }
+}
+
+void DdsActor::Enqueue(std::vector<replay::StepRecord> records) {
+  buffer_.push_back({next_sequence_++, std::move(records)});
+  unacked_ = buffer_.size();
+}
+
+void DdsActor::PublishEpisode(const EpisodeReport& report) {
+  const sim::EpisodeMetrics& m = report.metrics;
+  wire::EpisodeResult sample{};
+  sample.actor = report.actor;
+  sample.world = report.world;
+  sample.agent = report.agent;
+  sample.episode = report.episode;
+  sample.scenario = const_cast<char*>(m.scenario.c_str());
+  sample.success = m.success;
+  sample.collision = m.collision;
+  sample.timeout = m.timeout;
+  sample.time_s = m.time_s;
+  sample.ego_score = m.ego_score;
+  sample.social_score = m.social_score;
+  sample.path_length_m = m.path_length_m;
+  sample.min_separation_m = m.min_separation_m;
+  sample.jerk = m.jerk;
+  sample.episode_return = report.episode_return;
+  sample.policy_version = report.policy_version;
+  episodes_.Write(sample);
+  ++episode_results_;
+}
+
+void DdsActor::PollWatermarks() {
+  const uint32_t actor = options_.actor.actor_id;
+  while (watermarks_.Take(watermark_samples_) > 0) {
+    for (std::size_t i = 0; i < watermark_samples_.size(); ++i) {
+      if (!watermark_samples_.valid(i) || watermark_samples_[i].actor != actor) continue;
+      const uint64_t mark = watermark_samples_[i].sequence_number;
+      if (mark >= next_sequence_) {
+        // A replay that stored batches of an earlier run of this actor id: it drops everything
+        // at or below `mark` as a duplicate, so what is buffered goes again numbered after it.
+        spdlog::info("{}: replay watermark {} is ahead of this run; renumbering {} batches",
+                     process_, mark, buffer_.size());
+        uint64_t sequence = mark;
+        for (Pending& p : buffer_) p.sequence = ++sequence;
+        next_sequence_ = sequence + 1;
+        sent_upto_ = max_written_ = mark;
+      } else {
+        while (!buffer_.empty() && buffer_.front().sequence <= mark) buffer_.pop_front();
+        sent_upto_ = std::max(sent_upto_, mark);
+      }
+      watermark_ = std::max(watermark_.load(), mark);
+    }
+  }
+  unacked_ = buffer_.size();
+}
+
+void DdsActor::DetectNewReaders() {
+  dds_publication_matched_status_t status;
+  dds::Check(dds_get_publication_matched_status(transitions_.handle(), &status),
+             "dds_get_publication_matched_status");
+  if (status.total_count == seen_matches_) return;
+  seen_matches_ = status.total_count;
+  // A (re)appearing replay never saw what was written before it matched: everything above the
+  // watermark goes again, oldest first.
+  if (!buffer_.empty()) {
+    spdlog::info("{}: transitions reader matched; resending {} batches from sequence {}", process_,
+                 buffer_.size(), buffer_.front().sequence);
+  }
+  sent_upto_ = buffer_.empty() ? sent_upto_ : buffer_.front().sequence - 1;
+}
+
+void DdsActor::SendUnsent() {
+  const uint32_t actor = options_.actor.actor_id;
+  for (const Pending& p : buffer_) {
+    if (p.sequence <= sent_upto_) continue;
+    try {
+      transitions_.Write(encoder_.Encode(actor, p.sequence, p.records));
+    } catch (const dds::DdsError& e) {
+      if (e.code() != DDS_RETCODE_TIMEOUT) throw;
+      spdlog::warn("{}: transitions write blocked (replay behind); batch {} retried next step",
+                   process_, p.sequence);
+      return;
+    }
+    if (p.sequence <= max_written_) {
+      ++resent_;
+    } else {
+      ++sent_;
+      max_written_ = p.sequence;
+    }
+    sent_upto_ = p.sequence;
+  }
+}
+
+void DdsActor::PublishStats() {
+  const auto now = std::chrono::steady_clock::now();
+  const DdsActorCounters c = counters();
+  const double elapsed = std::chrono::duration<double>(now - last_stats_).count();
+  if (elapsed > 0) steps_per_s_ = (c.loop.env_steps - last_stats_env_steps_) / elapsed;
+  last_stats_ = now;
+  last_stats_env_steps_ = c.loop.env_steps;
+
+  const std::pair<const char*, double> values[] = {
+      {"env_steps", static_cast<double>(c.loop.env_steps)},
+      {"steps_per_s", steps_per_s_.load()},
+      {"episodes", static_cast<double>(c.loop.episodes)},
+      {"policy_version", static_cast<double>(c.loop.policy_version)},
+      {"unacked_batches", static_cast<double>(c.unacked_batches)},
+      {"resent_batches", static_cast<double>(c.resent_batches)},
+      {"agent_steps", static_cast<double>(c.loop.agent_steps)},
+      {"sent_batches", static_cast<double>(c.sent_batches)},
+      {"weights_rejected", static_cast<double>(c.weights_rejected)},
+  };
+  std::vector<wire::StatValue> stat_values;
+  for (const auto& [name, value] : values) stat_values.push_back({const_cast<char*>(name), value});
+  wire::Stats sample{};
+  sample.process = const_cast<char*>(process_.c_str());
+  sample.role = const_cast<char*>("actor");
+  sample.timestamp_ns = WallClockNs();
+  sample.values._buffer = stat_values.data();
+  sample.values._length = sample.values._maximum = static_cast<uint32_t>(stat_values.size());
+  sample.values._release = false;
+  stats_.Write(sample);
+}
+
+DdsActorCounters DdsActor::counters() const {
+  DdsActorCounters c;
+  c.loop = loop_->counters();
+  c.steps_per_s = steps_per_s_.load();
+  c.sent_batches = sent_.load();
+  c.resent_batches = resent_.load();
+  c.unacked_batches = unacked_.load();
+  c.watermark = watermark_.load();
+  c.weights_accepted = weights_accepted_.load();
+  c.weights_rejected = weights_rejected_.load();
+  c.episode_results = episode_results_.load();
+  return c;
+}
+
+void DdsActor::LoaderLoop() {
+  while (!stop_loader_.load()) {
+    if (!weights_.WaitForData(std::chrono::milliseconds(50))) continue;
+    dds::Loan<wire::PolicyWeights> loan = weights_.TakeLoan(4);
+    for (std::size_t i = 0; i < loan.size(); ++i) {
+      if (loan.valid(i)) LoadWeights(loan[i]);
+    }
+  }
+}
+
+void DdsActor::LoadWeights(const wire::PolicyWeights& weights) {
+  if (weights.version <= loaded_version_.load()) {
+    spdlog::info("{}: ignoring policy version {} (running {})", process_, weights.version,
+                 loaded_version_.load());
+    return;
+  }
+  try {
+    const uint8_t* data = weights.bundle._buffer;
+    const std::size_t size = weights.bundle._length;
+    if (Crc32(data, size) != weights.checksum) {
+      throw common::BundleError("wire checksum mismatch");
+    }
+    const std::string arch = weights.architecture_id ? weights.architecture_id : "";
+    if (arch != architecture_id_ || weights.architecture_hash != architecture_hash_) {
+      throw common::BundleError("architecture " + arch + " is not this actor's " +
+                                architecture_id_);
+    }
+    const bundle::TensorBundle parsed =
+        common::ParseBundle(std::string(reinterpret_cast<const char*>(data), size));
+    const torch::Device device(cfg_.compute().device());
+    auto standby = std::make_shared<common::PolicyActor>(cfg_);
+    standby->to(device);
+    common::BundleTargets targets;
+    targets.architecture_id = architecture_id_;
+    targets.architecture_hash = architecture_hash_;
+    targets.modules.emplace_back("actor", standby.get());
+    common::RestoreBundle(parsed, targets);
+    loop_->SwapPolicy(std::make_shared<TorchPolicy>(standby, weights.version, device));
+    loaded_version_ = weights.version;
+    ++weights_accepted_;
+    spdlog::info("{}: running policy version {}", process_, weights.version);
+  } catch (const std::exception& e) {
+    ++weights_rejected_;
+    spdlog::warn("{}: rejected policy version {}: {}; keeping version {}", process_,
+                 weights.version, e.what(), loaded_version_.load());
+  }
+}
+
+}  // namespace socnav::actors

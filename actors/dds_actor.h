@@ -1,0 +1,128 @@
+#pragma once
+// The actor's DDS adapter around ActorLoop: TransitionBatch with per-actor sequence numbers and a
+// resend buffer of everything above the replay's Watermark (sent again whenever a transitions
+// reader (re)appears), EpisodeResult per episode, Stats about once a second, and PolicyWeights
+// verified and restored on a loader thread, then hot-swapped between steps.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "actors/actor_loop.h"
+#include "common/dds/participant.h"
+#include "common/dds/reader.h"
+#include "common/dds/step_codec.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+#include "idl/config.pb.h"
+
+namespace socnav::actors {
+
+struct DdsActorOptions {
+  ActorOptions actor;
+  std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
+  std::chrono::nanoseconds final_ack_wait = std::chrono::seconds(2);  // Run's wait at the end
+};
+
+struct DdsActorCounters {
+  ActorCounters loop;
+  double steps_per_s = 0.0;      // env steps per second over the last stats period
+  uint64_t sent_batches = 0;     // distinct batches written at least once
+  uint64_t resent_batches = 0;   // writes of a batch written before
+  uint64_t unacked_batches = 0;  // buffered above the watermark
+  uint64_t watermark = 0;        // the replay's newest acknowledgement for this actor
+  uint64_t weights_accepted = 0;
+  uint64_t weights_rejected = 0;  // bad checksum, architecture or bundle; the old policy kept
+  uint64_t episode_results = 0;
+};
+
+class DdsActor {
+ public:
+  // Joins `domain` (which must outlive this) with a participant of its own, creates the endpoints
+  // and an untrained policy (version 0, seeded from run.seed and the actor id) on
+  // cfg.compute().device(), builds the ActorLoop and starts the weights loader thread; throws
+  // common::dds::DdsError or std::invalid_argument.
+  DdsActor(const config::Config& cfg, const DdsActorOptions& options,
+           const common::dds::Domain& domain);
+  // Stops and joins the loader thread.
+  ~DdsActor();
+  DdsActor(const DdsActor&) = delete;
+  DdsActor& operator=(const DdsActor&) = delete;
+
+  // One loop step, then: watermarks applied, a resend after a new match, unsent batches
+  // written in sequence order, Stats when a period has passed.
+  void Step();
+
+  // Steps until `stop` is set, `max_steps` steps (0: no limit) or `duration` (0: no limit), then
+  // flushes and waits up to final_ack_wait for the replay to acknowledge what was sent.
+  void Run(const std::atomic<bool>& stop, uint64_t max_steps, std::chrono::nanoseconds duration);
+
+  // Emits the loop's pending records and writes every unsent batch.
+  void Flush();
+
+  // A snapshot of the counters (thread-safe).
+  DdsActorCounters counters() const;
+
+ private:
+  class Sink;
+  struct Pending {
+    uint64_t sequence = 0;
+    std::vector<replay::StepRecord> records;
+  };
+
+  void Enqueue(std::vector<replay::StepRecord> records);
+  void PublishEpisode(const EpisodeReport& report);
+  void PollWatermarks();
+  void DetectNewReaders();
+  void SendUnsent();
+  void PublishStats();
+  void LoaderLoop();
+  void LoadWeights(const wire::PolicyWeights& weights);
+
+  config::Config cfg_;
+  DdsActorOptions options_;
+  std::string process_;
+
+  common::dds::Participant participant_;
+  common::dds::Topic<wire::TransitionBatch> transitions_topic_;
+  common::dds::Topic<wire::Watermark> watermark_topic_;
+  common::dds::Topic<wire::EpisodeResult> episode_topic_;
+  common::dds::Topic<wire::Stats> stats_topic_;
+  common::dds::Topic<wire::PolicyWeights> weights_topic_;
+  common::dds::Writer<wire::TransitionBatch> transitions_;
+  common::dds::Reader<wire::Watermark> watermarks_;
+  common::dds::Writer<wire::EpisodeResult> episodes_;
+  common::dds::Writer<wire::Stats> stats_;
+  common::dds::Reader<wire::PolicyWeights> weights_;
+  common::dds::BatchEncoder encoder_;
+  common::dds::Samples<wire::Watermark> watermark_samples_{16};
+
+  std::unique_ptr<Sink> sink_;
+  std::unique_ptr<ActorLoop> loop_;
+  std::string architecture_id_;
+  uint64_t architecture_hash_ = 0;
+
+  // Stepping thread only.
+  std::deque<Pending> buffer_;  // every batch above the watermark, sequence order
+  uint64_t next_sequence_ = 1;
+  uint64_t sent_upto_ = 0;     // highest sequence written since the last (re)match
+  uint64_t max_written_ = 0;   // highest sequence ever written
+  uint32_t seen_matches_ = 0;  // publication-matched total count already handled
+  std::chrono::steady_clock::time_point last_stats_;
+  uint64_t last_stats_env_steps_ = 0;
+
+  std::atomic<double> steps_per_s_{0.0};
+  std::atomic<uint64_t> sent_{0}, resent_{0}, unacked_{0}, watermark_{0};
+  std::atomic<uint64_t> weights_accepted_{0}, weights_rejected_{0}, episode_results_{0};
+  std::atomic<uint64_t> loaded_version_{0};
+
+  std::atomic<bool> stop_loader_{false};
+  std::thread loader_;
+};
+
+}  // namespace socnav::actors
