@@ -8,13 +8,15 @@
 #include <chrono>
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 
 #include "actors/dds_actor.h"
 #include "common/compute.h"
 #include "common/config_loader.h"
-#include "common/dds/cyclone_config.h"
+#include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
 
 namespace {
@@ -76,13 +78,19 @@ int main(int argc, char** argv) {
                                 .count())
       << 20;
 
+  std::unique_ptr<socnav::common::dds::Domain> domain;
+  try {
+    domain = socnav::common::dds::OpenDomain(cfg.dds());
+  } catch (const socnav::common::dds::DomainStartupError& e) {
+    std::fprintf(stderr, "socnav-actor: %s\n", e.what());
+    return 3;
+  }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   try {
-    const socnav::common::dds::Domain domain(socnav::common::dds::OptionsFromConfig(cfg.dds()));
-    socnav::actors::DdsActor actor(cfg, options, domain);
+    socnav::actors::DdsActor actor(cfg, options, *domain);
     spdlog::info("actor-{}: {} worlds, domain {}, {} agents published", actor_id, worlds,
-                 domain.id(), all_agents ? "all" : "main");
+                 domain->id(), all_agents ? "all" : "main");
     const auto start = std::chrono::steady_clock::now();
     actor.Run(g_stop, max_steps,
               std::chrono::duration_cast<std::chrono::nanoseconds>(

@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "common/config_loader.h"
-#include "common/dds/cyclone_config.h"
 #include "common/dds/dds_error.h"
+#include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
 #include "replay/dds_replay_server.h"
 #include "replay/replay_service.h"
@@ -62,24 +62,14 @@ int main(int argc, char** argv) {
   }
   const std::string log_dir = (std::filesystem::path(run_dir) / cfg.replay().directory()).string();
 
-  const dds::CycloneOptions options = dds::OptionsFromConfig(cfg.dds());
   std::unique_ptr<dds::Domain> dds_domain;
-  std::unique_ptr<dds::Participant> participant;
   try {
-    dds::CheckReceiveBuffer(options.receive_buffer_bytes);
-    dds_domain = std::make_unique<dds::Domain>(options);
-    participant = std::make_unique<dds::Participant>(*dds_domain);
-  } catch (const dds::DdsError& e) {
-    std::fprintf(stderr,
-                 "socnav-replay: cannot create DDS domain %u: %s (check dds.interface and "
-                 "dds.peers in the config)\n",
-                 options.domain_id, e.what());
-    return 3;
-  } catch (const std::runtime_error& e) {
-    std::fprintf(stderr, "socnav-replay: cannot create DDS domain %u: %s\n", options.domain_id,
-                 e.what());
+    dds_domain = dds::OpenDomain(cfg.dds());
+  } catch (const dds::DomainStartupError& e) {
+    std::fprintf(stderr, "%s: %s\n", "socnav-replay", e.what());
     return 3;
   }
+  dds::Participant participant(*dds_domain);
 
   try {
     replay::ReplayService service(cfg);
@@ -95,8 +85,8 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, OnSignal);
     replay::DdsReplayServerOptions server_options;
     server_options.seed = cfg.run().seed();
-    replay::DdsReplayServer server(cfg, &service, *participant, server_options);
-    spdlog::info("serving on DDS domain {}", options.domain_id);
+    replay::DdsReplayServer server(cfg, &service, participant, server_options);
+    spdlog::info("serving on DDS domain {}", dds_domain->id());
 
     const auto start = std::chrono::steady_clock::now();
     const auto limit = std::chrono::duration<double>(duration_s);

@@ -15,8 +15,8 @@
 #include <thread>
 
 #include "common/config_loader.h"
-#include "common/dds/cyclone_config.h"
 #include "common/dds/dds_error.h"
+#include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
@@ -78,34 +78,24 @@ int main(int argc, char** argv) {
     run_dir = (std::filesystem::path(cfg.run().output_dir()) / cfg.run().name()).string();
   }
 
-  const dds::CycloneOptions options = dds::OptionsFromConfig(cfg.dds());
   std::unique_ptr<dds::Domain> dds_domain;
-  std::unique_ptr<dds::Participant> participant;
   try {
-    dds::CheckReceiveBuffer(options.receive_buffer_bytes);
-    dds_domain = std::make_unique<dds::Domain>(options);
-    participant = std::make_unique<dds::Participant>(*dds_domain);
-  } catch (const dds::DdsError& e) {
-    std::fprintf(stderr,
-                 "socnav-monitor: cannot create DDS domain %u: %s (check dds.interface and "
-                 "dds.peers in the config)\n",
-                 options.domain_id, e.what());
-    return 3;
-  } catch (const std::runtime_error& e) {
-    std::fprintf(stderr, "socnav-monitor: cannot create DDS domain %u: %s\n", options.domain_id,
-                 e.what());
+    dds_domain = dds::OpenDomain(cfg.dds());
+  } catch (const dds::DomainStartupError& e) {
+    std::fprintf(stderr, "%s: %s\n", "socnav-monitor", e.what());
     return 3;
   }
+  dds::Participant participant(*dds_domain);
 
   try {
-    dds::Topic<socnav::wire::Stats> stats_topic(*participant);
-    dds::Topic<socnav::wire::EpisodeResult> episodes_topic(*participant);
-    dds::Reader<socnav::wire::Stats> stats(*participant, stats_topic, dds::qos::Stats());
-    dds::Reader<socnav::wire::EpisodeResult> episodes(*participant, episodes_topic,
+    dds::Topic<socnav::wire::Stats> stats_topic(participant);
+    dds::Topic<socnav::wire::EpisodeResult> episodes_topic(participant);
+    dds::Reader<socnav::wire::Stats> stats(participant, stats_topic, dds::qos::Stats());
+    dds::Reader<socnav::wire::EpisodeResult> episodes(participant, episodes_topic,
                                                       dds::qos::EpisodeResults());
     monitor::MonitorState state(window);
     monitor::CsvSink csv(run_dir);
-    spdlog::info("monitoring DDS domain {}; CSV in {}", options.domain_id, run_dir);
+    spdlog::info("monitoring DDS domain {}; CSV in {}", dds_domain->id(), run_dir);
 
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);

@@ -1,0 +1,24 @@
+#include "common/dds/open_domain.h"
+
+#include "common/dds/cyclone_config.h"
+#include "common/dds/dds_error.h"
+#include "fmt/format.h"
+
+namespace socnav::common::dds {
+
+std::unique_ptr<Domain> OpenDomain(const config::DdsConfig& cfg) {
+  const CycloneOptions options = OptionsFromConfig(cfg);
+  try {
+    CheckReceiveBuffer(options.receive_buffer_bytes);
+    return std::make_unique<Domain>(options);
+  } catch (const DdsError& e) {
+    throw DomainStartupError(fmt::format(
+        "cannot create DDS domain {}: {} (check dds.interface and dds.peers in the config)",
+        options.domain_id, e.what()));
+  } catch (const std::runtime_error& e) {
+    throw DomainStartupError(
+        fmt::format("cannot create DDS domain {}: {}", options.domain_id, e.what()));
+  }
+}
+
+}  // namespace socnav::common::dds
