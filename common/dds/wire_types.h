@@ -18,6 +18,8 @@ using RequestHeader = socnav_wire_RequestHeader;
 using SampleRequest = socnav_wire_SampleRequest;
 using ScanFrame = socnav_wire_ScanFrame;
 using SampledTransition = socnav_wire_SampledTransition;
+using ImaginedTransition = socnav_wire_ImaginedTransition;
+using ImaginedBatch = socnav_wire_ImaginedBatch;
 using SampleReply = socnav_wire_SampleReply;
 using PolicyWeights = socnav_wire_PolicyWeights;
 
@@ -43,6 +45,7 @@ SOCNAV_DDS_TOPIC(Stats, "socnav_stats");
 SOCNAV_DDS_TOPIC(SampleRequest, "socnav_sample_requests");
 SOCNAV_DDS_TOPIC(SampleReply, "socnav_sample_replies");
 SOCNAV_DDS_TOPIC(PolicyWeights, "socnav_policy_weights");
+SOCNAV_DDS_TOPIC(ImaginedBatch, "socnav_imagined");
 
 #undef SOCNAV_DDS_TOPIC
 

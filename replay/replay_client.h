@@ -1,0 +1,87 @@
+#pragma once
+// The client side of socnav-replay for the learner and the modelserver (DESIGN.md §3): sample
+// requests in the client's own partition with several in flight, replies matched to them by
+// correlation id, and imagined transitions sent to the "model" table. DDS inside; what comes out
+// is DDS-free (TransitionSample, ImaginedItem).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/dds/participant.h"
+#include "idl/config.pb.h"
+#include "replay/model_table.h"
+#include "replay/sample.h"
+
+namespace socnav::replay {
+
+// One reply of the replay.
+struct SampleBatch {
+  uint64_t correlation_id = 0;
+  std::string table;                          // "env" or "model"
+  std::vector<TransitionSample> transitions;  // for "env"
+  std::vector<ImaginedItem> imagined;         // for "model"
+  std::string error;     // non-empty: not served (e.g. the table is below its min size yet)
+  uint64_t env_inserts = 0;  // the replay's "env" insert count when it replied
+};
+
+struct ReplayClientOptions {
+  // How long a new request writer waits to match the replay's reader before sending anyway.
+  std::chrono::nanoseconds match_timeout = std::chrono::seconds(5);
+};
+
+class ReplayClient {
+ public:
+  // A client named `client_id` (unique among the replay's clients; it names the partition) on
+  // `participant`, which must outlive this. Throws common::dds::DdsError.
+  ReplayClient(const config::Config& cfg, const common::dds::Participant& participant,
+               const std::string& client_id, ReplayClientOptions options = {});
+  ~ReplayClient();
+  ReplayClient(const ReplayClient&) = delete;
+  ReplayClient& operator=(const ReplayClient&) = delete;
+
+  // Sends a request for `batch_size` items of `table`; returns its correlation id.
+  uint64_t Request(const std::string& table, uint32_t batch_size);
+
+  // The next reply to one of this client's requests for `table`, in arrival order, waiting up to
+  // `timeout`; nullopt when none came. Replies for other tables are kept for their callers;
+  // replies to requests not in flight (e.g. of a previous client of the same id) are dropped.
+  std::optional<SampleBatch> NextReply(const std::string& table, std::chrono::nanoseconds timeout);
+
+  // Requests for `table` sent and not yet answered.
+  std::size_t in_flight(const std::string& table) const;
+
+  // Sends imagined items to the "model" table in samples of at most `items_per_sample`
+  // (reliable; blocks while the replay applies back-pressure). Throws common::dds::DdsError.
+  void InsertImagined(const std::vector<ImaginedItem>& items, std::size_t items_per_sample);
+
+  // Whether a replay is matched on the request topic now.
+  bool connected() const;
+
+ private:
+  struct Endpoints;
+  std::unique_ptr<Endpoints> endpoints_;
+};
+
+// Keeps `depth` requests of one (table, batch_size) in flight on `client` and hands out the
+// replies in arrival order, sending a new request for each one taken: so a consumer that trains
+// while the replay samples never waits for a round trip.
+class SampleStream {
+ public:
+  // `client` must outlive this; sends the first `depth` requests now.
+  SampleStream(ReplayClient* client, std::string table, uint32_t batch_size, uint32_t depth);
+
+  // The next reply (successful or not), waiting up to `timeout`; nullopt when none came.
+  std::optional<SampleBatch> Next(std::chrono::nanoseconds timeout);
+
+ private:
+  ReplayClient* client_;
+  std::string table_;
+  uint32_t batch_size_;
+  uint32_t depth_;
+};
+
+}  // namespace socnav::replay
