@@ -8,7 +8,7 @@ target_link_libraries(socnav_sim_core PUBLIC socnav_idl_proto)
 
 # --- world (Bullet) ---
 add_library(socnav_sim_world STATIC crowd_world.cc)
-target_link_libraries(socnav_sim_world PUBLIC socnav_sim_core PRIVATE socnav_bullet)
+target_link_libraries(socnav_sim_world PUBLIC socnav_sim_core socnav_sim_scenario PRIVATE socnav_bullet)
 # --- end world ---
 
 # --- encoders ---

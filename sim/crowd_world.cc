@@ -209,16 +209,6 @@ double RayCircle(const Vec2& from, const Vec2& dir, const Vec2& centre, double r
   return -b - std::sqrt(disc);
 }
 
-// Distance from p to the obstacle's true surface (negative inside).
-double SurfaceDistance(const Obstacle& o, const Vec2& p) {
-  const Vec2 q = ToLocal(o.pose, p);
-  if (o.shape == ObstacleShape::kCylinder) return std::hypot(q.x, q.y) - o.radius;
-  const double dx = std::abs(q.x) - o.half_x;
-  const double dy = std::abs(q.y) - o.half_y;
-  if (dx <= 0.0 && dy <= 0.0) return std::max(dx, dy);
-  return std::hypot(std::max(dx, 0.0), std::max(dy, 0.0));
-}
-
 double CentreDistance(const AgentState& a, const AgentState& b) {
   return Distance({a.pose.x, a.pose.y}, {b.pose.x, b.pose.y});
 }
@@ -285,7 +275,7 @@ void CrowdWorld::Step(const std::vector<Velocity>& commands) {
   for (const std::size_t i : moving) {
     const AgentState& a = agents_[i];
     bool hit = std::any_of(layout_.obstacles.begin(), layout_.obstacles.end(), [&](const auto& o) {
-      return SurfaceDistance(o, {a.pose.x, a.pose.y}) <= a.radius;
+      return DistanceToObstacle(o, {a.pose.x, a.pose.y}) <= a.radius;
     });
     hit = hit || (layout_.walls &&
                   (std::abs(a.pose.x) + a.radius >= hw || std::abs(a.pose.y) + a.radius >= hh));
