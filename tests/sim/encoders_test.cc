@@ -14,38 +14,15 @@
 #include <utility>
 #include <vector>
 
+#include "tests/support/circle_laser.h"
+
 namespace socnav::sim {
 namespace {
 
 using ::testing::HasSubstr;
 
-struct Circle {
-  Vec2 centre;
-  double radius = 0.0;
-};
-
-// Analytic 2D laser: the nearest hit of each beam on any circle, clipped to the laser's range.
-Scan CastScan(const config::LaserConfig& laser, const Pose2& pose,
-              const std::vector<Circle>& circles) {
-  const std::vector<double> angles = BeamAngles(laser);
-  Scan scan(angles.size());
-  for (std::size_t i = 0; i < angles.size(); ++i) {
-    const double dx = std::cos(pose.yaw + angles[i]);
-    const double dy = std::sin(pose.yaw + angles[i]);
-    double best = laser.range_max_m();
-    for (const Circle& c : circles) {
-      const double ox = pose.x - c.centre.x;
-      const double oy = pose.y - c.centre.y;
-      const double b = ox * dx + oy * dy;
-      const double disc = b * b - (ox * ox + oy * oy - c.radius * c.radius);
-      if (disc < 0.0) continue;
-      const double t = -b - std::sqrt(disc);
-      if (t > 0.0) best = std::min(best, t);
-    }
-    scan[i] = static_cast<float>(std::clamp(best, laser.range_min_m(), laser.range_max_m()));
-  }
-  return scan;
-}
+using test_support::CastScan;
+using test_support::Circle;
 
 // A laser with one beam pointing at `angle_deg`, for placing single points.
 config::LaserConfig OneBeamLaser(double angle_deg, double range_max) {
