@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <exception>
 #include <numeric>
+#include <optional>
+#include <string_view>
 #include <utility>
+#include <variant>
 
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
@@ -24,6 +27,8 @@ using std::chrono::milliseconds;
 constexpr milliseconds kPoll{100};
 // The most transitions one reply may carry (a reply of 4096 is about 30 MB).
 constexpr uint32_t kMaxBatchSize = 4096;
+// The most imagined bytes one reply may carry (1047 items at the default map size).
+constexpr std::size_t kMaxImaginedReplyBytes = std::size_t{32} << 20;
 
 // Points a C sequence at `n` elements of caller-owned storage (not released by DDS).
 template <class Seq, class T>
@@ -105,20 +110,24 @@ struct DdsReplayServer::Endpoints {
         requests_topic(p),
         replies_topic(p),
         stats_topic(p),
+        imagined_topic(p),
         batches(p, batches_topic, dds::qos::Transitions()),
         watermarks(p, watermarks_topic, dds::qos::Watermarks()),
         requests(p, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition)),
-        stats(p, stats_topic, dds::qos::Stats()) {}
+        stats(p, stats_topic, dds::qos::Stats()),
+        imagined(p, imagined_topic, dds::qos::Imagined()) {}
 
   dds::Topic<wire::TransitionBatch> batches_topic;
   dds::Topic<wire::Watermark> watermarks_topic;
   dds::Topic<wire::SampleRequest> requests_topic;
   dds::Topic<wire::SampleReply> replies_topic;
   dds::Topic<wire::Stats> stats_topic;
+  dds::Topic<wire::ImaginedBatch> imagined_topic;
   dds::Reader<wire::TransitionBatch> batches;
   dds::Writer<wire::Watermark> watermarks;
   dds::Reader<wire::SampleRequest> requests;
   dds::Writer<wire::Stats> stats;
+  dds::Reader<wire::ImaginedBatch> imagined;
   // One reply writer per client partition; used by the request thread only.
   std::map<std::string, std::unique_ptr<dds::Writer<wire::SampleReply>>> replies;
   std::vector<StepRecord> records;  // the ingest thread's conversion buffer
@@ -131,14 +140,18 @@ DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* servi
       participant_(participant),
       options_(std::move(options)),
       beams_(cfg.laser().beams()),
+      shape_{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()},
       endpoints_(std::make_unique<Endpoints>(participant)),
+      reorder_(options_.reorder_max_per_actor),
       rng_(options_.seed),
       last_time_(std::chrono::steady_clock::now()) {
   const ServiceCounters c = service_->Counters();
   last_inserts_ = c.env.inserts;
+  last_model_inserts_ = c.model.inserts;
   last_samples_ = c.env.samples + c.model.samples;
   for (const auto& [actor, sequence] : c.watermarks) PublishWatermark(actor, sequence);
   ingest_ = std::thread([this] { IngestLoop(); });
+  imagined_ = std::thread([this] { ImaginedLoop(); });
   requests_ = std::thread([this] { RequestLoop(); });
   stats_ = std::thread([this] { StatsLoop(); });
 }
@@ -148,7 +161,7 @@ DdsReplayServer::~DdsReplayServer() { Stop(); }
 void DdsReplayServer::Stop() {
   stop_ = true;
   service_->Cancel();
-  for (std::thread* t : {&ingest_, &requests_, &stats_}) {
+  for (std::thread* t : {&ingest_, &imagined_, &requests_, &stats_}) {
     if (t->joinable()) t->join();
   }
 }
@@ -178,22 +191,97 @@ void DdsReplayServer::HandleBatch(const wire::TransitionBatch& batch) {
   limits.known_policy_version = options_.known_policy_version;
   if (const auto reason = dds::ValidateBatch(batch, limits)) {
     spdlog::warn("dropped batch {} of actor {}: {}", batch.sequence_number, batch.actor, *reason);
-    std::lock_guard<std::mutex> lock(mu_);
-    ++counters_.dropped[dds::ReasonKind(*reason)];
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ++counters_.dropped[dds::ReasonKind(*reason)];
+    }
+    reorder_.Skip(batch.actor, batch.sequence_number);
+    ReleaseHeld(batch.actor);
     return;
   }
-  std::vector<StepRecord>& records = endpoints_->records;
-  records.resize(batch.steps._length);
+  std::vector<StepRecord> records(batch.steps._length);
   for (uint32_t i = 0; i < batch.steps._length; ++i) {
     dds::FromWire(batch.steps._buffer[i], &records[i]);
   }
-  try {
-    const InsertResult result = service_->InsertBatch(batch.actor, batch.sequence_number, records);
-    if (result.stored || result.duplicate) PublishWatermark(batch.actor, result.watermark);
-  } catch (const std::exception& e) {
-    spdlog::error("batch {} of actor {} not stored (the actor sends it again): {}",
-                  batch.sequence_number, batch.actor, e.what());
+  const uint64_t next = reorder_.NextExpected(batch.actor, service_->Watermark(batch.actor));
+  if (batch.sequence_number > next) {
+    reorder_.Hold(batch.actor, batch.sequence_number, std::move(records));
+    std::lock_guard<std::mutex> lock(mu_);
+    counters_.reorder = reorder_.counters();
+    return;
   }
+  StoreBatch(batch.actor, batch.sequence_number, records);
+  ReleaseHeld(batch.actor);
+}
+
+void DdsReplayServer::StoreBatch(uint32_t actor, uint64_t sequence,
+                                 const std::vector<StepRecord>& records) {
+  try {
+    const InsertResult result = service_->InsertBatch(actor, sequence, records);
+    if (result.stored || result.duplicate) PublishWatermark(actor, result.watermark);
+  } catch (const std::exception& e) {
+    spdlog::error("batch {} of actor {} not stored (the actor sends it again): {}", sequence, actor,
+                  e.what());
+  }
+}
+
+void DdsReplayServer::ReleaseHeld(uint32_t actor) {
+  while (!stop_) {
+    std::optional<HeldBatch> held = reorder_.TakeNext(actor, service_->Watermark(actor));
+    if (!held) break;
+    StoreBatch(actor, held->sequence, held->records);
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.reorder = reorder_.counters();
+}
+
+void DdsReplayServer::ImaginedLoop() {
+  while (!stop_) {
+    if (!endpoints_->imagined.WaitForData(kPoll)) continue;
+    const dds::Loan<wire::ImaginedBatch> loan = endpoints_->imagined.TakeLoan(4);
+    for (std::size_t i = 0; i < loan.size() && !stop_; ++i) {
+      if (loan.valid(i)) HandleImagined(loan[i]);
+    }
+  }
+}
+
+void DdsReplayServer::HandleImagined(const wire::ImaginedBatch& batch) {
+  const char* source = batch.source ? batch.source : "";
+  std::vector<ImaginedItem> items;
+  items.reserve(batch.items._length);
+  std::map<std::string, uint64_t> dropped;
+  std::string first_reason;
+  for (uint32_t i = 0; i < batch.items._length; ++i) {
+    const wire::ImaginedTransition& in = batch.items._buffer[i];
+    const std::string_view data(reinterpret_cast<const char*>(in.data._buffer), in.data._length);
+    std::string reason;
+    try {
+      DecodeImagined(shape_, data);
+      if (options_.known_policy_version && !options_.known_policy_version(in.policy_version)) {
+        reason = "policy_version: item " + std::to_string(i) + " has unknown policy version " +
+                 std::to_string(in.policy_version);
+      }
+    } catch (const ImaginedCodecError& e) {
+      reason = e.what();
+    }
+    if (!reason.empty()) {
+      ++dropped[dds::ReasonKind(reason)];
+      if (first_reason.empty()) first_reason = "item " + std::to_string(i) + ": " + reason;
+      continue;
+    }
+    items.push_back(ImaginedItem{std::string(data), in.model_version, in.policy_version});
+  }
+  if (!first_reason.empty()) {
+    spdlog::warn("dropped {} of {} imagined items of batch {} from '{}'; first: {}",
+                 batch.items._length - items.size(), batch.items._length, batch.sequence_number,
+                 source, first_reason);
+  }
+  const std::size_t good = items.size();
+  const WaitStatus wait = service_->InsertImagined(std::move(items));
+  std::lock_guard<std::mutex> lock(mu_);
+  ++counters_.imagined_batches_received;
+  for (const auto& [kind, n] : dropped) counters_.dropped_imagined[kind] += n;
+  if (wait == WaitStatus::kOk) counters_.imagined_stored += good;
 }
 
 void DdsReplayServer::PublishWatermark(uint32_t actor, uint64_t sequence) {
@@ -235,20 +323,22 @@ void DdsReplayServer::RequestLoop() {
 void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
   const std::string client = request.header.client_id ? request.header.client_id : "";
   const std::string table = request.table ? request.table : "";
+  const bool model = table == kModelTable;
+  const uint32_t max_batch = model ? static_cast<uint32_t>(std::max<std::size_t>(
+                                         1, kMaxImaginedReplyBytes / EncodedImaginedSize(shape_)))
+                                   : kMaxBatchSize;
   std::string error;
   SampleResult result;
-  if (table == kModelTable) {
-    error = "table 'model' holds imagined items, which SampleReply cannot carry; sample 'env'";
-  } else if (table != kEnvTable) {
+  if (!model && table != kEnvTable) {
     error = "unknown table '" + table + "'; the tables are 'env' and 'model'";
-  } else if (request.batch_size > kMaxBatchSize) {
+  } else if (request.batch_size > max_batch) {
     error = "batch_size " + std::to_string(request.batch_size) + " is above the limit " +
-            std::to_string(kMaxBatchSize) + "; send several requests";
+            std::to_string(max_batch) + " of table '" + table + "'; send several requests";
   } else {
     try {
       result = service_->Sample(table, request.batch_size, rng_, options_.sample_timeout);
       if (result.wait == WaitStatus::kTimeout) {
-        error = "rate limiter timeout: table 'env' could not give " +
+        error = "rate limiter timeout: table '" + table + "' could not give " +
                 std::to_string(request.batch_size) + " samples within " +
                 std::to_string(
                     std::chrono::duration_cast<milliseconds>(options_.sample_timeout).count()) +
@@ -261,17 +351,31 @@ void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
     }
   }
 
-  // Scans are borrowed from `result`, which outlives the write.
-  std::vector<std::vector<wire::ScanFrame>> frames(result.items.size());
-  std::vector<wire::SampledTransition> items(result.items.size());
-  for (std::size_t i = 0; i < result.items.size(); ++i) {
-    BorrowToWire(std::get<TransitionSample>(result.items[i]), &frames[i], &items[i]);
+  // Scans and imagined bytes are borrowed from `result`, which outlives the write.
+  std::vector<std::vector<wire::ScanFrame>> frames;
+  std::vector<wire::SampledTransition> items;
+  std::vector<wire::ImaginedTransition> imagined;
+  for (const SampledItem& item : result.items) {
+    if (const auto* t = std::get_if<TransitionSample>(&item)) {
+      frames.emplace_back();
+      items.emplace_back();
+      BorrowToWire(*t, &frames.back(), &items.back());
+    } else {
+      const ImaginedItem& m = std::get<ImaginedItem>(item);
+      wire::ImaginedTransition& out = imagined.emplace_back();
+      Borrow(&out.data, reinterpret_cast<uint8_t*>(const_cast<char*>(m.data.data())),
+             m.data.size());
+      out.model_version = m.model_version;
+      out.policy_version = m.policy_version;
+    }
   }
   wire::SampleReply reply{};
   reply.header.client_id = CString(client);
   reply.header.correlation_id = request.header.correlation_id;
   Borrow(&reply.items, items.data(), items.size());
   reply.error = CString(error);
+  Borrow(&reply.imagined, imagined.data(), imagined.size());
+  reply.env_inserts = service_->EnvInserts();
 
   try {
     auto& writer = endpoints_->replies[client];
@@ -292,6 +396,7 @@ void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
   ++counters_.requests;
   if (!error.empty()) ++counters_.request_errors;
   counters_.items_sent += items.size();
+  counters_.imagined_sent += imagined.size();
 }
 
 void DdsReplayServer::StatsLoop() {
@@ -312,6 +417,7 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
   const ServiceCounters c = service_->Counters();
   const DdsReplayServerCounters d = counters();
   double inserts_per_s = 0.0;
+  double model_inserts_per_s = 0.0;
   double samples_per_s = 0.0;
   {
     std::lock_guard<std::mutex> lock(rate_mu_);
@@ -320,14 +426,17 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
     const uint64_t samples = c.env.samples + c.model.samples;
     if (dt > 0.0) {
       inserts_per_s = static_cast<double>(c.env.inserts - last_inserts_) / dt;
+      model_inserts_per_s = static_cast<double>(c.model.inserts - last_model_inserts_) / dt;
       samples_per_s = static_cast<double>(samples - last_samples_) / dt;
     }
     last_time_ = now;
     last_inserts_ = c.env.inserts;
+    last_model_inserts_ = c.model.inserts;
     last_samples_ = samples;
   }
   std::vector<std::pair<std::string, double>> v = {
       {s::kInsertsPerS, inserts_per_s},
+      {s::kModelInsertsPerS, model_inserts_per_s},
       {s::kSamplesPerS, samples_per_s},
       {s::kEnvItems, static_cast<double>(c.env.items)},
       {s::kEnvBytes, static_cast<double>(c.env.bytes)},
@@ -342,6 +451,9 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
       {s::kRecoveredSegments, static_cast<double>(c.recovery.segments)},
       {s::kTornTailBytes, static_cast<double>(c.recovery.torn_tail_bytes)},
       {s::kCorruptRecords, static_cast<double>(c.recovery.corrupt_records)},
+      {s::kImaginedBatches, static_cast<double>(d.imagined_batches_received)},
+      {s::kReorderHeld, static_cast<double>(d.reorder.held)},
+      {s::kReorderOverflow, static_cast<double>(d.reorder.overflow)},
   };
   uint64_t dropped = 0;
   for (const auto& [kind, count] : d.dropped) {
@@ -349,6 +461,12 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
     dropped += count;
   }
   v.emplace_back(std::string(s::kDroppedPrefix) + "total", static_cast<double>(dropped));
+  uint64_t dropped_imagined = 0;
+  for (const auto& [kind, count] : d.dropped_imagined) {
+    v.emplace_back(std::string(s::kDroppedImagined) + "_" + kind, static_cast<double>(count));
+    dropped_imagined += count;
+  }
+  v.emplace_back(s::kDroppedImagined, static_cast<double>(dropped_imagined));
   return v;
 }
 

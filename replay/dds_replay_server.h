@@ -1,8 +1,9 @@
 #pragma once
 // The DDS side of socnav-replay around a ReplayService (DESIGN.md §3): TransitionBatch in
-// (validated, then logged and stored), per-actor Watermark out once a batch is durable,
+// (validated, put back in sequence order per actor, then logged and stored), per-actor Watermark
+// out once a batch is durable, ImaginedBatch in (each item validated, then into "model"),
 // SampleRequest in and SampleReply out in the requester's partition, Stats out about once a
-// second. Three threads: ingest, requests, stats; Stop() (or the destructor) ends them.
+// second. Four threads: ingest, imagined, requests, stats; Stop() (or the destructor) ends them.
 
 #include <atomic>
 #include <chrono>
@@ -19,6 +20,8 @@
 #include "common/dds/participant.h"
 #include "common/dds/wire_types.h"
 #include "idl/config.pb.h"
+#include "replay/imagined_codec.h"
+#include "replay/reorder_buffer.h"
 #include "replay/replay_service.h"
 #include "replay/sample.h"
 
@@ -26,7 +29,7 @@ namespace socnav::replay {
 
 struct DdsReplayServerOptions {
   std::string process = "replay";  // Stats key; unique per process
-  // Whether a step's policy version may be stored; empty: any.
+  // Whether a step's or an imagined item's policy version may be stored; empty: any.
   std::function<bool(uint64_t)> known_policy_version;
   std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
   // How long one SampleRequest may wait for the rate limiter before its reply says so.
@@ -34,6 +37,8 @@ struct DdsReplayServerOptions {
   // How long a new reply writer waits to match the client's reader before replying anyway.
   std::chrono::nanoseconds reply_match_timeout = std::chrono::seconds(2);
   uint64_t seed = 1;  // of the sampling generator
+  // Batches held per actor while an older sequence is missing (see ReorderBuffer).
+  std::size_t reorder_max_per_actor = 1024;
 };
 
 // What the DDS layer counted (the service counts the rest).
@@ -44,11 +49,17 @@ struct DdsReplayServerCounters {
   uint64_t requests = 0;
   uint64_t request_errors = 0;  // replies that carried an error
   uint64_t items_sent = 0;      // transitions sent in replies
+  uint64_t imagined_batches_received = 0;
+  uint64_t imagined_stored = 0;                      // items put into "model"
+  std::map<std::string, uint64_t> dropped_imagined;  // malformed items per reason kind
+  uint64_t imagined_sent = 0;                        // imagined items sent in replies
+  ReorderCounters reorder;                           // batches held back for a gap
 };
 
 // The stat names published under role "replay" (values from Stats::values).
 namespace replay_stats {
 inline constexpr char kInsertsPerS[] = "inserts_per_s";
+inline constexpr char kModelInsertsPerS[] = "model_inserts_per_s";
 inline constexpr char kSamplesPerS[] = "samples_per_s";
 inline constexpr char kEnvItems[] = "env_items";
 inline constexpr char kEnvBytes[] = "env_bytes";
@@ -57,6 +68,11 @@ inline constexpr char kModelBytes[] = "model_bytes";
 inline constexpr char kBatches[] = "batches";
 inline constexpr char kDuplicates[] = "duplicate_batches";
 inline constexpr char kDroppedPrefix[] = "dropped_";  // + reason kind; also "dropped_total"
+inline constexpr char kImaginedBatches[] = "imagined_batches";
+// Malformed imagined items, all kinds; "dropped_imagined_" + kind per reason kind.
+inline constexpr char kDroppedImagined[] = "dropped_imagined";
+inline constexpr char kReorderHeld[] = "reorder_held";          // batches waiting for a gap now
+inline constexpr char kReorderOverflow[] = "reorder_overflow";  // held batches dropped (resent)
 inline constexpr char kWatermarks[] = "watermarks";
 inline constexpr char kRequests[] = "requests";
 inline constexpr char kRequestErrors[] = "request_errors";
@@ -100,9 +116,15 @@ class DdsReplayServer {
   struct Endpoints;
 
   void IngestLoop();
+  void ImaginedLoop();
   void RequestLoop();
   void StatsLoop();
   void HandleBatch(const wire::TransitionBatch& batch);
+  // Stores one valid batch (or counts it as a duplicate) and acknowledges what is durable.
+  void StoreBatch(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& records);
+  // Stores the held batches of `actor` that are contiguous with its watermark now.
+  void ReleaseHeld(uint32_t actor);
+  void HandleImagined(const wire::ImaginedBatch& batch);
   void PublishWatermark(uint32_t actor, uint64_t sequence);
   void HandleRequest(const wire::SampleRequest& request);
   void PublishStats();
@@ -111,16 +133,20 @@ class DdsReplayServer {
   const common::dds::Participant& participant_;
   DdsReplayServerOptions options_;
   uint32_t beams_;
+  StackShape shape_;  // of every imagined item
   std::unique_ptr<Endpoints> endpoints_;
-  std::mt19937_64 rng_;  // the request thread's
+  ReorderBuffer reorder_;  // the ingest thread's
+  std::mt19937_64 rng_;    // the request thread's
   std::atomic<bool> stop_{false};
   mutable std::mutex mu_;
   DdsReplayServerCounters counters_;  // mu_
   std::mutex rate_mu_;                // the previous stats snapshot, for per-second rates
   std::chrono::steady_clock::time_point last_time_;
   uint64_t last_inserts_ = 0;
+  uint64_t last_model_inserts_ = 0;
   uint64_t last_samples_ = 0;
   std::thread ingest_;
+  std::thread imagined_;
   std::thread requests_;
   std::thread stats_;
 };

@@ -36,7 +36,8 @@ struct ImaginedTransitionData {
   bool terminal = false;
 };
 
-// What is wrong with bytes that do not decode (names the field).
+// What is wrong with bytes that do not decode (names the field). what() starts with a stable
+// kind and ':' ("size", "non_finite", "padding", "flag") so a receiver can count drops per kind.
 class ImaginedCodecError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -24,13 +24,16 @@ struct SampleBatch {
   std::string table;                          // "env" or "model"
   std::vector<TransitionSample> transitions;  // for "env"
   std::vector<ImaginedItem> imagined;         // for "model"
-  std::string error;     // non-empty: not served (e.g. the table is below its min size yet)
+  std::string error;         // non-empty: not served (e.g. the table is below its min size yet)
   uint64_t env_inserts = 0;  // the replay's "env" insert count when it replied
 };
 
 struct ReplayClientOptions {
   // How long a new request writer waits to match the replay's reader before sending anyway.
   std::chrono::nanoseconds match_timeout = std::chrono::seconds(5);
+  // How long InsertImagined keeps retrying one sample the replay holds back (back-pressure)
+  // before it throws common::dds::DdsError with code() DDS_RETCODE_TIMEOUT.
+  std::chrono::nanoseconds insert_timeout = std::chrono::seconds(60);
 };
 
 class ReplayClient {
@@ -43,7 +46,9 @@ class ReplayClient {
   ReplayClient(const ReplayClient&) = delete;
   ReplayClient& operator=(const ReplayClient&) = delete;
 
-  // Sends a request for `batch_size` items of `table`; returns its correlation id.
+  // Sends a request for `batch_size` items of `table`; returns its correlation id. Without a
+  // matched replay after match_timeout nothing is sent (and nothing counts as in flight). Throws
+  // common::dds::DdsError.
   uint64_t Request(const std::string& table, uint32_t batch_size);
 
   // The next reply to one of this client's requests for `table`, in arrival order, waiting up to
@@ -55,7 +60,9 @@ class ReplayClient {
   std::size_t in_flight(const std::string& table) const;
 
   // Sends imagined items to the "model" table in samples of at most `items_per_sample`
-  // (reliable; blocks while the replay applies back-pressure). Throws common::dds::DdsError.
+  // (reliable; blocks while the replay applies back-pressure). Throws common::dds::DdsError, or
+  // std::invalid_argument (before sending anything) on items_per_sample 0 or an item whose size
+  // is not EncodedImaginedSize of the config's map.
   void InsertImagined(const std::vector<ImaginedItem>& items, std::size_t items_per_sample);
 
   // Whether a replay is matched on the request topic now.

@@ -160,6 +160,11 @@ SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std:
   return result;
 }
 
+uint64_t ReplayService::EnvInserts() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return env_.counters().inserts;
+}
+
 uint64_t ReplayService::Watermark(uint32_t actor) const {
   std::lock_guard<std::mutex> lock(mu_);
   const auto it = watermarks_.find(actor);

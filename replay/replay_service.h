@@ -92,6 +92,9 @@ class ReplayService {
   SampleResult Sample(const std::string& table, std::size_t n, std::mt19937_64& rng,
                       std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
 
+  // Transitions inserted into "env" since start, recovered ones included.
+  uint64_t EnvInserts() const;
+
   // The actor's watermark (0: nothing stored).
   uint64_t Watermark(uint32_t actor) const;
 

@@ -1,5 +1,6 @@
-// socnav-replay: recovers the segment log, then serves actors' batches, watermarks, sample
-// requests and stats over DDS until SIGINT/SIGTERM or --duration-s.
+// socnav-replay: recovers the segment log, then serves actors' batches, imagined batches,
+// watermarks, sample requests and stats over DDS until SIGINT/SIGTERM or --duration-s. Steps and
+// imagined items with a policy version above the newest PolicyWeights seen are dropped.
 // Exit codes: 0 clean stop, 1 unusable log or runtime failure, 2 bad config or arguments,
 // 3 no DDS domain.
 
@@ -20,6 +21,7 @@
 #include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
 #include "replay/dds_replay_server.h"
+#include "replay/policy_version_watch.h"
 #include "replay/replay_service.h"
 
 namespace {
@@ -83,8 +85,10 @@ int main(int argc, char** argv) {
 
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
+    replay::PolicyVersionWatch versions(participant);
     replay::DdsReplayServerOptions server_options;
     server_options.seed = cfg.run().seed();
+    server_options.known_policy_version = versions.Predicate();
     replay::DdsReplayServer server(cfg, &service, participant, server_options);
     spdlog::info("serving on DDS domain {}", dds_domain->id());
 

@@ -85,6 +85,12 @@ target_compile_definitions(socnav_test_replay_process
 add_dependencies(socnav_test_replay_process socnav-replay)
 # --- end replay process ---
 
+# --- replay client ---
+socnav_add_test(socnav_test_replay_imagined replay/imagined_codec_test.cc
+                replay/reorder_buffer_test.cc LIBS socnav_replay)
+socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc LIBS socnav_replay_client)
+# --- end replay client ---
+
 # --- monitor ---
 socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)
 # --- end monitor ---

@@ -20,6 +20,10 @@ Qos Transitions(int32_t max_samples, std::chrono::nanoseconds max_blocking) {
   return q;
 }
 
+Qos Imagined(int32_t max_samples, std::chrono::nanoseconds max_blocking) {
+  return Transitions(max_samples, max_blocking);
+}
+
 Qos Weights() {
   Qos q;
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));

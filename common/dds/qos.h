@@ -37,6 +37,12 @@ namespace qos {
 Qos Transitions(int32_t max_samples = 1024,
                 std::chrono::nanoseconds max_blocking = std::chrono::seconds(1));
 
+// Modelserver -> replay imagined batches: as Transitions (RELIABLE, KEEP_ALL, back-pressure once
+// `max_samples` batches wait in the replay's reader), with a lower default because one batch of
+// 32 items at the default map size is about 1 MB (64 queued: ~64 MB).
+Qos Imagined(int32_t max_samples = 64,
+             std::chrono::nanoseconds max_blocking = std::chrono::seconds(1));
+
 // Policy weights: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per policy id, so a late joiner gets
 // the newest version at once and versions superseded in flight are dropped.
 Qos Weights();

@@ -1,6 +1,7 @@
-// The socnav-replay binary (SOCNAV_REPLAY_BIN), started by fork/exec on domains 205-207: batches
-// watermarked before a kill -9 are there after a restart, a truncated newest segment is
-// recovered, SIGTERM stops it cleanly, a bad config exits 2 and an impossible receive buffer 3.
+// The socnav-replay binary (SOCNAV_REPLAY_BIN), started by fork/exec on domains 205-207 and 131:
+// batches watermarked before a kill -9 are there after a restart, a truncated newest segment is
+// recovered, SIGTERM stops it cleanly, steps of a policy newer than the published one are
+// dropped, a bad config exits 2 and an impossible receive buffer 3.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -37,6 +38,8 @@ using std::chrono::seconds;
 using testing_records::MakeEpisode;
 
 constexpr uint32_t kBeams = 90;
+// The policy version every Peer publishes (the steps of MakeEpisode are at 100 + step).
+constexpr uint64_t kNewestPolicy = 1000;
 
 std::string FreshDir(const std::string& name) {
   const std::string dir = ::testing::TempDir() + "/socnav_replay_process_" + name;
@@ -119,8 +122,20 @@ class Peer {
         batches_topic_(participant_),
         watermarks_topic_(participant_),
         stats_topic_(participant_),
+        weights_topic_(participant_),
         batches_(participant_, batches_topic_, dds::qos::Transitions()),
-        stats_(participant_, stats_topic_, dds::qos::Stats()) {}
+        stats_(participant_, stats_topic_, dds::qos::Stats()),
+        weights_(participant_, weights_topic_, dds::qos::Weights()) {
+    PublishPolicy(kNewestPolicy);
+  }
+
+  // Publishes PolicyWeights of `version` (transient-local: a replay started later gets it).
+  void PublishPolicy(uint64_t version) {
+    wire::PolicyWeights w{};
+    w.version = version;
+    w.architecture_id = const_cast<char*>("test");
+    weights_.Write(w);
+  }
 
   void Send(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& steps) {
     batches_.Write(encoder_.Encode(actor, sequence, steps));
@@ -175,8 +190,10 @@ class Peer {
   dds::Topic<wire::TransitionBatch> batches_topic_;
   dds::Topic<wire::Watermark> watermarks_topic_;
   dds::Topic<wire::Stats> stats_topic_;
+  dds::Topic<wire::PolicyWeights> weights_topic_;
   dds::Writer<wire::TransitionBatch> batches_;
   dds::Reader<wire::Stats> stats_;
+  dds::Writer<wire::PolicyWeights> weights_;
   dds::BatchEncoder encoder_;
 };
 
@@ -250,6 +267,28 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
   }
+}
+
+TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
+  constexpr uint32_t kDomain = 131;
+  const std::string dir = FreshDir("versions");
+  const std::string config = WriteConfig(dir, GoodConfig());
+  Peer peer(kDomain);  // has published version kNewestPolicy
+  ReplayProcess replay(config, dir, kDomain);
+  ASSERT_TRUE(peer.AwaitReplay());
+  std::vector<StepRecord> too_new = MakeEpisode(2, 1, 4, kBeams);
+  too_new[3].policy_version = kNewestPolicy + 1;
+  std::vector<StepRecord> newest = MakeEpisode(2, 2, 4, kBeams);
+  newest[3].policy_version = kNewestPolicy;
+  peer.Send(2, 1, too_new);
+  peer.Send(2, 2, newest);
+  EXPECT_EQ(peer.AwaitWatermark(2, 2), 2u);
+  const auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
+  EXPECT_EQ(values.at(replay_stats::kEnvItems), 3.0);
+  EXPECT_EQ(values.at("dropped_policy_version"), 1.0);
+  const int status = replay.Stop(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {

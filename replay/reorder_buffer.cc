@@ -1,0 +1,70 @@
+#include "replay/reorder_buffer.h"
+
+#include <iterator>
+#include <stdexcept>
+#include <utility>
+
+namespace socnav::replay {
+
+ReorderBuffer::ReorderBuffer(std::size_t max_per_actor) : max_per_actor_(max_per_actor) {
+  if (max_per_actor_ == 0) {
+    throw std::invalid_argument("ReorderBuffer: max_per_actor must be at least 1");
+  }
+}
+
+uint64_t ReorderBuffer::NextExpected(uint32_t actor, uint64_t watermark) const {
+  uint64_t next = watermark + 1;
+  const auto a = actors_.find(actor);
+  if (a == actors_.end()) return next;
+  for (auto it = a->second.find(next); it != a->second.end() && it->first == next && !it->second;
+       ++it) {
+    ++next;
+  }
+  return next;
+}
+
+void ReorderBuffer::Hold(uint32_t actor, uint64_t sequence, std::vector<StepRecord> records) {
+  Add(actor, sequence, std::move(records));
+}
+
+void ReorderBuffer::Skip(uint32_t actor, uint64_t sequence) { Add(actor, sequence, std::nullopt); }
+
+void ReorderBuffer::Add(uint32_t actor, uint64_t sequence,
+                        std::optional<std::vector<StepRecord>> entry) {
+  Entries& entries = actors_[actor];
+  const bool batch = entry.has_value();
+  if (!entries.emplace(sequence, std::move(entry)).second) return;
+  if (batch) {
+    ++counters_.held;
+    ++counters_.held_ever;
+  }
+  if (entries.size() > max_per_actor_) {
+    const auto highest = std::prev(entries.end());
+    if (highest->second) ++counters_.overflow;
+    Erase(entries, highest);
+  }
+}
+
+std::optional<HeldBatch> ReorderBuffer::TakeNext(uint32_t actor, uint64_t watermark) {
+  const auto a = actors_.find(actor);
+  if (a == actors_.end()) return std::nullopt;
+  Entries& entries = a->second;
+  while (!entries.empty() && entries.begin()->first <= watermark) Erase(entries, entries.begin());
+  const uint64_t next = NextExpected(actor, watermark);
+  std::optional<HeldBatch> out;
+  const auto it = entries.find(next);
+  if (it != entries.end()) {
+    out = HeldBatch{next, std::move(*it->second)};
+    ++counters_.released;
+    Erase(entries, it);
+  }
+  if (entries.empty()) actors_.erase(a);
+  return out;
+}
+
+void ReorderBuffer::Erase(Entries& entries, Entries::iterator it) {
+  if (it->second) --counters_.held;
+  entries.erase(it);
+}
+
+}  // namespace socnav::replay

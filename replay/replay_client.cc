@@ -1,0 +1,274 @@
+#include "replay/replay_client.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "common/dds/dds_error.h"
+#include "common/dds/qos.h"
+#include "common/dds/reader.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+#include "replay/dds_replay_server.h"
+#include "replay/imagined_codec.h"
+
+namespace socnav::replay {
+namespace {
+
+namespace dds = common::dds;
+
+// How long the receiver waits for a reply before it looks at the stop flag again.
+constexpr std::chrono::milliseconds kPoll{100};
+
+char* CString(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+// A first correlation id unlikely to be in flight for an earlier client of the same id: the
+// wall clock in nanoseconds, which grows from one process start to the next.
+uint64_t FirstCorrelationId() {
+  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch())
+                                   .count());
+}
+
+SampleBatch FromWire(const wire::SampleReply& in, std::string table) {
+  SampleBatch out;
+  out.correlation_id = in.header.correlation_id;
+  out.table = std::move(table);
+  out.transitions.reserve(in.items._length);
+  for (uint32_t i = 0; i < in.items._length; ++i) {
+    out.transitions.push_back(replay::FromWire(in.items._buffer[i]));
+  }
+  out.imagined.reserve(in.imagined._length);
+  for (uint32_t i = 0; i < in.imagined._length; ++i) {
+    const wire::ImaginedTransition& m = in.imagined._buffer[i];
+    out.imagined.push_back(
+        ImaginedItem{std::string(reinterpret_cast<const char*>(m.data._buffer), m.data._length),
+                     m.model_version, m.policy_version});
+  }
+  out.error = in.error ? in.error : "";
+  out.env_inserts = in.env_inserts;
+  return out;
+}
+
+}  // namespace
+
+struct ReplayClient::Endpoints {
+  Endpoints(const config::Config& cfg, const dds::Participant& p, const std::string& id,
+            const ReplayClientOptions& opts)
+      : client_id(id),
+        options(opts),
+        shape{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()},
+        requests_topic(p),
+        replies_topic(p),
+        imagined_topic(p),
+        requests(p, requests_topic, dds::qos::RequestReply(dds::qos::ClientPartition(id))),
+        replies(p, replies_topic, dds::qos::RequestReply(dds::qos::ClientPartition(id))),
+        imagined(p, imagined_topic, dds::qos::Imagined()),
+        next_correlation(FirstCorrelationId()) {}
+
+  // Takes replies until stopped: each one to a request in flight goes to its table's queue.
+  void ReceiveLoop() {
+    while (!stop) {
+      ForgetLostRequests();
+      if (!replies.WaitForData(kPoll)) continue;
+      const dds::Loan<wire::SampleReply> loan = replies.TakeLoan(16);
+      for (std::size_t i = 0; i < loan.size(); ++i) {
+        if (loan.valid(i)) Deliver(loan[i]);
+      }
+    }
+  }
+
+  // A replay that went away will not answer what it was asked: while none is matched, nothing
+  // is in flight (SampleStream asks again once one is).
+  void ForgetLostRequests() {
+    if (requests.MatchedReaders() > 0) return;
+    std::lock_guard<std::mutex> lock(mu);
+    if (in_flight.empty()) return;
+    spdlog::warn("replay client '{}': the replay went away; {} requests in flight are lost",
+                 client_id, in_flight.size());
+    in_flight.clear();
+  }
+
+  void Deliver(const wire::SampleReply& reply) {
+    std::string table;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      const auto it = in_flight.find(reply.header.correlation_id);
+      if (it == in_flight.end()) return;
+      table = std::move(it->second);
+      in_flight.erase(it);
+    }
+    SampleBatch batch = FromWire(reply, table);
+    std::lock_guard<std::mutex> lock(mu);
+    ready[table].push_back(std::move(batch));
+    cv.notify_all();
+  }
+
+  std::string client_id;
+  ReplayClientOptions options;
+  StackShape shape;
+  dds::Topic<wire::SampleRequest> requests_topic;
+  dds::Topic<wire::SampleReply> replies_topic;
+  dds::Topic<wire::ImaginedBatch> imagined_topic;
+  dds::Writer<wire::SampleRequest> requests;
+  dds::Reader<wire::SampleReply> replies;
+  dds::Writer<wire::ImaginedBatch> imagined;
+
+  mutable std::mutex mu;
+  std::condition_variable cv;
+  uint64_t next_correlation;                             // mu
+  std::map<uint64_t, std::string> in_flight;             // mu: correlation id -> table
+  std::map<std::string, std::deque<SampleBatch>> ready;  // mu: replies not yet handed out
+
+  std::mutex insert_mu;            // serializes InsertImagined
+  uint64_t imagined_sequence = 0;  // insert_mu
+
+  std::atomic<bool> stop{false};
+  std::thread receiver;
+};
+
+ReplayClient::ReplayClient(const config::Config& cfg, const common::dds::Participant& participant,
+                           const std::string& client_id, ReplayClientOptions options)
+    : endpoints_(std::make_unique<Endpoints>(cfg, participant, client_id, options)) {
+  endpoints_->receiver = std::thread([e = endpoints_.get()] { e->ReceiveLoop(); });
+}
+
+ReplayClient::~ReplayClient() {
+  endpoints_->stop = true;
+  endpoints_->receiver.join();
+}
+
+uint64_t ReplayClient::Request(const std::string& table, uint32_t batch_size) {
+  Endpoints& e = *endpoints_;
+  if (!connected() && !e.requests.WaitForMatch(1, e.options.match_timeout)) {
+    spdlog::warn(
+        "replay client '{}': no replay matched within {} ms; request for '{}' not sent",
+        e.client_id,
+        std::chrono::duration_cast<std::chrono::milliseconds>(e.options.match_timeout).count(),
+        table);
+    std::lock_guard<std::mutex> lock(e.mu);
+    return e.next_correlation++;
+  }
+  uint64_t id = 0;
+  {
+    std::lock_guard<std::mutex> lock(e.mu);
+    id = e.next_correlation++;
+    e.in_flight.emplace(id, table);
+  }
+  wire::SampleRequest request{};
+  request.header.client_id = CString(e.client_id);
+  request.header.correlation_id = id;
+  request.table = CString(table);
+  request.batch_size = batch_size;
+  try {
+    e.requests.Write(request);
+  } catch (const dds::DdsError&) {
+    std::lock_guard<std::mutex> lock(e.mu);
+    e.in_flight.erase(id);
+    throw;
+  }
+  return id;
+}
+
+std::optional<SampleBatch> ReplayClient::NextReply(const std::string& table,
+                                                   std::chrono::nanoseconds timeout) {
+  Endpoints& e = *endpoints_;
+  // Capped so that steady_clock::now() + timeout cannot overflow.
+  const auto wait = std::min<std::chrono::nanoseconds>(timeout, std::chrono::hours(24 * 365));
+  std::unique_lock<std::mutex> lock(e.mu);
+  std::deque<SampleBatch>& queue = e.ready[table];
+  if (!e.cv.wait_for(lock, wait, [&] { return !queue.empty(); })) return std::nullopt;
+  SampleBatch batch = std::move(queue.front());
+  queue.pop_front();
+  return batch;
+}
+
+std::size_t ReplayClient::in_flight(const std::string& table) const {
+  std::lock_guard<std::mutex> lock(endpoints_->mu);
+  return static_cast<std::size_t>(
+      std::count_if(endpoints_->in_flight.begin(), endpoints_->in_flight.end(),
+                    [&](const auto& entry) { return entry.second == table; }));
+}
+
+void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
+                                  std::size_t items_per_sample) {
+  Endpoints& e = *endpoints_;
+  if (items_per_sample == 0) {
+    throw std::invalid_argument("ReplayClient::InsertImagined: items_per_sample must be >= 1");
+  }
+  const std::size_t size = EncodedImaginedSize(e.shape);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (items[i].data.size() != size) {
+      throw std::invalid_argument("ReplayClient::InsertImagined: item " + std::to_string(i) +
+                                  " has " + std::to_string(items[i].data.size()) +
+                                  " bytes; EncodeImagined makes " + std::to_string(size) +
+                                  " for this config's map; nothing was sent");
+    }
+  }
+  if (items.empty()) return;
+  std::lock_guard<std::mutex> lock(e.insert_mu);
+  if (e.imagined.MatchedReaders() == 0 && !e.imagined.WaitForMatch(1, e.options.match_timeout)) {
+    spdlog::warn("replay client '{}': no replay matched its imagined writer; {} items are lost",
+                 e.client_id, items.size());
+  }
+  std::vector<wire::ImaginedTransition> wire_items;
+  for (std::size_t begin = 0; begin < items.size(); begin += items_per_sample) {
+    const std::size_t end = std::min(items.size(), begin + items_per_sample);
+    wire_items.assign(end - begin, wire::ImaginedTransition{});
+    for (std::size_t i = begin; i < end; ++i) {
+      wire::ImaginedTransition& out = wire_items[i - begin];
+      out.data._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(items[i].data.data()));
+      out.data._length = out.data._maximum = static_cast<uint32_t>(items[i].data.size());
+      out.data._release = false;
+      out.model_version = items[i].model_version;
+      out.policy_version = items[i].policy_version;
+    }
+    wire::ImaginedBatch batch{};
+    batch.source = CString(e.client_id);
+    batch.sequence_number = ++e.imagined_sequence;
+    batch.items._buffer = wire_items.data();
+    batch.items._length = batch.items._maximum = static_cast<uint32_t>(wire_items.size());
+    batch.items._release = false;
+    const auto deadline = std::chrono::steady_clock::now() + e.options.insert_timeout;
+    for (;;) {
+      try {
+        e.imagined.Write(batch);
+        break;
+      } catch (const dds::DdsError& err) {
+        if (err.code() != DDS_RETCODE_TIMEOUT || std::chrono::steady_clock::now() >= deadline) {
+          throw;
+        }
+      }
+    }
+  }
+}
+
+bool ReplayClient::connected() const { return endpoints_->requests.MatchedReaders() > 0; }
+
+SampleStream::SampleStream(ReplayClient* client, std::string table, uint32_t batch_size,
+                           uint32_t depth)
+    : client_(client), table_(std::move(table)), batch_size_(batch_size), depth_(depth) {
+  for (uint32_t i = 0; i < depth_ && (i == 0 || client_->connected()); ++i) {
+    client_->Request(table_, batch_size_);
+  }
+}
+
+std::optional<SampleBatch> SampleStream::Next(std::chrono::nanoseconds timeout) {
+  std::optional<SampleBatch> batch = client_->NextReply(table_, timeout);
+  // One new request per reply taken; requests lost with a replay that went away, or sent
+  // before one matched, are replaced once one is there.
+  if (client_->connected()) {
+    while (client_->in_flight(table_) < depth_) client_->Request(table_, batch_size_);
+  }
+  return batch;
+}
+
+}  // namespace socnav::replay
