@@ -13,3 +13,18 @@ add_executable(socnav-actor socnav_actor_main.cc)
 target_link_libraries(socnav-actor PRIVATE socnav_actor CLI11::CLI11)
 endif()
 # --- end actor ---
+
+# --- robot ---
+# socnav-robot: a fixed-rate control loop over a RobotDriver (sim-backed here) on the newest
+# policy; weights come through common/policy_weights (socnav_weights), as for the actor.
+if(Torch_FOUND)
+target_link_libraries(socnav_actor PUBLIC socnav_weights)
+
+add_library(socnav_robot STATIC robot_sim_driver.cc robot_observation.cc robot_controller.cc
+                                robot_node.cc)
+target_link_libraries(socnav_robot PUBLIC socnav_actor socnav_weights socnav_sim spdlog::spdlog)
+
+add_executable(socnav-robot socnav_robot_main.cc)
+target_link_libraries(socnav-robot PRIVATE socnav_robot CLI11::CLI11)
+endif()
+# --- end robot ---

@@ -2,16 +2,15 @@
 
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
-#include <zlib.h>
 
 #include <algorithm>
+#include <thread>
 #include <utility>
 
 #include "actors/torch_policy.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
 #include "common/policy_net.h"
-#include "common/tensor_bundle.h"
 
 namespace socnav::actors {
 namespace {
@@ -20,12 +19,6 @@ namespace dds = common::dds;
 
 // The stream id of the untrained policy's initialization seed.
 constexpr uint32_t kPolicyInitStream = 0xfffffffeu;
-
-uint32_t Crc32(const uint8_t* data, std::size_t size) {
-  uLong crc = crc32_z(0L, Z_NULL, 0);
-  if (size > 0) crc = crc32_z(crc, data, size);
-  return static_cast<uint32_t>(crc);
-}
 
 int64_t WallClockNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -57,29 +50,26 @@ DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
       watermark_topic_(participant_),
       episode_topic_(participant_),
       stats_topic_(participant_),
-      weights_topic_(participant_),
       transitions_(participant_, transitions_topic_, dds::qos::Transitions()),
       watermarks_(participant_, watermark_topic_, dds::qos::Watermarks()),
       episodes_(participant_, episode_topic_, dds::qos::EpisodeResults()),
       stats_(participant_, stats_topic_, dds::qos::Stats()),
-      weights_(participant_, weights_topic_, dds::qos::Weights()),
       sink_(std::make_unique<Sink>(this)),
-      architecture_id_(common::ArchitectureId(cfg)),
       last_stats_(std::chrono::steady_clock::now()) {
   const torch::Device device(cfg.compute().device());
   torch::manual_seed(DeriveSeed(cfg.run().seed(), options.actor.actor_id, kPolicyInitStream));
   auto net = std::make_shared<common::PolicyActor>(cfg);
   net->to(device);
-  architecture_hash_ = common::ArchitectureHash(*net);
   loop_ = std::make_unique<ActorLoop>(cfg, options.actor,
                                       std::make_shared<TorchPolicy>(net, 0, device), sink_.get());
-  loader_ = std::thread([this] { LoaderLoop(); });
+  weights_ = std::make_unique<common::WeightsReceiver>(
+      cfg, participant_, process_, [this, device](common::ReceivedPolicy policy) {
+        loop_->SwapPolicy(std::make_shared<TorchPolicy>(policy.actor, policy.version, device));
+        spdlog::info("{}: running policy version {}", process_, policy.version);
+      });
 }
 
-DdsActor::~DdsActor() {
-  stop_loader_ = true;
-  loader_.join();
-}
+DdsActor::~DdsActor() = default;
 
 void DdsActor::Step() {
   loop_->Step();
@@ -249,58 +239,11 @@ DdsActorCounters DdsActor::counters() const {
   c.resent_batches = resent_.load();
   c.unacked_batches = unacked_.load();
   c.watermark = watermark_.load();
-  c.weights_accepted = weights_accepted_.load();
-  c.weights_rejected = weights_rejected_.load();
+  const common::WeightsReceiverCounters w = weights_->counters();
+  c.weights_accepted = w.accepted;
+  c.weights_rejected = w.rejected;
   c.episode_results = episode_results_.load();
   return c;
-}
-
-void DdsActor::LoaderLoop() {
-  while (!stop_loader_.load()) {
-    if (!weights_.WaitForData(std::chrono::milliseconds(50))) continue;
-    dds::Loan<wire::PolicyWeights> loan = weights_.TakeLoan(4);
-    for (std::size_t i = 0; i < loan.size(); ++i) {
-      if (loan.valid(i)) LoadWeights(loan[i]);
-    }
-  }
-}
-
-void DdsActor::LoadWeights(const wire::PolicyWeights& weights) {
-  if (weights.version <= loaded_version_.load()) {
-    spdlog::info("{}: ignoring policy version {} (running {})", process_, weights.version,
-                 loaded_version_.load());
-    return;
-  }
-  try {
-    const uint8_t* data = weights.bundle._buffer;
-    const std::size_t size = weights.bundle._length;
-    if (Crc32(data, size) != weights.checksum) {
-      throw common::BundleError("wire checksum mismatch");
-    }
-    const std::string arch = weights.architecture_id ? weights.architecture_id : "";
-    if (arch != architecture_id_ || weights.architecture_hash != architecture_hash_) {
-      throw common::BundleError("architecture " + arch + " is not this actor's " +
-                                architecture_id_);
-    }
-    const bundle::TensorBundle parsed =
-        common::ParseBundle(std::string(reinterpret_cast<const char*>(data), size));
-    const torch::Device device(cfg_.compute().device());
-    auto standby = std::make_shared<common::PolicyActor>(cfg_);
-    standby->to(device);
-    common::BundleTargets targets;
-    targets.architecture_id = architecture_id_;
-    targets.architecture_hash = architecture_hash_;
-    targets.modules.emplace_back("actor", standby.get());
-    common::RestoreBundle(parsed, targets);
-    loop_->SwapPolicy(std::make_shared<TorchPolicy>(standby, weights.version, device));
-    loaded_version_ = weights.version;
-    ++weights_accepted_;
-    spdlog::info("{}: running policy version {}", process_, weights.version);
-  } catch (const std::exception& e) {
-    ++weights_rejected_;
-    spdlog::warn("{}: rejected policy version {}: {}; keeping version {}", process_,
-                 weights.version, e.what(), loaded_version_.load());
-  }
 }
 
 }  // namespace socnav::actors

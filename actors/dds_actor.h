@@ -2,7 +2,8 @@
 // The actor's DDS adapter around ActorLoop: TransitionBatch with per-actor sequence numbers and a
 // resend buffer of everything above the replay's Watermark (sent again whenever a transitions
 // reader (re)appears), EpisodeResult per episode, Stats about once a second, and PolicyWeights
-// verified and restored on a loader thread, then hot-swapped between steps.
+// taken by a common::WeightsReceiver (verified and restored off this thread), then hot-swapped
+// between steps.
 
 #include <atomic>
 #include <chrono>
@@ -10,7 +11,6 @@
 #include <deque>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "actors/actor_loop.h"
@@ -19,6 +19,7 @@
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
+#include "common/policy_weights.h"
 #include "idl/config.pb.h"
 
 namespace socnav::actors {
@@ -45,11 +46,11 @@ class DdsActor {
  public:
   // Joins `domain` (which must outlive this) with a participant of its own, creates the endpoints
   // and an untrained policy (version 0, seeded from run.seed and the actor id) on
-  // cfg.compute().device(), builds the ActorLoop and starts the weights loader thread; throws
+  // cfg.compute().device(), builds the ActorLoop and starts the weights receiver; throws
   // common::dds::DdsError or std::invalid_argument.
   DdsActor(const config::Config& cfg, const DdsActorOptions& options,
            const common::dds::Domain& domain);
-  // Stops and joins the loader thread.
+  // Stops the weights receiver (joining its thread) before the loop goes.
   ~DdsActor();
   DdsActor(const DdsActor&) = delete;
   DdsActor& operator=(const DdsActor&) = delete;
@@ -81,8 +82,6 @@ class DdsActor {
   void DetectNewReaders();
   void SendUnsent();
   void PublishStats();
-  void LoaderLoop();
-  void LoadWeights(const wire::PolicyWeights& weights);
 
   config::Config cfg_;
   DdsActorOptions options_;
@@ -93,19 +92,16 @@ class DdsActor {
   common::dds::Topic<wire::Watermark> watermark_topic_;
   common::dds::Topic<wire::EpisodeResult> episode_topic_;
   common::dds::Topic<wire::Stats> stats_topic_;
-  common::dds::Topic<wire::PolicyWeights> weights_topic_;
   common::dds::Writer<wire::TransitionBatch> transitions_;
   common::dds::Reader<wire::Watermark> watermarks_;
   common::dds::Writer<wire::EpisodeResult> episodes_;
   common::dds::Writer<wire::Stats> stats_;
-  common::dds::Reader<wire::PolicyWeights> weights_;
   common::dds::BatchEncoder encoder_;
   common::dds::Samples<wire::Watermark> watermark_samples_{16};
 
   std::unique_ptr<Sink> sink_;
   std::unique_ptr<ActorLoop> loop_;
-  std::string architecture_id_;
-  uint64_t architecture_hash_ = 0;
+  std::unique_ptr<common::WeightsReceiver> weights_;  // after loop_: its callback swaps into it
 
   // Stepping thread only.
   std::deque<Pending> buffer_;  // every batch above the watermark, sequence order
@@ -118,11 +114,7 @@ class DdsActor {
 
   std::atomic<double> steps_per_s_{0.0};
   std::atomic<uint64_t> sent_{0}, resent_{0}, unacked_{0}, watermark_{0};
-  std::atomic<uint64_t> weights_accepted_{0}, weights_rejected_{0}, episode_results_{0};
-  std::atomic<uint64_t> loaded_version_{0};
-
-  std::atomic<bool> stop_loader_{false};
-  std::thread loader_;
+  std::atomic<uint64_t> episode_results_{0};
 };
 
 }  // namespace socnav::actors

@@ -45,3 +45,12 @@ target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
 add_executable(socnav_bench_replay bench_main.cc replay_bench.cc)
 target_link_libraries(socnav_bench_replay PRIVATE benchmark::benchmark socnav_replay)
 # --- end replay ---
+
+# --- weights broadcast ---
+# socnav_weights_perf (robot node | weights publisher, two processes); bench/weights_broadcast.sh
+# runs it next to ddsperf's ping/pong at the same sample size.
+if(Torch_FOUND)
+add_executable(socnav_weights_perf weights_perf_main.cc)
+target_link_libraries(socnav_weights_perf PRIVATE socnav_robot CLI11::CLI11)
+endif()
+# --- end weights broadcast ---

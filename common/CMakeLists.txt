@@ -42,6 +42,18 @@ target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS:
                       PRIVATE fmt::fmt)
 # --- end dds wrappers ---
 
+# --- policy weights ---
+# PolicyWeights over DDS: verify (wire CRC-32, architecture, bundle), restore into a standby actor
+# network on a loader thread, publish from the learner.
+if(Torch_FOUND)
+find_package(ZLIB REQUIRED)
+add_library(socnav_weights STATIC policy_weights.cc)
+target_link_libraries(socnav_weights PUBLIC socnav_policy socnav_bundle socnav_dds spdlog::spdlog
+                      PRIVATE ZLIB::ZLIB fmt::fmt)
+target_precompile_headers(socnav_weights PRIVATE <torch/torch.h>)
+endif()
+# --- end policy weights ---
+
 # --- monitor ---
 # Latest Stats per process and recent EpisodeResults: live table and CSV (DDS-free), plus the
 # socnav-monitor executable that feeds them from DDS.

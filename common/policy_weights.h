@@ -5,6 +5,7 @@
 // blob is rejected with a log line naming what is wrong; the running policy is never touched.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -48,6 +49,9 @@ class WeightsPublisher {
 
   // Publishes a ready bundle as it is (tests and benchmarks send bad blobs this way).
   void PublishRaw(const wire::PolicyWeights& weights);
+
+  // Waits until at least `count` weights readers are matched; false after `timeout`.
+  bool WaitForReaders(uint32_t count, std::chrono::nanoseconds timeout) const;
 
  private:
   dds::Topic<wire::PolicyWeights> topic_;

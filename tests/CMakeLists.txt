@@ -94,3 +94,18 @@ socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc LIBS socn
 # --- monitor ---
 socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)
 # --- end monitor ---
+
+# --- policy weights ---
+if(Torch_FOUND)
+find_package(ZLIB REQUIRED)
+socnav_add_test(socnav_test_weights common/policy_weights_test.cc LIBS socnav_weights ZLIB::ZLIB)
+endif()
+# --- end policy weights ---
+
+# --- robot ---
+if(Torch_FOUND)
+socnav_add_test(socnav_test_robot actors/robot_test.cc LIBS socnav_robot ZLIB::ZLIB)
+target_compile_definitions(socnav_test_robot PRIVATE SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>")
+add_dependencies(socnav_test_robot socnav-robot)
+endif()
+# --- end robot ---

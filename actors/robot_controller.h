@@ -1,0 +1,74 @@
+#pragma once
+// The robot's control step, DDS-free: each tick takes the standby policy if one waits (the only
+// place the running policy changes), reads the driver's sensors, encodes them as the actors do,
+// runs the policy without exploration noise and applies the command; a finished episode is
+// reset. Until the first policy arrives the robot is commanded to stand still.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include "actors/actor_loop.h"
+#include "actors/robot_driver.h"
+#include "actors/robot_observation.h"
+#include "idl/config.pb.h"
+#include "sim/kinematics.h"
+
+namespace socnav::actors {
+
+// A policy swapped in at the start of a tick (steady-clock nanoseconds).
+struct RobotSwap {
+  uint64_t version = 0;
+  int64_t received_ns = 0;  // when its weights sample was taken from DDS
+  int64_t swapped_ns = 0;   // when the tick put it in charge
+};
+
+struct RobotCounters {
+  uint64_t ticks = 0;
+  uint64_t episodes = 0;            // finished episodes (each followed by a reset)
+  uint64_t swaps = 0;               // policies put in charge
+  uint64_t policy_version = 0;      // of the policy in charge (0: none yet, standing still)
+  double last_swap_latency_ms = 0;  // weights sample received -> swapped in
+  double max_swap_latency_ms = 0;
+};
+
+class RobotController {
+ public:
+  // Drives `driver` (not null) for `cfg`'s encoder and velocity limits, with no policy yet;
+  // throws std::invalid_argument on a null driver.
+  RobotController(const config::Config& cfg, std::unique_ptr<RobotDriver> driver);
+
+  // Puts `policy` (not null; its weights taken from DDS at steady `received_ns`) in the standby
+  // slot, replacing one no tick has taken yet. Thread-safe.
+  void Offer(std::shared_ptr<Policy> policy, int64_t received_ns);
+
+  // One control tick; returns the swap made at its start, if any. Control thread only.
+  std::optional<RobotSwap> Tick();
+
+  // A snapshot of the counters (thread-safe).
+  RobotCounters counters() const;
+
+ private:
+  struct Standby {
+    std::shared_ptr<Policy> policy;
+    int64_t received_ns = 0;
+  };
+
+  // Puts the standby policy in charge if there is one.
+  std::optional<RobotSwap> TakeStandby();
+
+  std::unique_ptr<RobotDriver> driver_;
+  sim::VelocityLimits limits_;
+  RobotObservation observation_;
+  std::shared_ptr<Policy> policy_;  // control thread only
+
+  std::mutex standby_mu_;
+  Standby standby_;  // guarded by standby_mu_
+
+  std::atomic<uint64_t> ticks_{0}, episodes_{0}, swaps_{0}, policy_version_{0};
+  std::atomic<double> last_swap_ms_{0.0}, max_swap_ms_{0.0};
+};
+
+}  // namespace socnav::actors

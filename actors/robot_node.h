@@ -1,0 +1,77 @@
+#pragma once
+// socnav-robot's DDS side around RobotController: a fixed-rate control loop at robot.rate_hz
+// that counts ticks ending after their deadline, PolicyWeights taken by a WeightsReceiver into
+// the controller's standby slot (swapped in at the start of a tick only; a bad blob is logged
+// and rejected while the old policy keeps driving), and Stats about once a second.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "actors/robot_controller.h"
+#include "actors/robot_driver.h"
+#include "common/dds/participant.h"
+#include "common/dds/topic.h"
+#include "common/dds/writer.h"
+#include "idl/config.pb.h"
+
+namespace socnav::common {
+class WeightsReceiver;
+}  // namespace socnav::common
+
+namespace socnav::actors {
+
+struct RobotNodeOptions {
+  std::string process = "robot";  // the Stats key and log prefix
+  std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
+  std::function<void(const RobotSwap&)> on_swap;  // called on the control thread after a swap
+};
+
+struct RobotNodeCounters {
+  RobotCounters control;
+  uint64_t missed_deadlines = 0;  // ticks whose work ended after their deadline
+  double max_tick_ms = 0.0;       // the longest tick's work
+  uint64_t weights_rejected = 0;  // bad checksum, architecture or bundle; the old policy kept
+  uint64_t weights_stale = 0;     // versions not newer than the newest accepted
+};
+
+class RobotNode {
+ public:
+  // Joins `domain` (which must outlive this) with a participant of its own, starts the weights
+  // receiver and drives `driver` (not null); throws common::dds::DdsError or
+  // std::invalid_argument.
+  RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> driver,
+            const common::dds::Domain& domain, RobotNodeOptions options = {});
+  // Stops the weights receiver (joining its thread) before the controller goes.
+  ~RobotNode();
+  RobotNode(const RobotNode&) = delete;
+  RobotNode& operator=(const RobotNode&) = delete;
+
+  // Ticks at robot.rate_hz until `stop` is set or `duration` has passed (0: no limit); a tick
+  // that overruns is followed at once by the next. Publishes Stats every stats_period and at the
+  // end.
+  void Run(const std::atomic<bool>& stop, std::chrono::nanoseconds duration);
+
+  // A snapshot of the counters (thread-safe).
+  RobotNodeCounters counters() const;
+
+ private:
+  void PublishStats();
+
+  config::Config cfg_;
+  RobotNodeOptions options_;
+  common::dds::Participant participant_;
+  common::dds::Topic<wire::Stats> stats_topic_;
+  common::dds::Writer<wire::Stats> stats_;
+  RobotController controller_;
+  std::unique_ptr<common::WeightsReceiver> weights_;  // after controller_: it offers into it
+
+  std::atomic<uint64_t> missed_{0};
+  std::atomic<double> max_tick_ms_{0.0};
+  std::chrono::steady_clock::time_point last_stats_;
+};
+
+}  // namespace socnav::actors

@@ -1,0 +1,402 @@
+// The robot: RobotController on a scripted driver (stands still without a policy, swaps only at
+// the start of a tick, feeds the policy the actors' encoding, resets finished episodes), the
+// sim-backed driver, RobotNode on loopback with bad and good weight blobs (domain 145), and the
+// socnav-robot process (SOCNAV_ROBOT_BIN, fork/exec, domain 146).
+
+#include <google/protobuf/text_format.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <torch/torch.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "actors/robot_controller.h"
+#include "actors/robot_node.h"
+#include "actors/robot_sim_driver.h"
+#include "common/config_loader.h"
+#include "common/dds/cyclone_config.h"
+#include "common/dds/participant.h"
+#include "common/dds/qos.h"
+#include "common/dds/reader.h"
+#include "common/dds/topic.h"
+#include "common/policy_net.h"
+#include "common/policy_weights.h"
+#include "common/tensor_bundle.h"
+#include "sim/encoders.h"
+#include "sim/state_normalization.h"
+#include "tests/actors/actor_test_util.h"
+
+namespace socnav::actors {
+namespace {
+
+namespace dds = common::dds;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+bool WaitUntil(const std::function<bool()>& done, std::chrono::nanoseconds timeout = seconds(30)) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  return true;
+}
+
+// A driver whose readings are scripted per tick and which keeps every command it is sent.
+class ScriptedDriver : public RobotDriver {
+ public:
+  explicit ScriptedDriver(uint32_t beams, uint64_t episode_ticks = 0)
+      : beams_(beams), episode_ticks_(episode_ticks) {}
+  RobotSensors Read() override { return Sensors(reads_++); }
+  void Apply(const sim::Velocity& command) override {
+    commands.push_back(command);
+    ++in_episode_;
+  }
+  bool EpisodeOver() const override { return episode_ticks_ > 0 && in_episode_ >= episode_ticks_; }
+  void Reset() override {
+    ++resets;
+    in_episode_ = 0;
+  }
+  // The readings of the n-th Read: a wall whose distance and the robot's pose change per tick.
+  RobotSensors Sensors(uint64_t n) const {
+    RobotSensors s;
+    s.scan.assign(beams_, 0.5f + 0.1f * static_cast<float>(n % 7));
+    s.odom = {0.05 * n, 0.01 * n, 0.02 * n};
+    s.velocity = {0.1 * (n % 5), -0.2};
+    s.goal_local = {3.0 - 0.1 * n, 1.0};
+    return s;
+  }
+
+  std::vector<sim::Velocity> commands;
+  uint64_t resets = 0;
+
+ private:
+  uint32_t beams_;
+  uint64_t episode_ticks_;
+  uint64_t reads_ = 0;
+  uint64_t in_episode_ = 0;
+};
+
+// A policy with a fixed action that keeps the last batch it saw.
+class FixedPolicy : public Policy {
+ public:
+  FixedPolicy(Action action, uint64_t version) : action_(action), version_(version) {}
+  std::vector<Action> Act(const PolicyBatch& batch) override {
+    seen = batch;
+    return std::vector<Action>(batch.size, action_);
+  }
+  uint64_t version() const override { return version_; }
+  PolicyBatch seen;
+
+ private:
+  Action action_;
+  uint64_t version_;
+};
+
+TEST(RobotController, StandsStillUntilAPolicyArrivesAndSwapsAtTheStartOfATick) {
+  const config::Config cfg = testing::SmallConfig();
+  auto owned = std::make_unique<ScriptedDriver>(cfg.laser().beams());
+  ScriptedDriver* driver = owned.get();
+  RobotController controller(cfg, std::move(owned));
+  const sim::VelocityLimits limits = sim::LimitsFromConfig(cfg.sim());
+
+  EXPECT_FALSE(controller.Tick().has_value());
+  ASSERT_EQ(driver->commands.size(), 1u);
+  EXPECT_EQ(driver->commands[0].v, 0.0);
+  EXPECT_EQ(driver->commands[0].w, 0.0);
+  EXPECT_EQ(controller.counters().policy_version, 0u);
+
+  controller.Offer(std::make_shared<FixedPolicy>(Action{0.5f, -0.5f}, 3), 0);
+  EXPECT_EQ(controller.counters().swaps, 0u);  // offered, not yet in charge
+  const auto swap = controller.Tick();
+  ASSERT_TRUE(swap.has_value());
+  EXPECT_EQ(swap->version, 3u);
+  const sim::Velocity want = sim::ActionToCommand(0.5, -0.5, limits);
+  EXPECT_DOUBLE_EQ(driver->commands.back().v, want.v);
+  EXPECT_DOUBLE_EQ(driver->commands.back().w, want.w);
+  EXPECT_FALSE(controller.Tick().has_value());
+
+  // Two offers between ticks: the newer one replaces the older in the standby slot.
+  controller.Offer(std::make_shared<FixedPolicy>(Action{-1.0f, 0.0f}, 4), 0);
+  controller.Offer(std::make_shared<FixedPolicy>(Action{1.0f, 1.0f}, 5), 0);
+  EXPECT_EQ(controller.Tick()->version, 5u);
+  const sim::Velocity full = sim::ActionToCommand(1.0, 1.0, limits);
+  EXPECT_DOUBLE_EQ(driver->commands.back().v, full.v);
+  const RobotCounters c = controller.counters();
+  EXPECT_EQ(c.ticks, 4u);
+  EXPECT_EQ(c.swaps, 2u);
+  EXPECT_EQ(c.policy_version, 5u);
+  EXPECT_GT(c.max_swap_latency_ms, 0.0);
+}
+
+// What the actors' encoder makes of the scripted readings first..last.
+std::vector<float> ExpectedLaser(const config::Config& cfg, const ScriptedDriver& driver,
+                                 uint64_t first, uint64_t last) {
+  std::vector<sim::ScanFrame> frames;
+  for (uint64_t n = first; n <= last; ++n) {
+    const RobotSensors s = driver.Sensors(n);
+    frames.push_back({s.scan, s.odom});
+  }
+  const auto encoder = sim::MakeEncoder(cfg);
+  sim::ScanWindow window;
+  const std::size_t skip =
+      frames.size() > encoder->frames() ? frames.size() - encoder->frames() : 0;
+  for (std::size_t i = skip; i < frames.size(); ++i) window.push_back(&frames[i]);
+  std::size_t size = 1;
+  for (int64_t d : encoder->shape()) size *= static_cast<std::size_t>(d);
+  std::vector<float> out(size);
+  encoder->Encode(window, out.data());
+  return out;
+}
+
+TEST(RobotController, FeedsThePolicyTheActorsEncodingAndResetsFinishedEpisodes) {
+  const config::Config cfg = testing::SmallConfig();  // 4 frames
+  auto owned = std::make_unique<ScriptedDriver>(cfg.laser().beams(), 6);
+  ScriptedDriver* driver = owned.get();
+  RobotController controller(cfg, std::move(owned));
+  auto policy = std::make_shared<FixedPolicy>(Action{0.0f, 0.0f}, 1);
+  controller.Offer(policy, 0);
+  for (int i = 0; i < 6; ++i) controller.Tick();  // reads 0..5: the stack holds 2..5
+
+  EXPECT_EQ(policy->seen.size, 1u);
+  EXPECT_EQ(policy->seen.laser, ExpectedLaser(cfg, *driver, 2, 5));
+  const RobotSensors last = driver->Sensors(5);
+  const auto velocity = sim::NormalizeVelocity(last.velocity, sim::LimitsFromConfig(cfg.sim()));
+  const auto goal = sim::NormalizeGoal(last.goal_local);
+  EXPECT_EQ(policy->seen.velocity, std::vector<float>(velocity.begin(), velocity.end()));
+  EXPECT_EQ(policy->seen.goal, std::vector<float>(goal.begin(), goal.end()));
+  EXPECT_EQ(driver->resets, 1u);
+  EXPECT_EQ(controller.counters().episodes, 1u);
+
+  // The new episode's stack starts from its own first reading only.
+  controller.Tick();
+  EXPECT_EQ(policy->seen.laser, ExpectedLaser(cfg, *driver, 6, 6));
+  EXPECT_NE(policy->seen.laser, ExpectedLaser(cfg, *driver, 3, 6));
+}
+
+TEST(SimRobotDriver, EpisodesEndAndAreReset) {
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_sim()->set_time_limit_s(1.0);
+  auto owned = std::make_unique<SimRobotDriver>(cfg, 11);
+  SimRobotDriver* driver = owned.get();
+  EXPECT_EQ(driver->Read().scan.size(), cfg.laser().beams());
+  RobotController controller(cfg, std::move(owned));  // no policy: the robot stands still
+  for (int i = 0; i < 25; ++i) controller.Tick();     // 1 s episodes at 0.1 s per step
+  EXPECT_GE(controller.counters().episodes, 2u);
+  EXPECT_EQ(driver->env().world().agents()[0].status, sim::AgentStatus::kRunning);
+}
+
+dds::CycloneOptions TestOptions(uint32_t domain) {
+  dds::CycloneOptions options;
+  options.domain_id = domain;
+  options.receive_buffer_bytes =
+      std::min<uint64_t>(4ull << 20, dds::GrantableReceiveBuffer(dds::ReadRmemMax()));
+  return options;
+}
+
+uint32_t Crc(const std::string& bytes) {
+  return static_cast<uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+}
+
+// Publishes `bytes` as `version` of cfg's architecture under `checksum`.
+void PublishBytes(common::WeightsPublisher& publisher, const config::Config& cfg, uint64_t version,
+                  std::string bytes, uint32_t checksum) {
+  torch::manual_seed(0);
+  const common::PolicyActor net(cfg);
+  std::string arch = common::ArchitectureId(cfg);
+  wire::PolicyWeights w{};
+  w.version = version;
+  w.architecture_id = arch.data();
+  w.architecture_hash = common::ArchitectureHash(net);
+  w.bundle._buffer = reinterpret_cast<uint8_t*>(bytes.data());
+  w.bundle._length = w.bundle._maximum = static_cast<uint32_t>(bytes.size());
+  w.checksum = checksum;
+  publisher.PublishRaw(w);
+}
+
+std::string GoodBytes(const config::Config& cfg, uint64_t version) {
+  torch::manual_seed(version);
+  const common::PolicyActor net(cfg);
+  return common::SerializeBundle(common::MakeBundle(common::ArchitectureId(cfg),
+                                                    common::ArchitectureHash(net), version,
+                                                    {common::ModuleEntry("actor", net)}));
+}
+
+TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_robot()->set_rate_hz(100.0);
+  dds::Domain domain(TestOptions(145));
+  dds::Participant learner(domain);
+  common::WeightsPublisher publisher(cfg, learner);
+  RobotNode node(cfg, std::make_unique<SimRobotDriver>(cfg, 3), domain);
+  std::atomic<bool> stop{false};
+  std::thread control([&] { node.Run(stop, std::chrono::nanoseconds(0)); });
+
+  torch::manual_seed(1);
+  publisher.Publish(common::PolicyActor(cfg), 1);
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().control.policy_version == 1; }));
+
+  const uint64_t ticks_before = node.counters().control.ticks;
+  std::string corrupted = GoodBytes(cfg, 2);
+  const uint32_t crc = Crc(corrupted);
+  corrupted[corrupted.size() / 3] ^= 0x21;
+  PublishBytes(publisher, cfg, 2, corrupted, crc);
+  std::string truncated = GoodBytes(cfg, 3);
+  truncated.resize(truncated.size() / 2);
+  PublishBytes(publisher, cfg, 3, truncated, Crc(truncated));
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().weights_rejected == 2; }));
+  config::Config wide = cfg;
+  wide.mutable_policy()->set_head_hidden(24);
+  dds::Participant other(domain);
+  common::WeightsPublisher wrong(wide, other);
+  torch::manual_seed(4);
+  wrong.Publish(common::PolicyActor(wide), 4);
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().weights_rejected == 3; }));
+  // The loop went on under the old policy.
+  const uint64_t ticks_after_bad = node.counters().control.ticks;
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().control.ticks > ticks_after_bad + 5; }));
+  EXPECT_GT(ticks_after_bad, ticks_before);
+  EXPECT_EQ(node.counters().control.policy_version, 1u);
+  EXPECT_EQ(node.counters().control.swaps, 1u);
+
+  torch::manual_seed(5);
+  publisher.Publish(common::PolicyActor(cfg), 5);
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().control.policy_version == 5; }));
+  const uint64_t ticks_at_swap = node.counters().control.ticks;
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().control.ticks > ticks_at_swap + 5; }));
+  stop = true;
+  control.join();
+  const RobotNodeCounters c = node.counters();
+  EXPECT_EQ(c.control.swaps, 2u);
+  EXPECT_EQ(c.weights_rejected, 3u);
+  EXPECT_GE(c.control.max_swap_latency_ms, c.control.last_swap_latency_ms);
+  EXPECT_GT(c.control.last_swap_latency_ms, 0.0);
+}
+
+// A socnav-robot child started by fork/exec; killed (SIGKILL) and reaped if still running when
+// this goes.
+class RobotProcess {
+ public:
+  explicit RobotProcess(const std::vector<std::string>& args) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::vector<char*> argv;
+      argv.push_back(const_cast<char*>(SOCNAV_ROBOT_BIN));
+      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~RobotProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      Wait();
+    }
+  }
+  // Sends `signal` and returns the wait status once the child has exited.
+  int Stop(int signal) {
+    kill(pid_, signal);
+    return Wait();
+  }
+  // Waits for the child to exit; its wait status.
+  int Wait() {
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+std::string WriteConfig(const config::Config& cfg, const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/socnav_robot_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(cfg, &text);
+  const std::string path = dir + "/config.textproto";
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_robot()->set_rate_hz(20.0);
+  cfg.mutable_dds()->set_receive_buffer_mb(2);
+  const std::string path = WriteConfig(cfg, "process");
+  RobotProcess robot({"--config", path, "--domain", "146"});
+
+  dds::Domain domain(TestOptions(146));
+  dds::Participant learner(domain);
+  common::WeightsPublisher publisher(cfg, learner);
+  dds::Topic<wire::Stats> stats_topic(learner);
+  dds::Reader<wire::Stats> stats(learner, stats_topic, dds::qos::Stats());
+  torch::manual_seed(1);
+  const common::PolicyActor net(cfg);
+  publisher.Publish(net, 7);  // transient-local: the robot gets it whenever it joins
+
+  std::map<std::string, double> values;
+  const bool seen = WaitUntil(
+      [&] {
+        const auto loan = stats.TakeLoan();
+        for (std::size_t i = 0; i < loan.size(); ++i) {
+          if (!loan.valid(i) || std::string(loan[i].role) != "robot") continue;
+          EXPECT_EQ(std::string(loan[i].process), "robot");
+          values.clear();
+          for (uint32_t k = 0; k < loan[i].values._length; ++k) {
+            values[loan[i].values._buffer[k].name] = loan[i].values._buffer[k].value;
+          }
+        }
+        return values["swaps"] >= 1 && values["policy_version"] == 7;
+      },
+      seconds(60));
+  ASSERT_TRUE(seen) << "last stats: swaps " << values["swaps"] << ", policy_version "
+                    << values["policy_version"];
+  EXPECT_GT(values["ticks"], 0);
+  EXPECT_EQ(values["weights_rejected"], 0);
+  EXPECT_EQ(values.count("missed_deadlines"), 1u);
+  EXPECT_EQ(values.count("last_swap_latency_ms"), 1u);
+  EXPECT_EQ(values.count("max_swap_latency_ms"), 1u);
+
+  const int status = robot.Stop(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(SocnavRobotProcess, ABadConfigExitsTwoNamingIt) {
+  const std::string dir = ::testing::TempDir() + "/socnav_robot_bad";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/bad.textproto";
+  std::ofstream(path) << "robot { rate_hz: 0 }\n";
+  const std::string command = std::string(SOCNAV_ROBOT_BIN) + " --config " + path + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe)) out += buf;
+  const int status = pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(out.find("socnav-robot: bad config:"), std::string::npos) << out;
+  EXPECT_NE(out.find("rate_hz"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace socnav::actors
