@@ -69,6 +69,15 @@ class Td3 {
   uint64_t updates() const { return updates_; }
   // Updates with a skipped (non-finite) step so far.
   uint64_t skipped() const { return skipped_; }
+  // The actor's Adam optimizer (checkpoints save and restore it).
+  torch::optim::Adam& actor_optimizer() const { return *actor_opt_; }
+  // The twin critics' Adam optimizer (checkpoints save and restore it).
+  torch::optim::Adam& critic_optimizer() const { return *critic_opt_; }
+  // Sets the counters restored from a checkpoint, so the policy delay continues in phase.
+  void RestoreCounters(uint64_t updates, uint64_t skipped) {
+    updates_ = updates;
+    skipped_ = skipped;
+  }
 
  private:
   // Gradients of `loss` for `params` only; clips; steps `opt`. False (nothing applied) if the

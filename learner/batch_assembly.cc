@@ -1,0 +1,96 @@
+#include "learner/batch_assembly.h"
+
+#include <stdexcept>
+
+#include "sim/state_normalization.h"
+
+namespace socnav::learner {
+namespace {
+
+// Writes `n` bytes of 0/1 as floats.
+void BytesToFloats(const uint8_t* bytes, std::size_t n, float* out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = bytes[i] != 0 ? 1.0f : 0.0f;
+}
+
+void Put2(const std::array<float, 2>& v, float* out) {
+  out[0] = v[0];
+  out[1] = v[1];
+}
+
+}  // namespace
+
+BatchAssembler::BatchAssembler(const config::Config& cfg)
+    : laser_(cfg.laser()),
+      limits_(sim::LimitsFromConfig(cfg.sim())),
+      encoder_(cfg.map(), cfg.laser()),
+      shape_{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()} {
+  if (cfg.encoder().kind() != config::OBSTACLE_MAP) {
+    throw std::invalid_argument(
+        "learner: encoder.kind must be OBSTACLE_MAP (replay samples and imagined items are "
+        "obstacle-map stacks)");
+  }
+}
+
+Td3Batch BatchAssembler::Assemble(
+    const std::vector<replay::TransitionSample>& real,
+    const std::vector<replay::ImaginedTransitionData>& imagined) const {
+  const auto b = static_cast<int64_t>(real.size() + imagined.size());
+  if (b == 0) throw std::invalid_argument("BatchAssembler: an empty batch");
+  const std::size_t voxels = shape_.voxels();
+  const std::vector<int64_t> laser_shape{b, shape_.frames, shape_.rows, shape_.cols};
+  Td3Batch batch;
+  batch.state.laser = torch::empty(laser_shape, torch::kFloat);
+  batch.next_state.laser = torch::empty(laser_shape, torch::kFloat);
+  batch.state.velocity = torch::empty({b, 2}, torch::kFloat);
+  batch.state.goal = torch::empty({b, 2}, torch::kFloat);
+  batch.next_state.velocity = torch::empty({b, 2}, torch::kFloat);
+  batch.next_state.goal = torch::empty({b, 2}, torch::kFloat);
+  batch.action = torch::empty({b, 2}, torch::kFloat);
+  batch.reward = torch::empty({b, 1}, torch::kFloat);
+  batch.done = torch::empty({b, 1}, torch::kFloat);
+
+  float* laser = batch.state.laser.data_ptr<float>();
+  float* next_laser = batch.next_state.laser.data_ptr<float>();
+  float* velocity = batch.state.velocity.data_ptr<float>();
+  float* goal = batch.state.goal.data_ptr<float>();
+  float* next_velocity = batch.next_state.velocity.data_ptr<float>();
+  float* next_goal = batch.next_state.goal.data_ptr<float>();
+  float* action = batch.action.data_ptr<float>();
+  float* reward = batch.reward.data_ptr<float>();
+  float* done = batch.done.data_ptr<float>();
+
+  std::vector<uint8_t> obs(voxels), next(voxels);
+  std::size_t i = 0;
+  for (const replay::TransitionSample& s : real) {
+    replay::RebuildStacks(s, encoder_, laser_, obs.data(), next.data());
+    BytesToFloats(obs.data(), voxels, laser + i * voxels);
+    BytesToFloats(next.data(), voxels, next_laser + i * voxels);
+    Put2(sim::NormalizeVelocity({s.obs_velocity[0], s.obs_velocity[1]}, limits_), velocity + 2 * i);
+    Put2(sim::NormalizeGoal({s.obs_goal[0], s.obs_goal[1]}), goal + 2 * i);
+    Put2(sim::NormalizeVelocity({s.next_velocity[0], s.next_velocity[1]}, limits_),
+         next_velocity + 2 * i);
+    Put2(sim::NormalizeGoal({s.next_goal[0], s.next_goal[1]}), next_goal + 2 * i);
+    Put2(s.action, action + 2 * i);
+    reward[i] = s.reward;
+    done[i] = s.terminal ? 1.0f : 0.0f;
+    ++i;
+  }
+  for (const replay::ImaginedTransitionData& m : imagined) {
+    if (m.stack.size() != voxels || m.next_stack.size() != voxels) {
+      throw std::invalid_argument("BatchAssembler: an imagined stack of the wrong size");
+    }
+    BytesToFloats(m.stack.data(), voxels, laser + i * voxels);
+    BytesToFloats(m.next_stack.data(), voxels, next_laser + i * voxels);
+    Put2(m.velocity, velocity + 2 * i);
+    Put2(m.goal, goal + 2 * i);
+    Put2(m.next_velocity, next_velocity + 2 * i);
+    Put2(m.next_goal, next_goal + 2 * i);
+    Put2(m.action, action + 2 * i);
+    reward[i] = m.reward;
+    done[i] = m.terminal ? 1.0f : 0.0f;
+    ++i;
+  }
+  return batch;
+}
+
+}  // namespace socnav::learner

@@ -1,0 +1,61 @@
+#pragma once
+// Learner checkpoints: actor, both critics, their targets, both Adam states and the counters in
+// one TensorBundle file, written atomically as <dir>/ckpt-<updates>.bundle; the newest `keep`
+// files are kept. Loading validates everything before it changes anything.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/tensor_bundle.h"
+#include "idl/config.pb.h"
+#include "learner/td3.h"
+
+namespace socnav::learner {
+
+// What a checkpoint records besides the networks and optimizers.
+struct CheckpointCounters {
+  uint64_t updates = 0;         // learner updates (Td3::Update calls)
+  uint64_t td3_updates = 0;     // Td3::updates(): applied critic updates
+  uint64_t td3_skipped = 0;     // Td3::skipped()
+  uint64_t policy_version = 0;  // the newest version published
+  uint64_t env_inserts = 0;     // the replay's env insert count last seen
+};
+
+// The bundle of `td3` (networks built from `cfg`) and `counters`.
+bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
+                                    const CheckpointCounters& counters);
+
+// Loads `checkpoint` into `td3` (its counters included) and returns its counters; throws
+// common::BundleError naming the first problem and then has changed nothing.
+CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
+                                     const bundle::TensorBundle& checkpoint, Td3* td3);
+
+// The checkpoint files of one folder.
+class CheckpointStore {
+ public:
+  // Checkpoints under `dir` (created on the first Save), keeping the newest `keep` (>= 1).
+  explicit CheckpointStore(std::string dir, std::size_t keep = 2);
+
+  // Writes ckpt-<counters.updates>.bundle atomically, then removes older checkpoint files beyond
+  // the newest `keep`; returns its path. Throws common::BundleError when it cannot be written.
+  std::string Save(const config::Config& cfg, const Td3& td3, const CheckpointCounters& counters);
+
+  // The checkpoint files there, newest (most updates) first.
+  std::vector<std::string> List() const;
+
+  // Loads the newest checkpoint that loads, adding one line per file that did not to
+  // `warnings`; nullopt when there is none. Throws common::BundleError naming every file when
+  // there are checkpoints but none loads.
+  std::optional<CheckpointCounters> LoadNewest(const config::Config& cfg, Td3* td3,
+                                               std::vector<std::string>* warnings) const;
+
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  std::size_t keep_;
+};
+
+}  // namespace socnav::learner

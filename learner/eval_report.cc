@@ -1,0 +1,189 @@
+#include "learner/eval_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "fmt/format.h"
+
+namespace socnav::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kCurveHeader[] =
+    "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return";
+
+void WriteFile(const fs::path& path, const std::string& text, std::ios::openmode mode) {
+  std::ofstream out(path, std::ios::binary | mode);
+  out << text;
+  out.close();
+  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
+}
+
+// Per scenario: (updates, value) in file order.
+using Series = std::map<std::string, std::vector<cv::Point2d>>;
+
+// One panel: axes from (0, y_lo) to (x_hi, y_hi), a line per scenario in `colors` order.
+void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title, const Series& series,
+               double x_hi, double y_lo, double y_hi, const std::vector<cv::Scalar>& colors) {
+  const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
+  const int left = area.x + 60, right = area.x + area.width - 20;
+  const int top = area.y + 40, bottom = area.y + area.height - 50;
+  const auto to_px = [&](double x, double y) {
+    const double fx = x_hi > 0 ? x / x_hi : 0.0;
+    const double fy = y_hi > y_lo ? (y - y_lo) / (y_hi - y_lo) : 0.0;
+    return cv::Point(static_cast<int>(std::lround(left + fx * (right - left))),
+                     static_cast<int>(std::lround(bottom - fy * (bottom - top))));
+  };
+  for (int k = 0; k <= 4; ++k) {
+    const double y = y_lo + (y_hi - y_lo) * k / 4.0;
+    const cv::Point p = to_px(0.0, y);
+    cv::line(*img, {left, p.y}, {right, p.y}, grey, 1);
+    cv::putText(*img, fmt::format("{:.4g}", y), {area.x + 4, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX,
+                0.4, black, 1, cv::LINE_AA);
+    const cv::Point q = to_px(x_hi * k / 4.0, y_lo);
+    cv::putText(*img, fmt::format("{:.0f}", x_hi * k / 4.0), {q.x - 10, bottom + 18},
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
+  }
+  cv::rectangle(*img, {left, top}, {right, bottom}, black, 1);
+  cv::putText(*img, title, {left, area.y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1,
+              cv::LINE_AA);
+  cv::putText(*img, "updates", {(left + right) / 2 - 30, bottom + 40}, cv::FONT_HERSHEY_SIMPLEX,
+              0.45, black, 1, cv::LINE_AA);
+  std::size_t c = 0;
+  for (const auto& [scenario, points] : series) {
+    const cv::Scalar& color = colors[c % colors.size()];
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const cv::Point p = to_px(points[i].x, points[i].y);
+      cv::circle(*img, p, 3, color, cv::FILLED, cv::LINE_AA);
+      if (i > 0) cv::line(*img, to_px(points[i - 1].x, points[i - 1].y), p, color, 2, cv::LINE_AA);
+    }
+    const int ly = top + 10 + 18 * static_cast<int>(c);
+    cv::line(*img, {right - 110, ly}, {right - 90, ly}, color, 2);
+    cv::putText(*img, scenario, {right - 85, ly + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1,
+                cv::LINE_AA);
+    ++c;
+  }
+}
+
+}  // namespace
+
+std::vector<CurvePoint> CurvePoints(const EvalResult& result) {
+  std::map<std::string, std::pair<double, std::size_t>> returns;
+  for (std::size_t i = 0; i < result.episodes.size() && i < result.returns.size(); ++i) {
+    auto& [sum, n] = returns[result.episodes[i].scenario];
+    sum += result.returns[i];
+    ++n;
+  }
+  std::vector<CurvePoint> points;
+  for (const sim::ScenarioSummary& s : sim::Summarize(result.episodes)) {
+    const auto& [sum, n] = returns[s.scenario];
+    points.push_back({result.updates, s.scenario, s.episodes, s.success_rate, s.collision_rate,
+                      s.timeout_rate, n > 0 ? sum / n : 0.0});
+  }
+  return points;
+}
+
+std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const EvalResult& result,
+                                         const config::MetricsConfig& metrics) {
+  const fs::path dir(eval_dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", eval_dir, ec.message()));
+  const std::vector<sim::ScenarioSummary> summary = sim::Summarize(result.episodes);
+  const std::vector<CurvePoint> points = CurvePoints(result);
+  const std::string stem = fmt::format("eval-{}", result.updates);
+  std::vector<std::string> files;
+
+  WriteFile(dir / (stem + ".csv"), sim::FormatCsv(summary), std::ios::trunc);
+  files.push_back((dir / (stem + ".csv")).string());
+
+  std::string md = fmt::format(
+      "# Evaluation after {} updates (policy version {})\n\nDeterministic actor (no exploration "
+      "noise), {} episodes per scenario.\n\n| scenario | mean return |\n|---|---|\n",
+      result.updates, result.policy_version, points.empty() ? 0 : points.front().episodes);
+  for (const CurvePoint& p : points)
+    md += fmt::format("| {} | {:.2f} |\n", p.scenario, p.mean_return);
+  md += "\n```\n" + sim::FormatTable(summary, metrics) + "```\n";
+  WriteFile(dir / (stem + ".md"), md, std::ios::trunc);
+  files.push_back((dir / (stem + ".md")).string());
+
+  const fs::path curve = dir / "curve.csv";
+  std::string rows = fs::exists(curve) ? "" : std::string(kCurveHeader) + "\n";
+  for (const CurvePoint& p : points) {
+    rows += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.6g}\n", p.updates, p.scenario, p.episodes,
+                        p.success_rate, p.collision_rate, p.timeout_rate, p.mean_return);
+  }
+  WriteFile(curve, rows, std::ios::app);
+  files.push_back(curve.string());
+
+  const fs::path png = dir / "learning_curve.png";
+  DrawLearningCurve(ReadCurve(curve.string()), png.string());
+  files.push_back(png.string());
+  return files;
+}
+
+std::vector<CurvePoint> ReadCurve(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot read", path));
+  std::vector<CurvePoint> points;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty() || (number == 1 && line == kCurveHeader)) continue;
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    CurvePoint p;
+    try {
+      if (fields.size() != 7) throw std::invalid_argument("field count");
+      std::size_t used = 0;
+      p.updates = std::stoull(fields[0], &used);
+      p.scenario = fields[1];
+      p.episodes = std::stoull(fields[2]);
+      p.success_rate = std::stod(fields[3]);
+      p.collision_rate = std::stod(fields[4]);
+      p.timeout_rate = std::stod(fields[5]);
+      p.mean_return = std::stod(fields[6]);
+      if (used != fields[0].size() || p.scenario.empty()) throw std::invalid_argument("value");
+    } catch (const std::exception&) {
+      throw std::runtime_error(
+          fmt::format("{}:{}: not a curve row ({}): \"{}\"", path, number, kCurveHeader, line));
+    }
+    points.push_back(p);
+  }
+  return points;
+}
+
+void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string& path) {
+  Series success, returns;
+  double x_hi = 1.0, r_lo = 0.0, r_hi = 0.0;
+  for (const CurvePoint& p : points) {
+    success[p.scenario].emplace_back(static_cast<double>(p.updates), p.success_rate);
+    returns[p.scenario].emplace_back(static_cast<double>(p.updates), p.mean_return);
+    x_hi = std::max(x_hi, static_cast<double>(p.updates));
+    r_lo = std::min(r_lo, p.mean_return);
+    r_hi = std::max(r_hi, p.mean_return);
+  }
+  if (r_hi - r_lo < 1e-9) r_hi = r_lo + 1.0;
+  const std::vector<cv::Scalar> colors = {{200, 80, 30},  {40, 160, 40}, {30, 30, 220},
+                                          {160, 40, 160}, {0, 160, 200}, {90, 90, 90}};
+  cv::Mat img(400, 1000, CV_8UC3, cv::Scalar(255, 255, 255));
+  DrawPanel(&img, {0, 0, 500, 400}, "success rate (%)", success, x_hi, 0.0, 100.0, colors);
+  DrawPanel(&img, {500, 0, 500, 400}, "mean return", returns, x_hi, r_lo, r_hi, colors);
+  bool written = false;
+  try {
+    written = cv::imwrite(path, img);
+  } catch (const cv::Exception&) {
+    written = false;
+  }
+  if (!written) throw std::runtime_error(fmt::format("{}: cannot write", path));
+}
+
+}  // namespace socnav::learner

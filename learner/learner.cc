@@ -1,0 +1,168 @@
+#include "learner/learner.h"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <optional>
+#include <utility>
+
+#include "fmt/format.h"
+#include "learner/evaluation.h"
+
+namespace socnav::learner {
+namespace {
+
+// A fixed evaluation seed: every evaluation of a run sees the same episodes.
+uint64_t EvalSeed(const config::Config& cfg) { return cfg.run().seed() ^ 0x6576616c5eedULL; }
+
+}  // namespace
+
+std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir) {
+  const std::filesystem::path dir(cfg.learner().checkpoint_dir());
+  return dir.is_absolute() ? dir.string() : (std::filesystem::path(run_dir) / dir).string();
+}
+
+Learner::Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
+                 PublishFn publish)
+    : cfg_(cfg),
+      options_(std::move(options)),
+      device_(device),
+      publish_(std::move(publish)),
+      td3_(
+          cfg.td3(), [this] { return std::make_shared<common::PolicyActor>(cfg_); },
+          [this] { return std::make_shared<common::PolicyCritic>(cfg_); }, device),
+      assembler_(cfg),
+      store_(CheckpointDir(cfg, options_.run_dir)),
+      eval_dir_((std::filesystem::path(options_.run_dir) / "eval").string()) {}
+
+Learner::~Learner() { JoinEvaluation(); }
+
+bool Learner::Start() {
+  bool resumed = false;
+  if (options_.resume) {
+    std::vector<std::string> warnings;
+    const std::optional<CheckpointCounters> c = store_.LoadNewest(cfg_, &td3_, &warnings);
+    for (const std::string& w : warnings) spdlog::warn("{}", w);
+    if (c) {
+      const uint64_t every = cfg_.learner().publish_every();
+      const uint64_t skip = (cfg_.learner().checkpoint_every() + every - 1) / every;
+      updates_ = c->updates;
+      env_inserts_ = c->env_inserts;
+      version_ = c->policy_version + skip;
+      resumed = true;
+      spdlog::info("resumed from {}: {} updates, policy version {} (next published: {})",
+                   store_.List().front(), c->updates, c->policy_version, version_.load() + 1);
+    } else {
+      spdlog::info("no checkpoint in {}: starting fresh", store_.dir());
+    }
+  }
+  Publish();
+  return resumed;
+}
+
+void Learner::Publish() {
+  const uint64_t version = ++version_;
+  publish_(dynamic_cast<const common::PolicyActor&>(*td3_.actor()), version);
+}
+
+Td3UpdateStats Learner::Train(const std::vector<replay::TransitionSample>& real,
+                              const std::vector<replay::ImaginedTransitionData>& imagined,
+                              uint64_t env_inserts) {
+  const Td3UpdateStats stats = td3_.Update(assembler_.Assemble(real, imagined));
+  const uint64_t updates = ++updates_;
+  if (env_inserts > env_inserts_) env_inserts_ = env_inserts;
+  const config::LearnerConfig& lc = cfg_.learner();
+  if (updates % lc.publish_every() == 0) Publish();
+  if (updates % lc.checkpoint_every() == 0) Checkpoint();
+  if (lc.eval_every() > 0 && updates % lc.eval_every() == 0) Evaluate();
+  return stats;
+}
+
+std::string Learner::Checkpoint() {
+  CheckpointCounters c;
+  c.updates = updates_;
+  c.td3_updates = td3_.updates();
+  c.td3_skipped = td3_.skipped();
+  c.policy_version = version_;
+  c.env_inserts = env_inserts_;
+  const std::string path = store_.Save(cfg_, td3_, c);
+  ++checkpoints_;
+  spdlog::info("checkpoint {} ({} updates, policy version {})", path, c.updates, c.policy_version);
+  return path;
+}
+
+void Learner::Evaluate() {
+  if (eval_running_) {
+    ++evals_skipped_;
+    spdlog::warn("evaluation at {} updates skipped: the previous one is still running",
+                 updates_.load());
+    return;
+  }
+  JoinEvaluation();
+  auto actor = std::make_shared<common::PolicyActor>(cfg_);
+  actor->to(device_);
+  HardUpdate(*actor, *td3_.actor());
+  const uint64_t updates = updates_, version = version_;
+  last_eval_updates_ = updates;
+  if (!options_.background_eval) {
+    RunEvaluation(std::move(actor), updates, version);
+    return;
+  }
+  eval_running_ = true;
+  eval_thread_ = std::thread([this, actor = std::move(actor), updates, version]() mutable {
+    RunEvaluation(std::move(actor), updates, version);
+    eval_running_ = false;
+  });
+}
+
+void Learner::RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates,
+                            uint64_t version) {
+  try {
+    EvalResult result =
+        EvaluatePolicy(cfg_, *actor, device_, cfg_.learner().eval_rounds(), EvalSeed(cfg_));
+    result.updates = updates;
+    result.policy_version = version;
+    WriteEvalReport(eval_dir_, result, cfg_.metrics());
+    ++evaluations_;
+    std::string line;
+    for (const CurvePoint& p : CurvePoints(result)) {
+      line += fmt::format(" {} {:.0f}% ({:.1f})", p.scenario, p.success_rate, p.mean_return);
+    }
+    spdlog::info("evaluation at {} updates: success (mean return):{}", updates, line);
+  } catch (const std::exception& e) {
+    spdlog::error("evaluation at {} updates failed: {}", updates, e.what());
+  }
+}
+
+void Learner::JoinEvaluation() {
+  if (eval_thread_.joinable()) eval_thread_.join();
+}
+
+void Learner::Finish() {
+  JoinEvaluation();
+  Checkpoint();
+  if (cfg_.learner().eval_every() > 0 && last_eval_updates_ != updates_) {
+    const bool background = options_.background_eval;
+    options_.background_eval = false;
+    Evaluate();
+    options_.background_eval = background;
+  }
+}
+
+bool Learner::done() const {
+  return cfg_.learner().max_updates() > 0 && updates_ >= cfg_.learner().max_updates();
+}
+
+LearnerCounters Learner::counters() const {
+  LearnerCounters c;
+  c.updates = updates_;
+  c.policy_version = version_;
+  c.env_inserts = env_inserts_;
+  c.skipped = td3_.skipped();
+  c.checkpoints = checkpoints_;
+  c.evaluations = evaluations_;
+  c.evals_skipped = evals_skipped_;
+  return c;
+}
+
+}  // namespace socnav::learner

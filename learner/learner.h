@@ -1,0 +1,110 @@
+#pragma once
+// The learner's training core, DDS-free: TD3 on assembled real + imagined batches, the policy
+// published as versions 1, 2, ... through a callback every learner.publish_every updates (and
+// once at Start), checkpoints every learner.checkpoint_every updates, and evaluations every
+// learner.eval_every updates on a background thread so updates go on meanwhile.
+
+#include <torch/torch.h>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/policy_net.h"
+#include "idl/config.pb.h"
+#include "learner/batch_assembly.h"
+#include "learner/checkpoint.h"
+#include "learner/td3.h"
+
+namespace socnav::learner {
+
+struct LearnerOptions {
+  std::string run_dir;  // checkpoints in <run_dir>/<learner.checkpoint_dir>, evaluations in eval/
+  bool resume = false;  // load the newest checkpoint that loads at Start
+  bool background_eval = true;  // false: evaluate on the training thread (tests)
+};
+
+struct LearnerCounters {
+  uint64_t updates = 0;         // Train calls, resumed ones included
+  uint64_t policy_version = 0;  // newest version published
+  uint64_t env_inserts = 0;     // newest replay env insert count seen
+  uint64_t skipped = 0;         // TD3 steps not applied (non-finite)
+  uint64_t checkpoints = 0;     // written by this process
+  uint64_t evaluations = 0;     // finished by this process
+  uint64_t evals_skipped = 0;   // due while the previous one still ran
+};
+
+class Learner {
+ public:
+  // Called with the actor to publish and its version (increasing).
+  using PublishFn = std::function<void(const common::PolicyActor& actor, uint64_t version)>;
+
+  // TD3 with cfg's networks on `device`; throws std::invalid_argument when cfg.encoder is not
+  // OBSTACLE_MAP.
+  Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
+          PublishFn publish);
+  // Waits for a running evaluation.
+  ~Learner();
+  Learner(const Learner&) = delete;
+  Learner& operator=(const Learner&) = delete;
+
+  // With options.resume, loads the newest checkpoint that loads (logging a warning for each one
+  // that does not; common::BundleError when none does) and continues its counters, skipping
+  // versions far enough ahead that none collides with one a crashed run published after that
+  // checkpoint. Then publishes the actor as the next version. Returns whether it resumed.
+  bool Start();
+
+  // One TD3 update on `real` + `imagined`, then what is due: publish, checkpoint, evaluation.
+  Td3UpdateStats Train(const std::vector<replay::TransitionSample>& real,
+                       const std::vector<replay::ImaginedTransitionData>& imagined,
+                       uint64_t env_inserts);
+
+  // Writes a checkpoint now; returns its path.
+  std::string Checkpoint();
+
+  // Waits for a running evaluation, writes a checkpoint, then evaluates the final policy on this
+  // thread (when learner.eval_every > 0 and it was not evaluated at this update count).
+  void Finish();
+
+  // Whether learner.max_updates (if set) has been reached.
+  bool done() const;
+
+  // A snapshot of the counters (call from the training thread).
+  LearnerCounters counters() const;
+
+  // The TD3 state (for tests and the process's stats).
+  const Td3& td3() const { return td3_; }
+
+ private:
+  // Publishes the actor as the next version.
+  void Publish();
+  // Evaluates a copy of the actor now, in the background when configured and nothing runs.
+  void Evaluate();
+  // Runs one evaluation of `actor` at `updates`/`version` and writes its report.
+  void RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates,
+                     uint64_t version);
+  // Joins a finished or running evaluation thread.
+  void JoinEvaluation();
+
+  config::Config cfg_;
+  LearnerOptions options_;
+  torch::Device device_;
+  PublishFn publish_;
+  Td3 td3_;
+  BatchAssembler assembler_;
+  CheckpointStore store_;
+  std::string eval_dir_;
+  std::atomic<uint64_t> updates_{0}, version_{0}, env_inserts_{0}, checkpoints_{0};
+  std::atomic<uint64_t> evaluations_{0}, evals_skipped_{0}, last_eval_updates_{UINT64_MAX};
+  std::atomic<bool> eval_running_{false};
+  std::thread eval_thread_;
+};
+
+// Where checkpoints go: learner.checkpoint_dir, under `run_dir` unless it is absolute.
+std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir);
+
+}  // namespace socnav::learner

@@ -1,0 +1,187 @@
+// Checkpoints: a bit-exact round trip that continues training identically, the newest two kept,
+// a corrupted newest file falls back to the older one with a warning, and a resumed learner
+// continues its updates and publishes versions above every earlier one.
+#include "learner/checkpoint.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "learner/batch_assembly.h"
+#include "learner/learner.h"
+#include "tests/learner/learner_test_util.h"
+
+namespace socnav::learner {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::MakeImagined;
+using testing::MakeSample;
+using testing::TinyConfig;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("socnav_learner_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::unique_ptr<Td3> MakeTd3(const config::Config& cfg, uint64_t seed) {
+  torch::manual_seed(seed);
+  return std::make_unique<Td3>(
+      cfg.td3(), [&cfg] { return std::make_shared<common::PolicyActor>(cfg); },
+      [&cfg] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+}
+
+Td3Batch Batch(const config::Config& cfg) {
+  return BatchAssembler(cfg).Assemble(
+      {MakeSample(cfg, 1, false, false), MakeSample(cfg, 3, true, false)},
+      {MakeImagined(cfg, 3, false), MakeImagined(cfg, 11, true)});
+}
+
+TEST(Checkpoint, RoundTripIsBitExactAndTrainsOnIdentically) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> a = MakeTd3(cfg, 1);
+  const Td3Batch batch = Batch(cfg);
+  for (int i = 0; i < 3; ++i) a->Update(batch);  // Adam state of both optimizers is non-zero
+  const CheckpointCounters counters{3, a->updates(), a->skipped(), 7, 1234};
+
+  CheckpointStore store(FreshDir("roundtrip").string());
+  const std::string path = store.Save(cfg, *a, counters);
+  EXPECT_EQ(fs::path(path).filename(), "ckpt-000000000003.bundle");
+
+  const std::unique_ptr<Td3> b = MakeTd3(cfg, 2);
+  std::vector<std::string> warnings;
+  const std::optional<CheckpointCounters> loaded = store.LoadNewest(cfg, b.get(), &warnings);
+  ASSERT_TRUE(loaded);
+  EXPECT_TRUE(warnings.empty());
+  EXPECT_EQ(loaded->updates, 3u);
+  EXPECT_EQ(loaded->td3_updates, a->updates());
+  EXPECT_EQ(loaded->policy_version, 7u);
+  EXPECT_EQ(loaded->env_inserts, 1234u);
+  EXPECT_EQ(b->updates(), a->updates());
+  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
+            common::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
+
+  // The same next update (actor step included: policy delay 2 stays in phase).
+  torch::manual_seed(5);
+  const Td3UpdateStats sa = a->Update(batch);
+  torch::manual_seed(5);
+  const Td3UpdateStats sb = b->Update(batch);
+  EXPECT_EQ(sa.critic_loss, sb.critic_loss);
+  EXPECT_EQ(sa.actor_loss.has_value(), sb.actor_loss.has_value());
+  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
+            common::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
+}
+
+TEST(Checkpoint, KeepsTheNewestTwo) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+  const fs::path dir = FreshDir("keep");
+  CheckpointStore store(dir.string());
+  for (uint64_t u : {5, 10, 15}) store.Save(cfg, *td3, {u, 0, 0, u, 0});
+  std::ofstream(dir / "notes.txt") << "not a checkpoint";
+  const std::vector<std::string> files = store.List();
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_EQ(fs::path(files[0]).filename(), "ckpt-000000000015.bundle");
+  EXPECT_EQ(fs::path(files[1]).filename(), "ckpt-000000000010.bundle");
+  EXPECT_TRUE(fs::exists(dir / "notes.txt"));
+}
+
+TEST(Checkpoint, CorruptNewestFallsBackToTheOlderOneWithAWarning) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+  const fs::path dir = FreshDir("corrupt");
+  CheckpointStore store(dir.string());
+  store.Save(cfg, *td3, {10, 0, 0, 4, 0});
+  const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
+  {
+    std::string bytes;
+    {
+      std::ifstream in(newest, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    bytes[bytes.size() / 2] ^= 0x5a;
+    std::ofstream(newest, std::ios::binary | std::ios::trunc) << bytes;
+  }
+  const std::unique_ptr<Td3> restored = MakeTd3(cfg, 3);
+  std::vector<std::string> warnings;
+  const std::optional<CheckpointCounters> loaded = store.LoadNewest(cfg, restored.get(), &warnings);
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->updates, 10u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find(newest), std::string::npos) << warnings[0];
+
+  // Both bad: an error naming each file, and the networks untouched.
+  std::ofstream(store.List()[1], std::ios::binary | std::ios::trunc) << "garbage";
+  const std::unique_ptr<Td3> fresh = MakeTd3(cfg, 4);
+  const std::string before = common::SerializeBundle(MakeCheckpoint(cfg, *fresh, {}));
+  try {
+    store.LoadNewest(cfg, fresh.get(), nullptr);
+    FAIL() << "no error";
+  } catch (const common::BundleError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("ckpt-000000000020.bundle"), std::string::npos) << what;
+    EXPECT_NE(what.find("ckpt-000000000010.bundle"), std::string::npos) << what;
+  }
+  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *fresh, {})), before);
+}
+
+TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+  config::Config wider = cfg;
+  wider.mutable_policy()->set_head_hidden(12);
+  const std::unique_ptr<Td3> other = MakeTd3(wider, 1);
+  try {
+    RestoreCheckpoint(wider, MakeCheckpoint(cfg, *td3, {}), other.get());
+    FAIL() << "no error";
+  } catch (const common::BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find("architecture"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_learner()->set_publish_every(2);
+  cfg.mutable_learner()->set_checkpoint_every(3);
+  cfg.mutable_learner()->set_eval_every(0);
+  const fs::path run = FreshDir("resume");
+  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false),
+                                                      MakeSample(cfg, 2, false, false)};
+  const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),
+                                                                MakeImagined(cfg, 4, true)};
+  std::vector<uint64_t> versions;
+  const auto record = [&versions](const common::PolicyActor&, uint64_t v) {
+    versions.push_back(v);
+  };
+  {
+    Learner first(cfg, {run.string(), true, false}, torch::kCPU, record);
+    EXPECT_FALSE(first.Start());  // nothing to resume yet
+    for (int i = 0; i < 4; ++i) first.Train(real, imagined, 50 + i);
+    // Published at start (1) and after updates 2 and 4; a checkpoint after update 3.
+    EXPECT_EQ(versions, (std::vector<uint64_t>{1, 2, 3}));
+    EXPECT_EQ(first.counters().checkpoints, 1u);
+  }
+  Learner second(cfg, {run.string(), true, false}, torch::kCPU, record);
+  EXPECT_TRUE(second.Start());
+  EXPECT_EQ(second.counters().updates, 3u);
+  EXPECT_EQ(second.counters().env_inserts, 52u);
+  ASSERT_EQ(versions.size(), 4u);
+  EXPECT_GT(versions[3], 3u);  // above what the first run published after its checkpoint
+  second.Train(real, imagined, 60);
+  ASSERT_EQ(versions.size(), 5u);  // update 4: publish_every 2
+  EXPECT_EQ(versions[4], versions[3] + 1);
+  EXPECT_EQ(second.td3().updates(), 4u);
+  second.Finish();
+  EXPECT_EQ(fs::path(CheckpointStore(CheckpointDir(cfg, run.string())).List()[0]).filename(),
+            "ckpt-000000000004.bundle");
+}
+
+}  // namespace
+}  // namespace socnav::learner

@@ -1,0 +1,135 @@
+// Evaluation: the actor on the four scenarios in-process, the per-evaluation CSV and Markdown
+// tables, the appended curve and the learning-curve PNG; a bad curve row is named.
+#include "learner/evaluation.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "learner/learner.h"
+#include "tests/learner/learner_test_util.h"
+
+namespace socnav::learner {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::MakeImagined;
+using testing::MakeSample;
+using testing::TinyConfig;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("socnav_learner_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int Lines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+TEST(Evaluation, RunsEveryAgentOfEveryScenarioOnTheActor) {
+  const config::Config cfg = TinyConfig();
+  torch::manual_seed(1);
+  common::PolicyActor actor(cfg);
+  const EvalResult a = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 9);
+  ASSERT_EQ(a.episodes.size(), 4u * cfg.sim().num_agents());
+  ASSERT_EQ(a.returns.size(), a.episodes.size());
+  std::set<std::string> scenarios;
+  for (const sim::EpisodeMetrics& m : a.episodes) {
+    scenarios.insert(m.scenario);
+    EXPECT_GT(m.steps, 0u);
+    EXPECT_LE(m.time_s, cfg.sim().time_limit_s() + 1e-9);
+  }
+  EXPECT_EQ(scenarios, (std::set<std::string>{"crossing", "passing", "random", "towards"}));
+  // Deterministic actor and fixed seed: the same episodes again.
+  const EvalResult b = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 9);
+  EXPECT_EQ(a.returns, b.returns);
+  EXPECT_THROW(EvaluatePolicy(cfg, actor, torch::kCPU, 0, 9), std::invalid_argument);
+}
+
+TEST(EvalReport, WritesTablesCurveAndPng) {
+  const config::Config cfg = TinyConfig();
+  torch::manual_seed(2);
+  common::PolicyActor actor(cfg);
+  EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
+  result.updates = 40;
+  result.policy_version = 5;
+  const fs::path dir = FreshDir("report");
+  const std::vector<std::string> files = WriteEvalReport(dir.string(), result, cfg.metrics());
+  EXPECT_EQ(files.size(), 4u);
+  const std::string csv = ReadText(dir / "eval-40.csv");
+  EXPECT_EQ(Lines(csv), 5) << csv;  // header + 4 scenarios
+  const std::string md = ReadText(dir / "eval-40.md");
+  EXPECT_NE(md.find("40 updates (policy version 5)"), std::string::npos) << md;
+  EXPECT_NE(md.find("| towards |"), std::string::npos) << md;
+  EXPECT_NE(md.find(sim::FormatTable(sim::Summarize(result.episodes), cfg.metrics())),
+            std::string::npos);
+  EXPECT_EQ(Lines(ReadText(dir / "curve.csv")), 5);
+
+  result.updates = 80;
+  WriteEvalReport(dir.string(), result, cfg.metrics());
+  const std::vector<CurvePoint> curve = ReadCurve((dir / "curve.csv").string());
+  ASSERT_EQ(curve.size(), 8u);
+  EXPECT_EQ(curve[0].updates, 40u);
+  EXPECT_EQ(curve[7].updates, 80u);
+  const std::vector<CurvePoint> points = CurvePoints(result);
+  EXPECT_NEAR(curve[4].mean_return, points[0].mean_return,
+              1e-4 * (1 + std::abs(points[0].mean_return)));
+  const cv::Mat png = cv::imread((dir / "learning_curve.png").string());
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, 1000);
+  EXPECT_EQ(png.rows, 400);
+  EXPECT_LT(cv::mean(png)[0], 254.0);  // something drawn on the white background
+}
+
+TEST(EvalReport, ABadCurveRowIsNamed) {
+  const fs::path dir = FreshDir("badcurve");
+  fs::create_directories(dir);
+  std::ofstream(dir / "curve.csv")
+      << "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return\n"
+      << "10,towards,4,50,25,25,1.5\n"
+      << "20,towards,four,50,25,25,1.5\n";
+  try {
+    ReadCurve((dir / "curve.csv").string());
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("curve.csv:3:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LearnerEvaluation, EvaluatesEveryEvalEveryUpdatesAndAtTheEnd) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_learner()->set_eval_every(2);
+  cfg.mutable_learner()->set_eval_rounds(1);
+  const fs::path run = FreshDir("learner_eval");
+  Learner learner(cfg, {run.string(), false, true}, torch::kCPU,
+                  [](const common::PolicyActor&, uint64_t) {});
+  learner.Start();
+  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
+  const std::vector<replay::ImaginedTransitionData> imagined = {
+      MakeImagined(cfg, 3, false), MakeImagined(cfg, 5, false), MakeImagined(cfg, 7, true)};
+  for (int i = 0; i < 3; ++i) learner.Train(real, imagined, 0);
+  learner.Finish();  // waits for the background evaluation at 2, then evaluates at 3
+  EXPECT_EQ(learner.counters().evaluations, 2u);
+  EXPECT_TRUE(fs::exists(run / "eval" / "eval-2.csv"));
+  EXPECT_TRUE(fs::exists(run / "eval" / "eval-3.md"));
+  EXPECT_TRUE(fs::exists(run / "eval" / "learning_curve.png"));
+  EXPECT_EQ(ReadCurve((run / "eval" / "curve.csv").string()).size(), 8u);
+}
+
+}  // namespace
+}  // namespace socnav::learner

@@ -1,0 +1,106 @@
+// socnav-learner as a process: a bad config exits 2 with one line, a resume with only unusable
+// checkpoints exits 1 naming them, and against a real socnav-replay that has nothing to sample
+// yet it waits, then stops on SIGTERM with a checkpoint and a final evaluation written.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "common/config_loader.h"
+#include "learner/checkpoint.h"
+#include "tests/learner/learner_test_util.h"
+#include "tests/support/child_process.h"
+
+namespace socnav::learner {
+namespace {
+
+namespace fs = std::filesystem;
+using test_support::ChildProcess;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("socnav_learner_proc_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// The tiny config on DDS domain `domain`, written into `dir`; returns its path.
+std::string WriteConfig(const fs::path& dir, uint32_t domain) {
+  config::Config cfg = testing::TinyConfig();
+  cfg.mutable_dds()->set_domain_id(domain);
+  cfg.mutable_learner()->set_eval_rounds(1);
+  cfg.mutable_learner()->set_eval_every(100);
+  cfg.mutable_replay()->set_min_size_to_sample(1000);
+  const fs::path path = dir / "learner.textproto";
+  std::ofstream(path) << common::ConfigToText(cfg);
+  return path.string();
+}
+
+int Wait(ChildProcess* child, std::chrono::seconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (child->Running() && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return child->Stop(SIGKILL, std::chrono::seconds(1));
+}
+
+TEST(SocnavLearnerProcess, BadConfigExitsTwoWithOneLine) {
+  const fs::path dir = FreshDir("badcfg");
+  std::ofstream(dir / "bad.textproto") << "learner { publish_every: 0 }\n";
+  ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", (dir / "bad.textproto").string()},
+                       (dir / "log.txt").string());
+  const int status = Wait(&learner, std::chrono::seconds(60));
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(learner.Log().find("socnav-learner: bad config:"), std::string::npos) << learner.Log();
+  EXPECT_NE(learner.Log().find("publish_every"), std::string::npos) << learner.Log();
+}
+
+TEST(SocnavLearnerProcess, ResumeWithOnlyBadCheckpointsExitsOneNamingThem) {
+  const fs::path dir = FreshDir("badckpt");
+  const std::string cfg = WriteConfig(dir, 161);
+  fs::create_directories(dir / "run" / "checkpoints");
+  std::ofstream(dir / "run" / "checkpoints" / "ckpt-000000000010.bundle") << "not a bundle";
+  ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", cfg, "--run-dir", (dir / "run").string(),
+                        "--resume", "--duration-s", "5"},
+                       (dir / "log.txt").string());
+  const int status = Wait(&learner, std::chrono::seconds(120));
+  ASSERT_TRUE(WIFEXITED(status)) << learner.Log();
+  EXPECT_EQ(WEXITSTATUS(status), 1) << learner.Log();
+  EXPECT_NE(learner.Log().find("ckpt-000000000010.bundle"), std::string::npos) << learner.Log();
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-000000000010.bundle"));
+}
+
+TEST(SocnavLearnerProcess, WaitsForTheReplayAndCheckpointsOnSigterm) {
+  const fs::path dir = FreshDir("sigterm");
+  const std::string cfg = WriteConfig(dir, 160);
+  const std::string run = (dir / "run").string();
+  ChildProcess replay({SOCNAV_REPLAY_BIN, "--config", cfg, "--run-dir", run},
+                      (dir / "replay.txt").string());
+  ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", cfg, "--run-dir", run},
+                       (dir / "learner.txt").string());
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (learner.Log().find("training on DDS domain 160") == std::string::npos &&
+         learner.Running() && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(learner.Running()) << learner.Log();
+  const int status = learner.Stop(SIGTERM, std::chrono::seconds(120));
+  replay.Stop(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(status)) << learner.Log();
+  EXPECT_EQ(WEXITSTATUS(status), 0) << learner.Log();
+  const std::vector<std::string> files =
+      CheckpointStore((dir / "run" / "checkpoints").string()).List();
+  ASSERT_EQ(files.size(), 1u) << learner.Log();
+  EXPECT_EQ(fs::path(files[0]).filename(), "ckpt-000000000000.bundle");
+  EXPECT_TRUE(fs::exists(dir / "run" / "eval" / "eval-0.md")) << learner.Log();
+  EXPECT_TRUE(fs::exists(dir / "run" / "eval" / "learning_curve.png"));
+}
+
+}  // namespace
+}  // namespace socnav::learner
