@@ -9,3 +9,26 @@ target_link_libraries(socnav_world_model PUBLIC socnav_sim_core socnav_sim_encod
 target_precompile_headers(socnav_world_model PRIVATE <torch/torch.h>)
 # --- end world model ---
 endif()
+
+# --- modelserver process ---
+# Fig. 5 PNGs of the learned model (OpenCV, no LibTorch).
+add_library(socnav_modelserver_figure STATIC model_figure.cc)
+target_include_directories(socnav_modelserver_figure PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(socnav_modelserver_figure SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(socnav_modelserver_figure PRIVATE ${OpenCV_LIBS})
+if(Torch_FOUND)
+# Env samples as training rows, training, checkpoints, imagined items (DDS-free).
+add_library(socnav_modelserver STATIC dataset.cc imagined_items.cc actor_policy.cc checkpoint.cc
+                                      model_server_core.cc)
+target_link_libraries(socnav_modelserver PUBLIC socnav_world_model socnav_replay socnav_bundle
+                                                socnav_policy socnav_modelserver_figure)
+target_precompile_headers(socnav_modelserver PRIVATE <torch/torch.h>)
+# The DDS loop (replay client, policy weights, Stats) and the socnav-modelserver executable.
+add_library(socnav_modelserver_dds STATIC dds_model_server.cc)
+target_link_libraries(socnav_modelserver_dds PUBLIC socnav_modelserver socnav_replay_client
+                                                    socnav_weights socnav_dds spdlog::spdlog)
+target_precompile_headers(socnav_modelserver_dds PRIVATE <torch/torch.h>)
+add_executable(socnav-modelserver socnav_modelserver_main.cc)
+target_link_libraries(socnav-modelserver PRIVATE socnav_modelserver_dds CLI11::CLI11)
+endif()
+# --- end modelserver process ---

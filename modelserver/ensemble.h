@@ -65,6 +65,8 @@ class Ensemble {
   std::size_t size() const { return members_.size(); }
   WorldModel& member(std::size_t m) { return members_[m]; }
   const WorldModel& member(std::size_t m) const { return members_[m]; }
+  // Member m's optimizer (checkpoints save and restore its state).
+  torch::optim::Adam& optimizer(std::size_t m) { return *optimizers_[m]; }
   // Every member as a plain module, in member order (for tensor bundles and checkpoints).
   std::vector<std::shared_ptr<torch::nn::Module>> modules() const;
   const std::vector<int64_t>& elites() const { return elites_; }

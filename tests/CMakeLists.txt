@@ -95,6 +95,19 @@ socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc LIBS socn
 socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)
 # --- end monitor ---
 
+# --- modelserver process ---
+if(Torch_FOUND)
+socnav_add_test(socnav_test_modelserver modelserver/model_server_core_test.cc
+                LIBS socnav_modelserver)
+socnav_add_test(socnav_test_modelserver_process modelserver/socnav_modelserver_process_test.cc
+                LIBS socnav_weights socnav_dds)
+target_compile_definitions(socnav_test_modelserver_process
+                           PRIVATE SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
+                                   SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>")
+add_dependencies(socnav_test_modelserver_process socnav-modelserver socnav-replay)
+endif()
+# --- end modelserver process ---
+
 # --- policy weights ---
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)

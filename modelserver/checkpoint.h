@@ -1,0 +1,36 @@
+#pragma once
+// The modelserver's checkpoint: one tensor bundle (common/tensor_bundle.h) holding every
+// ensemble member ("model.<m>") and its Adam state ("model.<m>.adam") as their own entries, and
+// a "state" entry with the elites, the members' held-out losses and the training counters; the
+// bundle's version is the model version. Written atomically; restored all or nothing.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "modelserver/ensemble.h"
+
+namespace socnav::modelserver {
+
+// The architecture id every modelserver checkpoint carries.
+inline constexpr char kCheckpointArchitecture[] = "socnav-world-model-ensemble";
+
+// What a checkpoint holds besides the weights.
+struct EnsembleState {
+  uint64_t model_version = 0;           // trainings that produced these weights
+  uint64_t trained_at_env_inserts = 0;  // the replay's env inserts at the last training
+  std::vector<double> holdout_loss;     // per member, from the last training
+};
+
+// <run_dir>/<checkpoint_dir>/modelserver.bundle (checkpoint_dir used as is when absolute).
+std::string CheckpointPath(const std::string& run_dir, const std::string& checkpoint_dir);
+
+// Writes `ensemble` (members, optimizers, elites) and `state` to `path` atomically, creating
+// its folder; holdout_loss must have one value per member. Throws common::BundleError.
+void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path);
+
+// Restores what SaveCheckpoint wrote into `ensemble` (same config) and returns the state.
+// Throws common::BundleError naming the path and the first mismatch; then nothing changed.
+EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path);
+
+}  // namespace socnav::modelserver

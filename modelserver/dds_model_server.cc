@@ -1,0 +1,269 @@
+#include "modelserver/dds_model_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <utility>
+
+#include "common/compute.h"
+#include "common/dds/dds_error.h"
+#include "common/dds/qos.h"
+#include "common/dds/topic.h"
+#include "common/dds/wire_types.h"
+#include "common/dds/writer.h"
+#include "modelserver/actor_policy.h"
+#include "modelserver/checkpoint.h"
+#include "modelserver/model_figure.h"
+
+namespace socnav::modelserver {
+namespace {
+
+namespace dds = common::dds;
+using std::chrono::milliseconds;
+
+constexpr char kEnv[] = "env";
+// Env samples per gathering request (a reply of 256 is about 2 MB at the default laser).
+constexpr uint32_t kGatherChunk = 256;
+// Extra env samples per training for prediction_mse and the figure.
+constexpr uint32_t kFreshSamples = 32;
+// Held-out samples in each figure.
+constexpr int64_t kFigureSamples = 4;
+// Start-state requests kept in flight.
+constexpr uint32_t kStartDepth = 2;
+constexpr milliseconds kPoll{100};
+// Pause after a reply that cannot be used (replay below min size, no model or policy yet).
+constexpr milliseconds kBackoff{200};
+
+int64_t WallClockNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+struct DdsModelServer::StatsEndpoints {
+  explicit StatsEndpoints(const dds::Participant& p)
+      : topic(p), writer(p, topic, dds::qos::Stats()) {}
+  dds::Topic<wire::Stats> topic;
+  dds::Writer<wire::Stats> writer;
+};
+
+DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant& participant,
+                               DdsModelServerOptions options)
+    : cfg_(cfg),
+      options_(std::move(options)),
+      device_(common::ApplyComputeConfig(cfg.compute())),
+      builder_(cfg),
+      core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed),
+      train_client_(cfg, participant, options_.process + "-train"),
+      rollout_client_(cfg, participant, options_.process + "-rollout"),
+      last_time_(std::chrono::steady_clock::now()),
+      stats_(std::make_unique<StatsEndpoints>(participant)) {
+  const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
+  if (options_.resume) {
+    if (std::filesystem::exists(path)) {
+      core_.Resume(path);
+      spdlog::info("resumed model version {} from {}", core_.model_version(), path);
+    } else {
+      spdlog::info("no checkpoint at {}; starting untrained", path);
+    }
+  }
+  counters_.model_version = core_.model_version();
+  weights_ = std::make_unique<common::WeightsReceiver>(cfg_, participant, options_.process,
+                                                       [this](common::ReceivedPolicy p) {
+                                                         std::lock_guard<std::mutex> lock(mu_);
+                                                         policy_ = std::move(p.actor);
+                                                         counters_.policy_version = p.version;
+                                                       });
+  stats_thread_ = std::thread([this] { StatsLoop(); });
+}
+
+DdsModelServer::~DdsModelServer() {
+  stop_stats_ = true;
+  if (stats_thread_.joinable()) stats_thread_.join();
+  weights_.reset();
+}
+
+ModelServerCounters DdsModelServer::counters() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return counters_;
+}
+
+void DdsModelServer::Run(const std::function<bool()>& should_stop) {
+  replay::SampleStream starts(&rollout_client_, kEnv, cfg_.mbpo().rollout_batch(), kStartDepth);
+  while (!should_stop()) {
+    const std::optional<replay::SampleBatch> batch = starts.Next(kPoll);
+    if (!batch) continue;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      counters_.env_inserts = std::max(counters_.env_inserts, batch->env_inserts);
+    }
+    if (core_.Due(batch->env_inserts)) {
+      Train(batch->env_inserts, should_stop);
+      continue;
+    }
+    if (!batch->error.empty() || batch->transitions.empty() || !core_.ready()) {
+      std::this_thread::sleep_for(kBackoff);
+      continue;
+    }
+    Imagine(*batch);
+  }
+}
+
+void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& should_stop) {
+  const uint32_t wanted = cfg_.modelserver().dataset_size() + kFreshSamples;
+  for (uint32_t sent = 0; sent < wanted; sent += kGatherChunk) {
+    train_client_.Request(kEnv, std::min(kGatherChunk, wanted - sent));
+  }
+  std::vector<replay::TransitionSample> samples;
+  auto deadline = std::chrono::steady_clock::now() + options_.reply_timeout;
+  while (train_client_.in_flight(kEnv) > 0 && !should_stop()) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      spdlog::warn("training at {} env inserts: no reply for {} s; trying again later", env_inserts,
+                   std::chrono::duration<double>(options_.reply_timeout).count());
+      return;
+    }
+    std::optional<replay::SampleBatch> reply = train_client_.NextReply(kEnv, kPoll);
+    if (!reply) continue;
+    deadline = std::chrono::steady_clock::now() + options_.reply_timeout;
+    if (!reply->error.empty()) {
+      spdlog::debug("env sample refused ({}); asking again", reply->error);
+      std::this_thread::sleep_for(kBackoff);
+      train_client_.Request(kEnv, kGatherChunk);
+      continue;
+    }
+    for (replay::TransitionSample& s : reply->transitions) samples.push_back(std::move(s));
+  }
+  if (should_stop()) return;
+  const std::size_t n_train =
+      std::min<std::size_t>(samples.size(), cfg_.modelserver().dataset_size());
+  std::vector<replay::TransitionSample> fresh;
+  std::set<uint64_t> trained;
+  for (std::size_t i = 0; i < n_train; ++i) trained.insert(samples[i].key);
+  for (std::size_t i = n_train; i < samples.size(); ++i) {
+    if (trained.count(samples[i].key) == 0) fresh.push_back(std::move(samples[i]));
+  }
+  samples.resize(n_train);
+
+  const auto start = std::chrono::steady_clock::now();
+  const TrainingSummary summary = core_.Train(builder_.Build(samples), env_inserts);
+  const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
+  core_.Save(path);
+  double mse = 0.0;
+  if (!fresh.empty()) {
+    const TransitionDataset fresh_rows = builder_.Build(fresh);
+    mse = core_.PredictionMse(fresh_rows);
+    const uint32_t every = cfg_.modelserver().figure_every();
+    if (every > 0 && summary.model_version % every == 0) {
+      const std::string figure = (std::filesystem::path(options_.run_dir) / "figures" /
+                                  ("model-" + std::to_string(summary.model_version) + ".png"))
+                                     .string();
+      try {
+        WriteModelFigure(core_.FigureSamples(fresh_rows, kFigureSamples), core_.shape(), figure);
+      } catch (const std::runtime_error& e) {
+        spdlog::warn("figure not written: {}", e.what());
+      }
+    }
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.model_version = summary.model_version;
+  ++counters_.trainings;
+  counters_.holdout_loss = summary.holdout_loss;
+  if (!fresh.empty()) counters_.prediction_mse = mse;
+  spdlog::info(
+      "model version {} at {} env inserts: {} samples, {} steps in {:.1f} s, elite held-out "
+      "loss {:.4g}, 1-step map mse {:.4g} on {} fresh samples; checkpoint {}",
+      summary.model_version, env_inserts, samples.size(), summary.report.steps,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+      summary.holdout_loss, mse, fresh.size(), path);
+}
+
+void DdsModelServer::Imagine(const replay::SampleBatch& batch) {
+  std::shared_ptr<common::PolicyActor> policy;
+  uint64_t policy_version = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    policy = policy_;
+    policy_version = counters_.policy_version;
+    if (!policy && !waiting_logged_) {
+      spdlog::info("model version {} ready; imagined rollouts wait for the first policy weights",
+                   core_.model_version());
+      waiting_logged_ = true;
+    }
+  }
+  if (!policy) {
+    std::this_thread::sleep_for(kBackoff);
+    return;
+  }
+  const Imagined imagined =
+      core_.Imagine(builder_.Starts(batch.transitions), ActorPolicyFn(policy, device_),
+                    policy_version, batch.env_inserts);
+  try {
+    rollout_client_.InsertImagined(imagined.items, cfg_.modelserver().items_per_sample());
+  } catch (const dds::DdsError& e) {
+    spdlog::warn("imagined items not sent: {}", e.what());
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.imagined_total += imagined.items.size();
+  counters_.rollout_length = imagined.rollout_length;
+}
+
+std::vector<std::pair<std::string, double>> DdsModelServer::StatValues() {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::chrono::duration<double>(now - last_time_).count();
+  const double per_s =
+      dt > 0.0 ? static_cast<double>(counters_.imagined_total - last_imagined_) / dt : 0.0;
+  last_time_ = now;
+  last_imagined_ = counters_.imagined_total;
+  const ModelServerCounters& c = counters_;
+  return {{"model_version", static_cast<double>(c.model_version)},
+          {"trainings", static_cast<double>(c.trainings)},
+          {"holdout_loss", c.holdout_loss},
+          {"prediction_mse", c.prediction_mse},
+          {"imagined_total", static_cast<double>(c.imagined_total)},
+          {"imagined_per_s", per_s},
+          {"policy_version", static_cast<double>(c.policy_version)},
+          {"rollout_length", static_cast<double>(c.rollout_length)},
+          {"env_inserts", static_cast<double>(c.env_inserts)}};
+}
+
+void DdsModelServer::StatsLoop() {
+  auto next = std::chrono::steady_clock::now() + options_.stats_period;
+  while (!stop_stats_) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next) {
+      std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(kPoll, next - now));
+      continue;
+    }
+    next += options_.stats_period;
+    const std::vector<std::pair<std::string, double>> values = StatValues();
+    std::vector<wire::StatValue> wire_values(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      wire_values[i].name = const_cast<char*>(values[i].first.c_str());
+      wire_values[i].value = values[i].second;
+    }
+    const std::string role = "modelserver";
+    wire::Stats stats{};
+    stats.process = const_cast<char*>(options_.process.c_str());
+    stats.role = const_cast<char*>(role.c_str());
+    stats.timestamp_ns = WallClockNs();
+    stats.values._maximum = static_cast<uint32_t>(wire_values.size());
+    stats.values._length = static_cast<uint32_t>(wire_values.size());
+    stats.values._buffer = wire_values.data();
+    stats.values._release = false;
+    try {
+      stats_->writer.Write(stats);
+    } catch (const dds::DdsError& e) {
+      spdlog::warn("stats not published: {}", e.what());
+    }
+  }
+}
+
+}  // namespace socnav::modelserver

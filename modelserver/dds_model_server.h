@@ -1,0 +1,101 @@
+#pragma once
+// socnav-modelserver's loop over DDS (DESIGN.md §1): env samples from socnav-replay, policy
+// weights from the learner, imagined transitions back to the replay's "model" table, Stats
+// about once a second.
+//
+// One thread trains and rolls out (the ensemble is not shared between threads): it keeps
+// mbpo.rollout_batch-sized start-state requests in flight; each reply carries the replay's env
+// insert count, and when ModelServerCore::Due says so it first gathers dataset_size env samples
+// (plus a few more, not trained on, for prediction_mse and the figure), trains, checkpoints and
+// draws Fig. 5 every figure_every trainings. Otherwise it rolls the reply's states out.
+// Rollouts wait for the learner's first PolicyWeights: an untrained random actor's imagined
+// data would only teach the critics about a policy that never acts (weights are transient-local,
+// so a learner that published once is heard at once).
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/dds/participant.h"
+#include "common/policy_weights.h"
+#include "idl/config.pb.h"
+#include "modelserver/dataset.h"
+#include "modelserver/model_server_core.h"
+#include "replay/replay_client.h"
+
+namespace socnav::modelserver {
+
+struct DdsModelServerOptions {
+  std::string run_dir;  // checkpoints under <run_dir>/<checkpoint_dir>, figures in figures/
+  std::string process = "modelserver";  // Stats key; replay client ids derive from it
+  bool resume = false;                  // restore the checkpoint when there is one
+  uint64_t seed = 0;
+  std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
+  std::chrono::nanoseconds reply_timeout = std::chrono::seconds(30);  // per gathered reply
+};
+
+// What Stats reports (stat names are the field names).
+struct ModelServerCounters {
+  uint64_t model_version = 0;
+  uint64_t trainings = 0;  // by this process
+  double holdout_loss = 0.0;
+  double prediction_mse = 0.0;
+  uint64_t imagined_total = 0;
+  uint64_t policy_version = 0;
+  uint32_t rollout_length = 0;
+  uint64_t env_inserts = 0;
+};
+
+class DdsModelServer {
+ public:
+  // Endpoints on `participant` (which must outlive this); with options.resume restores the
+  // checkpoint if present (common::BundleError when it does not fit). Starts the stats thread.
+  DdsModelServer(const config::Config& cfg, const common::dds::Participant& participant,
+                 DdsModelServerOptions options);
+  // Stops and joins the stats thread.
+  ~DdsModelServer();
+  DdsModelServer(const DdsModelServer&) = delete;
+  DdsModelServer& operator=(const DdsModelServer&) = delete;
+
+  // Trains and rolls out until `should_stop` returns true (checked at least every 100 ms while
+  // idle, between steps while working).
+  void Run(const std::function<bool()>& should_stop);
+
+  // A snapshot of the counters (thread-safe).
+  ModelServerCounters counters() const;
+
+ private:
+  void Train(uint64_t env_inserts, const std::function<bool()>& should_stop);
+  void Imagine(const replay::SampleBatch& batch);
+  std::vector<std::pair<std::string, double>> StatValues();
+  void StatsLoop();
+
+  config::Config cfg_;
+  DdsModelServerOptions options_;
+  torch::Device device_;
+  DatasetBuilder builder_;
+  ModelServerCore core_;
+  replay::ReplayClient train_client_;
+  replay::ReplayClient rollout_client_;
+
+  mutable std::mutex mu_;
+  ModelServerCounters counters_;
+  std::shared_ptr<common::PolicyActor> policy_;
+  uint64_t last_imagined_ = 0;
+  std::chrono::steady_clock::time_point last_time_;
+  bool waiting_logged_ = false;
+
+  struct StatsEndpoints;
+  std::unique_ptr<StatsEndpoints> stats_;
+  std::unique_ptr<common::WeightsReceiver> weights_;
+  std::atomic<bool> stop_stats_{false};
+  std::thread stats_thread_;
+};
+
+}  // namespace socnav::modelserver

@@ -1,0 +1,104 @@
+#include "modelserver/model_server_core.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include "modelserver/imagined_items.h"
+
+namespace socnav::modelserver {
+namespace {
+
+constexpr int64_t kEvalChunk = 64;
+
+}  // namespace
+
+ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOptions& options,
+                                 uint64_t seed)
+    : mbpo_(cfg.mbpo()),
+      limits_{cfg.modelserver().train_max_epochs(), cfg.modelserver().train_max_steps()},
+      shape_(StackShapeOf(cfg)),
+      ensemble_(cfg, options, seed),
+      rollout_(ensemble_, cfg),
+      rng_(seed ^ 0x6d6f64656c736576ULL) {
+  state_.holdout_loss.assign(ensemble_.size(), 0.0);
+}
+
+bool ModelServerCore::Due(uint64_t env_inserts) const {
+  if (env_inserts < mbpo_.warmup_steps()) return false;
+  if (state_.model_version == 0) return true;
+  return env_inserts >= state_.trained_at_env_inserts + mbpo_.model_train_every();
+}
+
+TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t env_inserts) {
+  TrainingSummary summary;
+  summary.report = ensemble_.Train(data, limits_);
+  state_.holdout_loss = summary.report.holdout_loss;
+  state_.trained_at_env_inserts = env_inserts;
+  ++state_.model_version;
+  double sum = 0.0;
+  for (const int64_t e : summary.report.elites) sum += summary.report.holdout_loss[e];
+  summary.holdout_loss = sum / static_cast<double>(summary.report.elites.size());
+  summary.model_version = state_.model_version;
+  return summary;
+}
+
+double ModelServerCore::PredictionMse(const TransitionDataset& fresh) {
+  const int64_t n = fresh.size();
+  if (n == 0) throw std::invalid_argument("PredictionMse: no samples");
+  torch::NoGradGuard no_grad;
+  double sum = 0.0;
+  for (int64_t start = 0; start < n; start += kEvalChunk) {
+    const TransitionDataset b =
+        fresh.Select(torch::arange(start, std::min(n, start + kEvalChunk), torch::kLong));
+    const WorldModelInput in{b.stack, b.velocity, b.goal, b.action};
+    const EgoBatch ego = ensemble_.ego_motion().Compute(b.velocity, b.goal, b.action);
+    const torch::Tensor predicted = ensemble_.Predict(in, ego, rng_).next_map.squeeze(1);
+    sum += (predicted - b.next_map.to(torch::kFloat)).pow(2).sum().item<double>();
+  }
+  return sum / static_cast<double>(n * shape_.rows * shape_.cols);
+}
+
+std::vector<FigureSample> ModelServerCore::FigureSamples(const TransitionDataset& fresh,
+                                                         int64_t count) {
+  const int64_t n = std::min(count, fresh.size());
+  std::vector<FigureSample> out;
+  if (n <= 0) return out;
+  torch::NoGradGuard no_grad;
+  const TransitionDataset b = fresh.Select(torch::arange(n, torch::kLong));
+  const WorldModelInput in{b.stack, b.velocity, b.goal, b.action};
+  const EgoBatch ego = ensemble_.ego_motion().Compute(b.velocity, b.goal, b.action);
+  const torch::Tensor predicted =
+      ensemble_.Predict(in, ego, rng_).next_map.to(torch::kFloat).contiguous();
+  const torch::Tensor stack = b.stack.contiguous();
+  const torch::Tensor truth = b.next_map.contiguous();
+  const std::size_t frame = std::size_t{shape_.rows} * shape_.cols;
+  for (int64_t i = 0; i < n; ++i) {
+    FigureSample s;
+    const uint8_t* h = stack.data_ptr<uint8_t>() + i * shape_.voxels();
+    const uint8_t* t = truth.data_ptr<uint8_t>() + i * frame;
+    const float* p = predicted.data_ptr<float>() + i * frame;
+    s.history.assign(h, h + shape_.voxels());
+    s.truth.assign(t, t + frame);
+    s.predicted.assign(p, p + frame);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+Imagined ModelServerCore::Imagine(const StartStates& start, const PolicyFn& policy,
+                                  uint64_t policy_version, uint64_t env_inserts) {
+  if (!ready()) throw std::logic_error("Imagine: the model has not been trained or restored");
+  Imagined out;
+  out.rollout_length = RolloutLength(mbpo_, env_inserts);
+  torch::NoGradGuard no_grad;
+  const ImaginedTransitions t = rollout_.Run(start, out.rollout_length, policy, rng_);
+  out.items = ToImaginedItems(t, shape_, state_.model_version, policy_version);
+  return out;
+}
+
+void ModelServerCore::Save(const std::string& path) { SaveCheckpoint(ensemble_, state_, path); }
+
+void ModelServerCore::Resume(const std::string& path) { state_ = LoadCheckpoint(&ensemble_, path); }
+
+}  // namespace socnav::modelserver

@@ -1,0 +1,81 @@
+#pragma once
+// The modelserver's work without DDS (MBPO, Algorithm 1 of the paper): when to retrain the
+// ensemble on env data, the training itself with its model version, checkpoints, the 1-step
+// prediction error on fresh samples, Fig. 5 samples, and imagined rollouts as replay items.
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "idl/config.pb.h"
+#include "modelserver/checkpoint.h"
+#include "modelserver/ensemble.h"
+#include "modelserver/model_figure.h"
+#include "modelserver/rollout.h"
+#include "replay/imagined_codec.h"
+#include "replay/model_table.h"
+
+namespace socnav::modelserver {
+
+struct TrainingSummary {
+  uint64_t model_version = 0;
+  TrainReport report;
+  double holdout_loss = 0.0;  // mean held-out loss of the elites
+};
+
+struct Imagined {
+  std::vector<replay::ImaginedItem> items;
+  uint32_t rollout_length = 0;
+};
+
+class ModelServerCore {
+ public:
+  // An ensemble of `options` for cfg (world_model, mbpo, modelserver, map); `seed` drives the
+  // splits, resamples and elite draws.
+  ModelServerCore(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed);
+
+  // Whether a training is due with the replay at `env_inserts`: at least mbpo.warmup_steps and,
+  // after a training, mbpo.model_train_every more than at that training.
+  bool Due(uint64_t env_inserts) const;
+
+  // Trains every member on `data` within modelserver.train_max_epochs/steps, then the model
+  // version goes up by one and the training is remembered as made at `env_inserts`.
+  TrainingSummary Train(const TransitionDataset& data, uint64_t env_inserts);
+
+  // Mean squared error of the elites' next-map probabilities against `fresh`'s next maps under
+  // its recorded actions (a random elite per sample).
+  double PredictionMse(const TransitionDataset& fresh);
+
+  // Fig. 5 rows for the first `count` rows of `fresh` (fewer when it has fewer).
+  std::vector<FigureSample> FigureSamples(const TransitionDataset& fresh, int64_t count);
+
+  // Rolls the elites from `start` for RolloutLength(mbpo, env_inserts) steps with `policy`
+  // (version `policy_version`) and encodes the transitions; throws std::logic_error before any
+  // training or restored checkpoint.
+  Imagined Imagine(const StartStates& start, const PolicyFn& policy, uint64_t policy_version,
+                   uint64_t env_inserts);
+
+  // Writes the checkpoint (checkpoint.h) to `path`.
+  void Save(const std::string& path);
+  // Restores a checkpoint written by Save; throws common::BundleError (then nothing changed).
+  void Resume(const std::string& path);
+
+  // Whether the model has weights worth rolling out (trained here or restored).
+  bool ready() const { return state_.model_version > 0; }
+  const EnsembleState& state() const { return state_; }
+  uint64_t model_version() const { return state_.model_version; }
+  const replay::StackShape& shape() const { return shape_; }
+  Ensemble& ensemble() { return ensemble_; }
+
+ private:
+  config::MbpoConfig mbpo_;
+  TrainLimits limits_;
+  replay::StackShape shape_;
+  Ensemble ensemble_;
+  Rollout rollout_;
+  std::mt19937_64 rng_;
+  EnsembleState state_;
+};
+
+}  // namespace socnav::modelserver
