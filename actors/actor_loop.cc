@@ -1,5 +1,7 @@
 #include "actors/actor_loop.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -39,6 +41,25 @@ std::vector<uint16_t> ScanToMillimetres(const sim::Scan& scan, double range_max_
     mm[i] = static_cast<uint16_t>(std::clamp(rounded, 1.0, 65535.0));
   }
   return mm;
+}
+
+sim::Scan MillimetresToScan(const std::vector<uint16_t>& mm, double range_max_m) {
+  const double limit_mm = range_max_m * 1000.0;
+  const auto no_return = static_cast<float>(range_max_m);
+  sim::Scan scan(mm.size());
+  for (std::size_t i = 0; i < mm.size(); ++i) {
+    const uint16_t v = mm[i];
+    scan[i] = (v == 0 || v >= limit_mm) ? no_return : static_cast<float>(v) / 1000.0f;
+  }
+  return scan;
+}
+
+uint32_t StackDigest(const float* stack, std::size_t size) {
+  std::vector<Bytef> bytes(size);
+  for (std::size_t i = 0; i < size; ++i) bytes[i] = stack[i] != 0.0f ? 1 : 0;
+  uLong crc = crc32_z(0L, Z_NULL, 0);
+  if (size > 0) crc = crc32_z(crc, bytes.data(), size);
+  return static_cast<uint32_t>(crc);
 }
 
 ActorLoop::ActorLoop(const config::Config& cfg, const ActorOptions& options,
@@ -110,6 +131,43 @@ void ActorLoop::SwapPolicy(std::shared_ptr<Policy> policy) {
   policy_version_ = version;
 }
 
+void ActorLoop::EncodeStates(const std::vector<std::pair<uint32_t, uint32_t>>& running) {
+  const std::size_t laser_size =
+      std::accumulate(batch_.laser_shape.begin(), batch_.laser_shape.end(), std::size_t{1},
+                      std::multiplies<std::size_t>());
+  batch_.size = running.size();
+  batch_.laser.resize(running.size() * laser_size);
+  batch_.velocity.resize(running.size() * 2);
+  batch_.goal.resize(running.size() * 2);
+  for (std::size_t j = 0; j < running.size(); ++j) {
+    const auto [w, i] = running[j];
+    const World& world = worlds_[w];
+    const sim::CrowdEnv& env = *world.env;
+    const sim::ScanWindow window = env.Window(i);
+    const double range_max_m = cfg_.laser().range_max_m();
+    wire_frames_.resize(window.size());
+    sim::ScanWindow wire_window(window.size());
+    for (std::size_t k = 0; k < window.size(); ++k) {
+      const sim::Pose2& odom = window[k]->odom;
+      wire_frames_[k].ranges =
+          MillimetresToScan(ScanToMillimetres(window[k]->ranges, range_max_m), range_max_m);
+      wire_frames_[k].odom = {static_cast<float>(odom.x), static_cast<float>(odom.y),
+                              static_cast<float>(odom.yaw)};
+      wire_window[k] = &wire_frames_[k];
+    }
+    float* stack = batch_.laser.data() + j * laser_size;
+    encoder_->Encode(wire_window, stack);
+    const auto vel = sim::NormalizeVelocity(env.observation(i).velocity, limits_);
+    const auto goal = sim::NormalizeGoal(env.observation(i).goal_local);
+    std::copy(vel.begin(), vel.end(), batch_.velocity.begin() + 2 * j);
+    std::copy(goal.begin(), goal.end(), batch_.goal.begin() + 2 * j);
+    if (options_.stack_observer != nullptr && Recorded(i)) {
+      options_.stack_observer->OnStack({options_.actor_id, w, i, world.episode, world.step[i]},
+                                       stack, laser_size);
+    }
+  }
+}
+
 void ActorLoop::Step() {
   const std::shared_ptr<Policy> policy = CurrentPolicy();
   const uint64_t version = policy->version();
@@ -125,28 +183,13 @@ void ActorLoop::Step() {
     }
   }
 
+  if (!warmup || options_.stack_observer != nullptr) EncodeStates(running);
   std::vector<Action> actions;
   if (warmup) {
     std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
     actions.resize(running.size());
     for (Action& a : actions) a = {unit(rng_), unit(rng_)};
   } else {
-    const std::size_t laser_size =
-        std::accumulate(batch_.laser_shape.begin(), batch_.laser_shape.end(), std::size_t{1},
-                        std::multiplies<std::size_t>());
-    batch_.size = running.size();
-    batch_.laser.resize(running.size() * laser_size);
-    batch_.velocity.resize(running.size() * 2);
-    batch_.goal.resize(running.size() * 2);
-    for (std::size_t j = 0; j < running.size(); ++j) {
-      const auto [w, i] = running[j];
-      const sim::CrowdEnv& env = *worlds_[w].env;
-      encoder_->Encode(env.Window(i), batch_.laser.data() + j * laser_size);
-      const auto vel = sim::NormalizeVelocity(env.observation(i).velocity, limits_);
-      const auto goal = sim::NormalizeGoal(env.observation(i).goal_local);
-      std::copy(vel.begin(), vel.end(), batch_.velocity.begin() + 2 * j);
-      std::copy(goal.begin(), goal.end(), batch_.goal.begin() + 2 * j);
-    }
     actions = policy->Act(batch_);
     if (actions.size() != running.size()) {
       throw std::runtime_error("ActorLoop: the policy returned a wrong number of actions");
@@ -216,6 +259,9 @@ void ActorLoop::Flush() {
   if (pending_.empty()) return;
   std::vector<replay::StepRecord> batch;
   batch.swap(pending_);
+  records_ += batch.size();
+  transitions_ += std::count_if(batch.begin(), batch.end(),
+                                [](const replay::StepRecord& r) { return r.step >= 1; });
   sink_->OnBatch(std::move(batch));
 }
 
@@ -226,6 +272,8 @@ ActorCounters ActorLoop::counters() const {
   c.agent_steps = agent_steps_.load();
   c.episodes = episodes_.load();
   c.policy_version = policy_version_.load();
+  c.records = records_.load();
+  c.transitions = transitions_.load();
   return c;
 }
 

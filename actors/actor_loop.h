@@ -11,6 +11,7 @@
 #include <mutex>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "idl/config.pb.h"
@@ -43,6 +44,24 @@ class Policy {
   virtual uint64_t version() const = 0;
 };
 
+// Which record an encoded stack belongs to: the stack is encoded from that record's observation.
+struct StackId {
+  uint32_t actor = 0;
+  uint32_t world = 0;
+  uint32_t agent = 0;
+  uint64_t episode = 0;
+  uint32_t step = 0;
+};
+
+// Sees the laser input the loop's encoder produces for recorded agents (for audits and tests).
+class StackObserver {
+ public:
+  virtual ~StackObserver() = default;
+  // `stack` (`size` floats, the encoder's layout) encoded from record `id`'s observation; called
+  // on the stepping thread in the step that acts on that observation.
+  virtual void OnStack(const StackId& id, const float* stack, std::size_t size) = 0;
+};
+
 struct ActorOptions {
   uint32_t actor_id = 0;
   uint32_t worlds = 2;
@@ -50,6 +69,9 @@ struct ActorOptions {
   uint32_t batch_steps = 10;     // loop steps per emitted batch of records (at least 1)
   uint64_t warmup_steps = 0;     // env steps (world steps summed over worlds) of random actions
   uint64_t episode_id_base = 0;  // first episode id of each world (distinguishes restarts)
+  // When set (it must outlive the loop), every step encodes the running agents' stacks, warm-up
+  // steps included, and hands the recorded agents' ones to it.
+  StackObserver* stack_observer = nullptr;
 };
 
 // One agent's finished episode: what wire::EpisodeResult carries.
@@ -80,6 +102,8 @@ struct ActorCounters {
   uint64_t agent_steps = 0;     // agent transitions (running agents stepped)
   uint64_t episodes = 0;        // finished world episodes
   uint64_t policy_version = 0;  // of the policy now installed
+  uint64_t records = 0;         // StepRecords handed to the sink
+  uint64_t transitions = 0;     // of those, records with step >= 1 (each completes a transition)
 };
 
 class ActorLoop {
@@ -121,6 +145,10 @@ class ActorLoop {
   bool Recorded(std::size_t agent) const { return options_.all_agents || agent == 0; }
   // The policy to use now.
   std::shared_ptr<Policy> CurrentPolicy() const;
+  // Fills batch_ with the states of `running` (world, agent) pairs, in order, and shows the
+  // recorded agents' stacks to the stack observer, if any. Stacks are encoded from the scans and
+  // poses as the records carry them (mm, float), so the replay rebuilds exactly what acted.
+  void EncodeStates(const std::vector<std::pair<uint32_t, uint32_t>>& running);
 
   config::Config cfg_;
   ActorOptions options_;
@@ -131,6 +159,7 @@ class ActorLoop {
   std::mt19937_64 rng_;  // warm-up actions and exploration noise
   PolicyBatch batch_;
   std::vector<replay::StepRecord> pending_;
+  std::vector<sim::ScanFrame> wire_frames_;  // EncodeStates's window at the records' resolution
   uint32_t steps_in_batch_ = 0;
 
   mutable std::mutex policy_mu_;
@@ -141,6 +170,8 @@ class ActorLoop {
   std::atomic<uint64_t> agent_steps_{0};
   std::atomic<uint64_t> episodes_{0};
   std::atomic<uint64_t> policy_version_{0};
+  std::atomic<uint64_t> records_{0};
+  std::atomic<uint64_t> transitions_{0};
 };
 
 // A seed for world `world` of actor `actor` (or stream `world` of other per-actor generators)
@@ -150,5 +181,13 @@ uint64_t DeriveSeed(uint64_t run_seed, uint32_t actor, uint32_t world);
 // A scan in metres as uint16 millimetres the way replay/scan_codec.h reads them: rounded, at
 // least 1 mm, and 0 ("no return") at or beyond range_max_m.
 std::vector<uint16_t> ScanToMillimetres(const sim::Scan& scan, double range_max_m);
+
+// Metre ranges of a scan in uint16 millimetres the way replay/scan_codec.h's MmToScan reads them:
+// mm / 1000 as float, range_max_m for 0 ("no return") and for readings at or beyond it.
+sim::Scan MillimetresToScan(const std::vector<uint16_t>& mm, double range_max_m);
+
+// The zlib CRC-32 of `size` stack values written as bytes 1 (value != 0) and 0, which is how
+// sim::ObstacleMapEncoder::EncodeBinary writes the same obstacle-map stack.
+uint32_t StackDigest(const float* stack, std::size_t size);
 
 }  // namespace socnav::actors

@@ -7,10 +7,13 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "actors/dds_actor.h"
@@ -25,6 +28,23 @@ std::atomic<bool> g_stop{false};
 
 void OnSignal(int) { g_stop = true; }
 
+// Writes one line per recorded step the actor encodes: "actor world agent episode step crc32",
+// the CRC-32 of its obstacle-map stack as 0/1 bytes (socnav::actors::StackDigest).
+class StackDigestFile : public socnav::actors::StackObserver {
+ public:
+  // Creates (truncates) `path`; throws std::runtime_error when it cannot.
+  explicit StackDigestFile(const std::string& path) : out_(path, std::ios::trunc) {
+    if (!out_) throw std::runtime_error("cannot write --stack-digests file " + path);
+  }
+  void OnStack(const socnav::actors::StackId& id, const float* stack, std::size_t size) override {
+    out_ << id.actor << ' ' << id.world << ' ' << id.agent << ' ' << id.episode << ' ' << id.step
+         << ' ' << socnav::actors::StackDigest(stack, size) << '\n';
+  }
+
+ private:
+  std::ofstream out_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -37,6 +57,7 @@ int main(int argc, char** argv) {
   uint64_t max_steps = 0;
   bool all_agents = false;
   uint32_t batch_steps = 10;
+  std::string stack_digests;
   app.add_option("--config", config_path, "config file (text proto)")->required();
   app.add_option("--actor-id", actor_id, "this actor's id, unique in the run")->required();
   app.add_option("--worlds", worlds, "crowd worlds stepped together")->check(CLI::Range(1, 1024));
@@ -48,6 +69,8 @@ int main(int argc, char** argv) {
   app.add_option("--batch-steps", batch_steps, "loop steps per TransitionBatch")
       ->check(CLI::Range(1, 100000));
   app.add_flag("--all-agents", all_agents, "publish every agent's steps, not agent 0's only");
+  app.add_option("--stack-digests", stack_digests,
+                 "write the ids and stack CRC-32 of every published step the encoder sees here");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -78,6 +101,17 @@ int main(int argc, char** argv) {
                                 .count())
       << 20;
 
+  std::unique_ptr<StackDigestFile> digests;
+  if (!stack_digests.empty()) {
+    try {
+      digests = std::make_unique<StackDigestFile>(stack_digests);
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    }
+    options.actor.stack_observer = digests.get();
+  }
+
   std::unique_ptr<socnav::common::dds::Domain> domain;
   try {
     domain = socnav::common::dds::OpenDomain(cfg.dds());
@@ -99,9 +133,10 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const socnav::actors::DdsActorCounters c = actor.counters();
     spdlog::info(
-        "actor-{}: {} env steps ({:.1f}/s), {} episodes, {} batches sent, {} unacknowledged",
-        actor_id, c.loop.env_steps, c.loop.env_steps / elapsed_s, c.loop.episodes, c.sent_batches,
-        c.unacked_batches);
+        "actor-{}: {} env steps ({:.1f}/s), {} episodes, {} records ({} transitions) in {} "
+        "batches sent, {} unacknowledged",
+        actor_id, c.loop.env_steps, c.loop.env_steps / elapsed_s, c.loop.episodes, c.loop.records,
+        c.loop.transitions, c.sent_batches, c.unacked_batches);
   } catch (const std::exception& e) {
     spdlog::error("actor-{}: {}", actor_id, e.what());
     return 1;

@@ -137,3 +137,21 @@ target_compile_definitions(socnav_test_learner_process
 add_dependencies(socnav_test_learner_process socnav-learner socnav-replay)
 endif()
 # --- end learner process ---
+
+# --- integration ---
+# Multi-process tests over the built binaries (domains 60-79): deploy/launch.sh, and actors
+# streaming into a replay whose log is then checked offline.
+if(Torch_FOUND)
+find_package(ZLIB REQUIRED)
+socnav_add_test(socnav_test_launch integration/launch_test.cc)
+target_include_directories(socnav_test_launch PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(socnav_test_launch PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(socnav_test_launch socnav-replay socnav-actor socnav-monitor)
+socnav_add_test(socnav_test_actor_replay integration/actor_replay_test.cc
+                LIBS socnav_replay socnav_sim ZLIB::ZLIB)
+target_compile_definitions(socnav_test_actor_replay
+                           PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>")
+add_dependencies(socnav_test_actor_replay socnav-replay socnav-actor)
+endif()
+# --- end integration ---
