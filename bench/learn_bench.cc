@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/compute.h"
+#include "common/conv_leaky_pool3d.h"
 #include "common/policy_net.h"
 #include "learner/td3.h"
 
@@ -139,13 +140,13 @@ void BM_TrunkBlock(benchmark::State& state) {
 BENCHMARK(BM_TrunkBlock)->ArgsProduct({{1, 2, 3, 4, 5}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 // Blocks 2..4 of two trunks at batch 32 on one stacked input: arg0 = block 2..4, arg1 = 0 two
-// separate convs, 1 one grouped conv (groups 2) as in LaserTrunk::ForwardTwin; arg2 = 0 forward
-// only, 1 forward + backward (weight and input grads).
+// separate convs, 1 one grouped conv (groups 2), 2 ConvLeakyPool122 with groups 2 as in
+// LaserTrunk::ForwardTwin; arg2 = 0 forward only, 1 forward + backward (weight and input grads).
 void BM_TwinBlock(benchmark::State& state) {
   SetThreads();
   torch::manual_seed(3);
   const int64_t block = state.range(0);
-  const bool grouped = state.range(1) != 0;
+  const int64_t mode = state.range(1);
   const bool backward = state.range(2) != 0;
   const std::vector<int64_t> channels = {1, 4, 8, 16, 32};
   const int64_t in = channels[block - 1], out = channels[block];
@@ -157,8 +158,9 @@ void BM_TwinBlock(benchmark::State& state) {
   torch::Tensor b = torch::randn({2 * out}, torch::requires_grad());
   const std::vector<int64_t> pool = {1, 2, 2};
   auto run = [&] {
+    if (mode == 2) return common::ConvLeakyPool122(x, torch::cat({w1, w2}), b, 0.01, 2);
     torch::Tensor y;
-    if (!grouped) {
+    if (mode == 0) {
       auto xs = x.chunk(2, 1);
       auto bs = b.chunk(2, 0);
       y = torch::cat({torch::conv3d(xs[0], w1, bs[0], 1, 1), torch::conv3d(xs[1], w2, bs[1], 1, 1)},
@@ -178,7 +180,7 @@ void BM_TwinBlock(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * 32);
 }
-BENCHMARK(BM_TwinBlock)->ArgsProduct({{2, 3, 4}, {0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TwinBlock)->ArgsProduct({{2, 3, 4}, {0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace socnav

@@ -26,9 +26,13 @@ endif()
 # --- end sparse first layer ---
 
 # --- policy networks ---
-add_library(socnav_policy STATIC policy_net.cc compute.cc)
+add_library(socnav_policy STATIC policy_net.cc compute.cc conv_leaky_pool3d.cc)
 target_link_libraries(socnav_policy PUBLIC socnav_common socnav_sim_core socnav_sparse_conv
                                            ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+# conv_leaky_pool3d.cc runs at::parallel_for (see the sparse first layer above).
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(socnav_policy PRIVATE OpenMP::OpenMP_CXX)
+endif()
 # --- end policy networks ---
 endif()
 

@@ -1,10 +1,10 @@
 #include "common/policy_net.h"
 
-#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
+#include "common/conv_leaky_pool3d.h"
 #include "common/sparse_conv3d.h"
 
 namespace socnav::common {
@@ -22,87 +22,16 @@ std::vector<int64_t> ConvChannels(const config::PolicyNetConfig& policy) {
 
 torch::Tensor Leaky(const torch::Tensor& x, double slope) { return torch::leaky_relu(x, slope); }
 
-// LeakyReLU(MaxPool3d(x, (1, 2, 2), (1, 2, 2))) on CPU float: one pass that writes the pooled
-// activations and a one-byte code per output (window element | activation slope bit) instead of
-// max_pool3d's int64 indices. The same values and gradients as the composition: the first of
-// equal maxima wins and NaNs propagate as in max_pool3d.
-class LeakyMaxPool122 : public torch::autograd::Function<LeakyMaxPool122> {
- public:
-  static constexpr uint8_t kPositive = 4;  // code bit: the max was > 0 (activation slope 1)
-
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
-                               double slope) {
-    const torch::Tensor in = x.contiguous();
-    const int64_t h = in.size(3), w = in.size(4), oh = h / 2, ow = w / 2;
-    const int64_t planes = in.size(0) * in.size(1) * in.size(2);
-    torch::Tensor out = torch::empty({in.size(0), in.size(1), in.size(2), oh, ow}, in.options());
-    torch::Tensor codes = torch::empty(out.sizes(), in.options().dtype(torch::kUInt8));
-    const float* src = in.data_ptr<float>();
-    float* dst = out.data_ptr<float>();
-    uint8_t* code = codes.data_ptr<uint8_t>();
-    const float s = static_cast<float>(slope);
-    for (int64_t p = 0; p < planes; ++p) {
-      for (int64_t r = 0; r < oh; ++r) {
-        const float* row0 = src + (p * h + 2 * r) * w;
-        const float* row1 = row0 + w;
-        float* o = dst + (p * oh + r) * ow;
-        uint8_t* c = code + (p * oh + r) * ow;
-        for (int64_t i = 0; i < ow; ++i) {
-          const float v[4] = {row0[2 * i], row0[2 * i + 1], row1[2 * i], row1[2 * i + 1]};
-          float m = v[0];
-          uint8_t k = 0;
-          for (uint8_t e = 1; e < 4; ++e) {
-            const bool take = v[e] > m || std::isnan(v[e]);
-            m = take ? v[e] : m;
-            k = take ? e : k;
-          }
-          o[i] = m > 0 ? m : m * s;
-          c[i] = m > 0 ? static_cast<uint8_t>(k | kPositive) : k;
-        }
-      }
-    }
-    ctx->save_for_backward({codes});
-    ctx->saved_data["slope"] = slope;
-    ctx->saved_data["height"] = h;
-    ctx->saved_data["width"] = w;
-    return out;
+// Conv3d(k3, pad 1, groups) -> LeakyReLU -> MaxPool3d(pool, pool), by ConvLeakyPool122 for the
+// (1, 2, 2) pool, else with LeakyReLU after the pool (equal: it is monotone for slope >= 0).
+torch::Tensor ConvPoolLeaky(const torch::Tensor& x, const torch::Tensor& weight,
+                            const torch::Tensor& bias, const std::vector<int64_t>& pool,
+                            double slope, int64_t groups) {
+  if (pool == std::vector<int64_t>{1, 2, 2} && x.scalar_type() == torch::kFloat) {
+    return ConvLeakyPool122(x, weight, bias, slope, groups);
   }
-
-  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
-                                                 torch::autograd::variable_list grad_outputs) {
-    const torch::Tensor codes = ctx->get_saved_variables()[0];
-    const torch::Tensor grad = grad_outputs[0].contiguous();
-    const float s = static_cast<float>(ctx->saved_data["slope"].toDouble());
-    const int64_t h = ctx->saved_data["height"].toInt(), w = ctx->saved_data["width"].toInt();
-    const int64_t oh = codes.size(3), ow = codes.size(4);
-    const int64_t planes = codes.size(0) * codes.size(1) * codes.size(2);
-    torch::Tensor grad_in =
-        torch::zeros({codes.size(0), codes.size(1), codes.size(2), h, w}, grad.options());
-    const float* g = grad.data_ptr<float>();
-    const uint8_t* code = codes.data_ptr<uint8_t>();
-    float* dst = grad_in.data_ptr<float>();
-    for (int64_t p = 0; p < planes; ++p) {
-      for (int64_t r = 0; r < oh; ++r) {
-        for (int64_t i = 0; i < ow; ++i) {
-          const int64_t j = (p * oh + r) * ow + i;
-          const uint8_t k = code[j];
-          const int64_t at = (p * h + 2 * r + (k >> 1 & 1)) * w + 2 * i + (k & 1);
-          dst[at] = (k & kPositive) != 0 ? g[j] : g[j] * s;
-        }
-      }
-    }
-    return {grad_in, torch::Tensor()};
-  }
-};
-
-// LeakyReLU after MaxPool3d(pool, pool) (equal to pooling after the activation, which is
-// monotone for slope >= 0), by LeakyMaxPool122 where it applies.
-torch::Tensor PoolLeaky(const torch::Tensor& x, const std::vector<int64_t>& pool, double slope) {
-  if (pool == std::vector<int64_t>{1, 2, 2} && x.device().is_cpu() &&
-      x.scalar_type() == torch::kFloat && x.dim() == 5) {
-    return LeakyMaxPool122::apply(x, slope);
-  }
-  return Leaky(torch::max_pool3d(x, pool, pool), slope);
+  return Leaky(torch::max_pool3d(torch::conv3d(x, weight, bias, 1, 1, 1, groups), pool, pool),
+               slope);
 }
 
 // Output length of a convolution along one axis; throws if the input is too small.
@@ -216,7 +145,7 @@ class ObstacleMapTrunk : public LaserTrunk {
                                  const torch::Tensor& x) {
     const torch::Tensor weight = torch::cat({a->conv->weight, b->conv->weight});
     const torch::Tensor bias = torch::cat({a->conv->bias, b->conv->bias});
-    return PoolLeaky(torch::conv3d(x, weight, bias, 1, 1, 1, 2), a->pool(), a->slope());
+    return ConvPoolLeaky(x, weight, bias, a->pool(), a->slope(), 2);
   }
 
   double slope_;
@@ -383,7 +312,7 @@ ConvLeakyPool3dImpl::ConvLeakyPool3dImpl(int64_t in_channels, int64_t out_channe
 // LeakyReLU (slope >= 0) is monotone, so it commutes with max-pooling: pooling first gives the
 // same values and gradients and applies the activation to 1/8 (1/4) of the voxels.
 torch::Tensor ConvLeakyPool3dImpl::forward(const torch::Tensor& x) {
-  return PoolLeaky(conv(x), pool_, slope_);
+  return ConvPoolLeaky(x, conv->weight, conv->bias, pool_, slope_, 1);
 }
 
 PolicyActor::PolicyActor(const config::Config& cfg)

@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "common/compute.h"
+#include "common/conv_leaky_pool3d.h"
 
 namespace socnav::common {
 namespace {
@@ -161,6 +163,63 @@ TEST(PolicyNetTest, FusedPoolBlockEqualsTheDenseComposition) {
     EXPECT_TRUE(torch::allclose(fused[i], dense[i], 1e-5, 1e-5))
         << "tensor " << i << ": max diff " << (fused[i] - dense[i]).abs().max().item<float>();
   }
+}
+
+struct ConvPoolCase {
+  int64_t group_in, group_out, groups;
+  double slope;
+  bool input_grad;
+};
+
+// ConvLeakyPool122 against conv3d -> max_pool3d -> leaky_relu: values, input, weight and bias
+// gradients, for the vectorized group widths (4, 8, 16), the scalar one (3), groups and slopes.
+class ConvLeakyPool122Test : public ::testing::TestWithParam<ConvPoolCase> {};
+
+TEST_P(ConvLeakyPool122Test, EqualsTheDenseComposition) {
+  const ConvPoolCase c = GetParam();
+  torch::manual_seed(21);
+  // Binary input: ties among the pooled maxima; odd sizes drop a row and a column.
+  const torch::Tensor x = (torch::rand({3, c.group_in * c.groups, 3, 7, 9}) < 0.3)
+                              .to(torch::kFloat)
+                              .set_requires_grad(c.input_grad);
+  const torch::Tensor weight =
+      (torch::randn({c.group_out * c.groups, c.group_in, 3, 3, 3}) * 0.3).set_requires_grad(true);
+  const torch::Tensor bias = (torch::randn({c.group_out * c.groups}) * 0.1).set_requires_grad(true);
+  const torch::Tensor fused = ConvLeakyPool122(x, weight, bias, c.slope, c.groups);
+  const torch::Tensor dense = torch::leaky_relu(
+      torch::max_pool3d(torch::conv3d(x, weight, bias, 1, 1, 1, c.groups), {1, 2, 2}, {1, 2, 2}),
+      c.slope);
+  ASSERT_EQ(fused.sizes(), torch::IntArrayRef({3, c.group_out * c.groups, 3, 3, 4}));
+  EXPECT_TRUE(torch::allclose(fused, dense, 1e-5, 1e-5));
+  const torch::Tensor upstream = torch::randn_like(dense);
+  std::vector<torch::Tensor> inputs = {weight, bias};
+  if (c.input_grad) inputs.push_back(x);
+  const auto fused_grads = torch::autograd::grad({fused}, inputs, {upstream});
+  const auto dense_grads = torch::autograd::grad({dense}, inputs, {upstream});
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(fused_grads[i], dense_grads[i], 1e-5, 1e-5))
+        << "gradient " << i << ": max diff "
+        << (fused_grads[i] - dense_grads[i]).abs().max().item<float>();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Widths, ConvLeakyPool122Test,
+    ::testing::Values(ConvPoolCase{4, 8, 1, 0.01, true}, ConvPoolCase{4, 8, 2, 0.01, true},
+                      ConvPoolCase{8, 16, 2, 0.0, true}, ConvPoolCase{16, 4, 2, 1.0, true},
+                      ConvPoolCase{3, 5, 2, 0.2, true}, ConvPoolCase{8, 3, 1, 0.01, false}));
+
+TEST(ConvLeakyPool122Test, NaNsPropagateAndBadArgumentsThrow) {
+  torch::Tensor x = torch::zeros({1, 4, 1, 2, 2});
+  x[0][1][0][1][0] = std::nanf("");
+  const torch::Tensor weight = torch::ones({2, 2, 3, 3, 3});
+  const torch::Tensor out = ConvLeakyPool122(x, weight, torch::zeros({2}), 0.01, 2);
+  EXPECT_TRUE(std::isnan(out[0][0].item<float>()));  // the group that reads the NaN
+  EXPECT_EQ(out[0][1].item<float>(), 0.0f);
+  EXPECT_THROW(ConvLeakyPool122(x, weight, torch::zeros({2}), 0.01, 3), c10::Error);
+  EXPECT_THROW(ConvLeakyPool122(x, weight, torch::zeros({2}), -0.5, 2), c10::Error);
+  EXPECT_THROW(ConvLeakyPool122(x, torch::ones({2, 2, 3, 3, 1}), torch::zeros({2}), 0.01, 2),
+               c10::Error);
 }
 
 // A small obstacle map (4 frames of 16 x 32) so that the twin tests stay quick under ASan.
