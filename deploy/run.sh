@@ -1,11 +1,38 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds (Release), then runs socnav's quickstart.
-# Usage: deploy/run.sh [config.textproto]   (default deploy/configs/quickstart.textproto)
-# Results land in runs/<name>-<UTC time>/: the config copy, results table and CSV, PNGs.
+# The main job: installs what is missing, builds (Release), then trains a policy end to end on
+# this machine: socnav-replay, socnav-modelserver, socnav-learner, 2 socnav-actor, socnav-robot
+# and the live socnav-monitor (deploy/launch.sh --all), then prints a summary of the run.
+# Usage: deploy/run.sh [config.textproto] [duration_s]
+#   config: default deploy/configs/quickstart.textproto
+#   duration_s: default 300 for the quickstart, 0 (until Ctrl-C) for any other config
+# Results land in runs/<config name>-<UTC time>/ (see README "Where results land").
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
 config="${1:-deploy/configs/quickstart.textproto}"
+name="$(basename "$config" .textproto)"
+if [[ $name == quickstart ]]; then default_duration=300; else default_duration=0; fi
+duration_s="${2:-$default_duration}"
 bash deploy/setup.sh --preset release
-out="runs/$(basename "$config" .textproto)-$(date -u +%Y%m%dT%H%M%SZ)"
-echo "run.sh: simulator episodes for every scenario of $config (a minute or two); results in $out"
-build/release/sim/socnav-sim --config "$config" --policy scripted --out "$out"
+
+# Cyclone's socket receive buffer (dds.receive_buffer_mb, default 8) must be allowed by
+# net.core.rmem_max, or every process exits 3 (DESIGN.md §3); Debian's default is 208 KiB.
+buffer_mb=$(sed -n 's/.*receive_buffer_mb: *\([0-9]*\).*/\1/p' "$config" | head -1)
+buffer_bytes=$(( ${buffer_mb:-8} * 1024 * 1024 ))
+if (( $(cat /proc/sys/net/core/rmem_max) < buffer_bytes )); then
+  echo "run.sh: raising net.core.rmem_max to $buffer_bytes for DDS (dds.receive_buffer_mb)"
+  sudo_cmd=(); [[ $(id -u) == 0 ]] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" sysctl -w "net.core.rmem_max=$buffer_bytes" || {
+    echo "run.sh: could not raise net.core.rmem_max; run 'sysctl -w net.core.rmem_max=$buffer_bytes' as root or lower dds.receive_buffer_mb in $config" >&2
+    exit 1
+  }
+fi
+out="runs/$name-$(date -u +%Y%m%dT%H%M%SZ)"
+if [[ $duration_s == 0 ]]; then
+  echo "run.sh: training with $config until Ctrl-C; results in $out"
+else
+  echo "run.sh: training with $config for $duration_s s ($((duration_s / 60)) min); results in $out"
+fi
+status=0
+deploy/launch.sh --all --config "$config" --duration-s "$duration_s" --run-dir "$out" || status=$?
+deploy/summarize_run.sh "$out" || true
+exit "$status"

@@ -155,3 +155,18 @@ target_compile_definitions(socnav_test_actor_replay
 add_dependencies(socnav_test_actor_replay socnav-replay socnav-actor)
 endif()
 # --- end integration ---
+
+# --- cluster e2e ---
+# Every process of Algorithm 1 on loopback (domain 80) with the smoke world and small networks.
+if(Torch_FOUND)
+socnav_add_test(socnav_test_cluster_e2e e2e/cluster_e2e_test.cc LIBS socnav_replay_client)
+target_compile_definitions(socnav_test_cluster_e2e
+                           PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>"
+                                   SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
+                                   SOCNAV_LEARNER_BIN="$<TARGET_FILE:socnav-learner>"
+                                   SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>")
+add_dependencies(socnav_test_cluster_e2e socnav-replay socnav-actor socnav-modelserver
+                 socnav-learner socnav-robot)
+endif()
+# --- end cluster e2e ---

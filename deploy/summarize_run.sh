@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Prints what a finished socnav run did, from its run directory: the newest value of the key
+# counters of every process (from the monitor's monitor.csv), the newest evaluation table the
+# learner wrote, and the paths of every PNG under the run directory.
+# Usage: deploy/summarize_run.sh RUN_DIR
+set -euo pipefail
+run_dir=${1:?usage: deploy/summarize_run.sh RUN_DIR}
+csv="$run_dir/monitor.csv"
+[[ -f $csv ]] || { echo "summarize_run.sh: no $csv (did the monitor run?)" >&2; exit 1; }
+
+echo "== $run_dir"
+# monitor.csv rows: time_s,process,role,name,value. The newest value per (process, name) of the
+# names below, one line per process.
+awk -F, -v keep="env_steps steps_per_s episodes policy_version env_items model_items \
+inserts_per_s dropped_total updates updates_per_s critic_loss skipped model_version trainings \
+prediction_mse imagined_total imagined_per_s ticks missed_deadlines swaps max_swap_latency_ms \
+weights_rejected" '
+  BEGIN { n = split(keep, names, " "); for (i = 1; i <= n; i++) wanted[names[i]] = i }
+  NR > 1 && ($4 in wanted) { value[$2, $4] = $5; role[$2] = $3; seen[$2, $4] = 1 }
+  END {
+    for (p in role) {
+      line = sprintf("%-12s %-14s", role[p], p)
+      for (i = 1; i <= n; i++) if (seen[p, names[i]]) line = line sprintf(" %s=%g", names[i], value[p, names[i]])
+      print line
+    }
+  }' "$csv" | sort
+
+newest_eval=$(ls -1t "$run_dir"/eval/eval-*.md 2> /dev/null | head -1 || true)
+if [[ -n $newest_eval ]]; then
+  echo "== evaluation ($newest_eval)"
+  cat "$newest_eval"
+else
+  echo "== evaluation: none written yet (learner.eval_every updates not reached)"
+fi
+echo "== figures"
+find "$run_dir" -name '*.png' | sort

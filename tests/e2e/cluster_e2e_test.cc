@@ -1,0 +1,186 @@
+// The whole system of Algorithm 1 as separate processes on loopback, domain 80: socnav-replay,
+// two socnav-actor, socnav-modelserver, socnav-learner and socnav-robot with the smoke world and
+// small networks (tests/support/cluster_config.h). Checks that policy versions advance and reach
+// the actors and the robot, that the robot swaps at least three times without a missed tick,
+// that the model table fills with imagined transitions tagged with current versions, and that a
+// learner stopped by SIGTERM resumes from its checkpoint with versions still increasing.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/config_loader.h"
+#include "common/dds/cyclone_config.h"
+#include "common/dds/participant.h"
+#include "replay/replay_client.h"
+#include "replay/replay_service.h"
+#include "tests/support/child_process.h"
+#include "tests/support/cluster_config.h"
+#include "tests/support/stats_watcher.h"
+
+namespace socnav {
+namespace {
+
+using std::chrono::seconds;
+using test_support::ChildProcess;
+using test_support::ClusterStats;
+using test_support::ProcessStats;
+
+constexpr uint32_t kDomain = 80;
+
+// The newest value of `name` over the processes of `role` (max), or -1 when none reports it.
+double MaxOf(const ClusterStats& stats, const std::string& role, const std::string& name) {
+  double best = -1.0;
+  for (const auto& [process, p] : stats) {
+    if (p.role == role) best = std::max(best, p.Get(name));
+  }
+  return best;
+}
+
+// The smallest value of `name` over the processes of `role`, or -1 when one does not report it.
+double MinOf(const ClusterStats& stats, const std::string& role, const std::string& name,
+             std::size_t expected_processes) {
+  std::size_t seen = 0;
+  double least = 1e300;
+  for (const auto& [process, p] : stats) {
+    if (p.role != role) continue;
+    ++seen;
+    least = std::min(least, p.Get(name));
+  }
+  return seen >= expected_processes ? least : -1.0;
+}
+
+class Cluster {
+ public:
+  explicit Cluster(const std::string& dir) : dir_(dir) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir + "/logs");
+    config_ = dir + "/config.textproto";
+    std::ofstream(config_) << test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
+  }
+
+  // Starts `binary` with the common flags and `extra`; its log is logs/<name>.log.
+  std::unique_ptr<ChildProcess> Start(const std::string& binary, const std::string& name,
+                                      std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {binary, "--config", config_, "--domain",
+                                     std::to_string(kDomain)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<ChildProcess>(args, dir_ + "/logs/" + name + ".log");
+  }
+
+  const std::string& dir() const { return dir_; }
+  const std::string& config_path() const { return config_; }
+
+ private:
+  std::string dir_;
+  std::string config_;
+};
+
+common::dds::CycloneOptions TestOptions() {
+  common::dds::CycloneOptions options;
+  options.domain_id = kDomain;
+  options.receive_buffer_bytes = std::min<uint64_t>(
+      2ull << 20, common::dds::GrantableReceiveBuffer(common::dds::ReadRmemMax()));
+  return options;
+}
+
+// The log of every process, for a failing assertion's message.
+std::string Logs(const std::vector<ChildProcess*>& processes) {
+  std::string text;
+  for (const ChildProcess* p : processes) {
+    const std::string log = p->Log();
+    text += "---- " + p->log_path() + " (last 3000 bytes)\n" +
+            log.substr(log.size() > 3000 ? log.size() - 3000 : 0);
+  }
+  return text;
+}
+
+TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
+  Cluster cluster(::testing::TempDir() + "/socnav_cluster_e2e");
+  const std::string run_dir = cluster.dir();
+  common::dds::Domain domain(TestOptions());
+  common::dds::Participant participant(domain);
+  test_support::StatsWatcher watcher(participant);
+
+  auto replay = cluster.Start(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", run_dir});
+  auto actor1 = cluster.Start(SOCNAV_ACTOR_BIN, "actor-1", {"--actor-id", "1"});
+  auto actor2 = cluster.Start(SOCNAV_ACTOR_BIN, "actor-2", {"--actor-id", "2"});
+  auto modelserver = cluster.Start(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", run_dir});
+  auto learner = cluster.Start(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", run_dir});
+  auto robot = cluster.Start(SOCNAV_ROBOT_BIN, "robot", {"--run-dir", run_dir});
+  const auto logs = [&] {
+    return Logs(
+        {replay.get(), actor1.get(), actor2.get(), modelserver.get(), learner.get(), robot.get()});
+  };
+
+  // Versions advance and reach every actor and the robot; the robot swaps without missing ticks.
+  const bool flowed = watcher.WaitFor(
+      [](const ClusterStats& s) {
+        const double learner_version = MaxOf(s, "learner", "policy_version");
+        return learner_version >= 4 && MinOf(s, "actor", "policy_version", 2) >= 3 &&
+               MaxOf(s, "robot", "swaps") >= 3 && MaxOf(s, "replay", "model_items") > 0;
+      },
+      seconds(100));
+  const ClusterStats seen = watcher.Poll();
+  ASSERT_TRUE(flowed) << "learner version " << MaxOf(seen, "learner", "policy_version")
+                      << ", slowest actor version " << MinOf(seen, "actor", "policy_version", 2)
+                      << ", robot swaps " << MaxOf(seen, "robot", "swaps") << ", model items "
+                      << MaxOf(seen, "replay", "model_items") << "\n"
+                      << logs();
+  EXPECT_EQ(MaxOf(seen, "robot", "missed_deadlines"), 0.0) << logs();
+  EXPECT_GE(MaxOf(seen, "robot", "policy_version"), 3.0);
+
+  // The model table holds imagined transitions made by a trained model and a published policy.
+  replay::ReplayClient client(common::LoadConfig(cluster.config_path()), participant, "e2e-test");
+  const double newest_version = MaxOf(watcher.Poll(), "learner", "policy_version");
+  client.Request(replay::kModelTable, 8);
+  const std::optional<replay::SampleBatch> imagined =
+      client.NextReply(replay::kModelTable, seconds(20));
+  ASSERT_TRUE(imagined.has_value()) << logs();
+  ASSERT_TRUE(imagined->error.empty()) << imagined->error;
+  ASSERT_EQ(imagined->imagined.size(), 8u);
+  for (const replay::ImaginedItem& item : imagined->imagined) {
+    EXPECT_GE(item.model_version, 1u);
+    EXPECT_GE(item.policy_version, 1u);
+    EXPECT_LE(static_cast<double>(item.policy_version), newest_version);
+  }
+
+  // SIGTERM checkpoints the learner; --resume continues with increasing versions.
+  const int learner_status = learner->Stop(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(learner_status) && WEXITSTATUS(learner_status) == 0) << logs();
+  const double stopped_at = MaxOf(watcher.Poll(), "learner", "policy_version");
+  watcher.Forget("learner");
+  learner =
+      cluster.Start(SOCNAV_LEARNER_BIN, "learner-resumed", {"--run-dir", run_dir, "--resume"});
+  ASSERT_TRUE(watcher.WaitFor(
+      [&](const ClusterStats& s) { return MaxOf(s, "learner", "policy_version") >= 0; },
+      seconds(60)))
+      << logs();
+  EXPECT_GE(MaxOf(watcher.Poll(), "learner", "policy_version"), stopped_at)
+      << "the resumed learner did not start from its checkpoint\n"
+      << logs();
+  const bool advanced = watcher.WaitFor(
+      [&](const ClusterStats& s) { return MaxOf(s, "learner", "policy_version") > stopped_at + 1; },
+      seconds(60));
+  EXPECT_TRUE(advanced) << "stopped at version " << stopped_at << "\n" << logs();
+
+  for (ChildProcess* p :
+       {robot.get(), learner.get(), modelserver.get(), actor1.get(), actor2.get(), replay.get()}) {
+    const int status = p->Stop(SIGTERM);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << p->log_path() << " status " << status << "\n"
+        << p->Log();
+  }
+}
+
+}  // namespace
+}  // namespace socnav
