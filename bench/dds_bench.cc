@@ -49,7 +49,7 @@ void BM_TransitionThroughput(benchmark::State& state) {
       reader.Take(taken);
       uint64_t steps = 0;
       for (std::size_t i = 0; i < taken.size(); ++i) {
-        if (taken.valid(i)) steps += taken[i].steps._length;
+        if (taken.valid(i)) steps += dds::StepCount(taken[i]);
       }
       received_steps.fetch_add(steps, std::memory_order_relaxed);
     }

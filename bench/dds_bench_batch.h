@@ -42,17 +42,25 @@ inline std::size_t BatchWireBytes(uint32_t steps, uint32_t beams) {
   };
   put(4, 4);  // actor
   put(8, 8);  // sequence_number
-  put(4, 4);  // steps length
-  for (uint32_t i = 0; i < steps; ++i) {
-    put(12, 4);  // actor, world, agent
-    put(8, 8);   // episode
-    put(4, 4);   // step
-    put(4, 4);   // scan length
-    put(2 * std::size_t{beams}, 2);
-    put(12 + 8 + 8 + 8 + 4, 4);  // pose, velocity, goal, action, reward
-    put(2, 1);                   // terminal, truncated
-    put(8, 8);                   // policy_version
-  }
+  put(4, 4);  // beams
+  // Each column: its length, then steps x width elements of `bytes` each.
+  auto column = [&put, steps](std::size_t width, std::size_t bytes) {
+    put(4, 4);
+    put(steps * width * bytes, bytes);
+  };
+  column(1, 4);      // world
+  column(1, 4);      // agent
+  column(1, 8);      // episode
+  column(1, 4);      // step
+  column(3, 4);      // pose
+  column(2, 4);      // velocity
+  column(2, 4);      // goal_local
+  column(2, 4);      // action
+  column(1, 4);      // reward
+  column(1, 1);      // terminal
+  column(1, 1);      // truncated
+  column(1, 8);      // policy_version
+  column(beams, 2);  // scan_mm
   return off;
 }
 

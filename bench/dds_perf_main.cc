@@ -74,7 +74,7 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
     for (std::size_t i = 0; i < taken.size(); ++i) {
       if (!taken.valid(i)) continue;
       ++samples;
-      steps += taken[i].steps._length;
+      steps += dds::StepCount(taken[i]);
     }
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();

@@ -1,6 +1,7 @@
 // Replay service: ingest of actor batches through the segment log (BM_ReplayInsert, one item =
-// one agent-step) and sampling with both obstacle-map stacks rebuilt (BM_ReplaySampleRebuild,
-// one item = one transition), at the reference settings: 360 beams, 10 x 80 x 160 stacks.
+// one agent-step; BM_ReplayInsertGroup, several batches per fsync) and sampling with both
+// obstacle-map stacks rebuilt (BM_ReplaySampleRebuild, one item = one transition), at the reference
+// settings: 360 beams, 10 x 80 x 160 stacks.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -119,6 +120,44 @@ BENCHMARK(BM_ReplayInsert)
     ->Args({0, 4})
     ->Args({1, 4})
     ->Args({1, 16})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
+
+// Group commit: `group` batches per InsertBatches call, one fsync for all of them (what the
+// replay's ingest thread does with the batches of one take).
+void BM_ReplayInsertGroup(benchmark::State& state) {
+  const auto steps = static_cast<uint32_t>(state.range(0));
+  const auto group = static_cast<std::size_t>(state.range(1));
+  const std::string dir = BenchDir("insert_group");
+  const config::Config cfg = BenchConfig(true);
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    BatchMaker maker(cfg.laser(), steps);
+    std::vector<std::vector<StepRecord>> records(group);
+    std::vector<BatchToInsert> batches(group);
+    uint64_t sequence = 0;
+    for (auto _ : state) {
+      state.PauseTiming();
+      for (std::size_t i = 0; i < group; ++i) {
+        records[i] = maker.Next();
+        batches[i] = BatchToInsert{0, ++sequence, &records[i]};
+      }
+      state.ResumeTiming();
+      benchmark::DoNotOptimize(service.InsertBatches(batches));
+    }
+    const ServiceCounters c = service.Counters();
+    state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * group) * kWorlds * kAgents *
+                            steps);
+    state.counters["fsyncs_per_batch"] =
+        static_cast<double>(c.log.fsyncs) / std::max<uint64_t>(1, c.batches);
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ReplayInsertGroup)
+    ->ArgNames({"steps", "group"})
+    ->Args({4, 4})
+    ->Args({4, 16})
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 

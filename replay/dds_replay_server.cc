@@ -130,7 +130,6 @@ struct DdsReplayServer::Endpoints {
   dds::Reader<wire::ImaginedBatch> imagined;
   // One reply writer per client partition; used by the request thread only.
   std::map<std::string, std::unique_ptr<dds::Writer<wire::SampleReply>>> replies;
-  std::vector<StepRecord> records;  // the ingest thread's conversion buffer
 };
 
 DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* service,
@@ -178,6 +177,7 @@ void DdsReplayServer::IngestLoop() {
     for (std::size_t i = 0; i < loan.size() && !stop_; ++i) {
       if (loan.valid(i)) HandleBatch(loan[i]);
     }
+    CommitQueued();
   }
 }
 
@@ -199,40 +199,70 @@ void DdsReplayServer::HandleBatch(const wire::TransitionBatch& batch) {
     ReleaseHeld(batch.actor);
     return;
   }
-  std::vector<StepRecord> records(batch.steps._length);
-  for (uint32_t i = 0; i < batch.steps._length; ++i) {
-    dds::FromWire(batch.steps._buffer[i], &records[i]);
-  }
-  const uint64_t next = reorder_.NextExpected(batch.actor, service_->Watermark(batch.actor));
+  const uint64_t next = reorder_.NextExpected(batch.actor, QueuedWatermark(batch.actor));
+  QueuedBatch& slot = QueueSlot(batch.actor, batch.sequence_number);
+  dds::DecodeBatch(batch, &slot.records);
   if (batch.sequence_number > next) {
-    reorder_.Hold(batch.actor, batch.sequence_number, std::move(records));
+    reorder_.Hold(batch.actor, batch.sequence_number, std::move(slot.records));
+    --queued_;
     std::lock_guard<std::mutex> lock(mu_);
     counters_.reorder = reorder_.counters();
     return;
   }
-  StoreBatch(batch.actor, batch.sequence_number, records);
+  uint64_t& mark = queued_marks_[batch.actor];
+  mark = std::max(mark, batch.sequence_number);
   ReleaseHeld(batch.actor);
 }
 
-void DdsReplayServer::StoreBatch(uint32_t actor, uint64_t sequence,
-                                 const std::vector<StepRecord>& records) {
-  try {
-    const InsertResult result = service_->InsertBatch(actor, sequence, records);
-    if (result.stored || result.duplicate) PublishWatermark(actor, result.watermark);
-  } catch (const std::exception& e) {
-    spdlog::error("batch {} of actor {} not stored (the actor sends it again): {}", sequence, actor,
-                  e.what());
-  }
+uint64_t DdsReplayServer::QueuedWatermark(uint32_t actor) const {
+  const auto queued = queued_marks_.find(actor);
+  const uint64_t stored = service_->Watermark(actor);
+  return queued == queued_marks_.end() ? stored : std::max(stored, queued->second);
+}
+
+DdsReplayServer::QueuedBatch& DdsReplayServer::QueueSlot(uint32_t actor, uint64_t sequence) {
+  if (queued_ == queue_.size()) queue_.emplace_back();
+  QueuedBatch& slot = queue_[queued_++];
+  slot.actor = actor;
+  slot.sequence = sequence;
+  return slot;
 }
 
 void DdsReplayServer::ReleaseHeld(uint32_t actor) {
   while (!stop_) {
-    std::optional<HeldBatch> held = reorder_.TakeNext(actor, service_->Watermark(actor));
+    std::optional<HeldBatch> held = reorder_.TakeNext(actor, QueuedWatermark(actor));
     if (!held) break;
-    StoreBatch(actor, held->sequence, held->records);
+    QueuedBatch& slot = QueueSlot(actor, held->sequence);
+    slot.records = std::move(held->records);
+    queued_marks_[actor] = held->sequence;
   }
   std::lock_guard<std::mutex> lock(mu_);
   counters_.reorder = reorder_.counters();
+}
+
+void DdsReplayServer::CommitQueued() {
+  std::vector<BatchToInsert> batches(queued_);
+  for (std::size_t i = 0; i < queued_; ++i) {
+    batches[i] = BatchToInsert{queue_[i].actor, queue_[i].sequence, &queue_[i].records};
+  }
+  queued_ = 0;
+  queued_marks_.clear();
+  if (batches.empty()) return;
+  std::map<uint32_t, uint64_t> acknowledged;
+  try {
+    const std::vector<InsertResult> results = service_->InsertBatches(batches);
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (results[i].stored || results[i].duplicate) {
+        uint64_t& mark = acknowledged[batches[i].actor];
+        mark = std::max(mark, results[i].watermark);
+      }
+    }
+  } catch (const std::exception& e) {
+    spdlog::error(
+        "{} batches (the first: {} of actor {}) not stored (the actors send them again): {}",
+        batches.size(), batches.front().sequence, batches.front().actor, e.what());
+  }
+  for (const auto& [actor, sequence] : acknowledged) PublishWatermark(actor, sequence);
 }
 
 void DdsReplayServer::ImaginedLoop() {

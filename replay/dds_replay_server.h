@@ -1,9 +1,10 @@
 #pragma once
 // The DDS side of socnav-replay around a ReplayService (DESIGN.md §3): TransitionBatch in
-// (validated, put back in sequence order per actor, then logged and stored), per-actor Watermark
-// out once a batch is durable, ImaginedBatch in (each item validated, then into "model"),
-// SampleRequest in and SampleReply out in the requester's partition, Stats out about once a
-// second. Four threads: ingest, imagined, requests, stats; Stop() (or the destructor) ends them.
+// (validated, put back in sequence order per actor, then logged and stored: the batches of one
+// take share one fsync), per-actor Watermark out once they are durable, ImaginedBatch in (each item
+// validated, then into "model"), SampleRequest in and SampleReply out in the requester's partition,
+// Stats out about once a second. Four threads: ingest, imagined, requests, stats; Stop() (or the
+// destructor) ends them.
 
 #include <atomic>
 #include <chrono>
@@ -114,16 +115,28 @@ class DdsReplayServer {
 
  private:
   struct Endpoints;
+  // A valid batch waiting for this pass's commit.
+  struct QueuedBatch {
+    uint32_t actor = 0;
+    uint64_t sequence = 0;
+    std::vector<StepRecord> records;
+  };
 
   void IngestLoop();
   void ImaginedLoop();
   void RequestLoop();
   void StatsLoop();
+  // Validates `batch`, then queues it for this pass's commit or holds it back for a gap.
   void HandleBatch(const wire::TransitionBatch& batch);
-  // Stores one valid batch (or counts it as a duplicate) and acknowledges what is durable.
-  void StoreBatch(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& records);
-  // Stores the held batches of `actor` that are contiguous with its watermark now.
+  // Queues the held batches of `actor` that are contiguous with its queued watermark now.
   void ReleaseHeld(uint32_t actor);
+  // The watermark of `actor` once the batches queued in this pass are stored.
+  uint64_t QueuedWatermark(uint32_t actor) const;
+  // A queue slot for one more batch (its records' storage reused from earlier passes).
+  QueuedBatch& QueueSlot(uint32_t actor, uint64_t sequence);
+  // Stores the queued batches with one log fsync (group commit), then acknowledges each actor's
+  // new watermark once.
+  void CommitQueued();
   void HandleImagined(const wire::ImaginedBatch& batch);
   void PublishWatermark(uint32_t actor, uint64_t sequence);
   void HandleRequest(const wire::SampleRequest& request);
@@ -136,7 +149,12 @@ class DdsReplayServer {
   StackShape shape_;  // of every imagined item
   std::unique_ptr<Endpoints> endpoints_;
   ReorderBuffer reorder_;  // the ingest thread's
-  std::mt19937_64 rng_;    // the request thread's
+  // The ingest thread's batches of this pass, [0, queued_) in use, and the highest contiguous
+  // sequence queued per actor.
+  std::vector<QueuedBatch> queue_;
+  std::size_t queued_ = 0;
+  std::map<uint32_t, uint64_t> queued_marks_;
+  std::mt19937_64 rng_;  // the request thread's
   std::atomic<bool> stop_{false};
   mutable std::mutex mu_;
   DdsReplayServerCounters counters_;  // mu_

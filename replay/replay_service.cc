@@ -93,37 +93,66 @@ void ReplayService::ReplayRecord(const LogPosition& where, std::string_view payl
 InsertResult ReplayService::InsertBatch(uint32_t actor, uint64_t sequence,
                                         const std::vector<StepRecord>& records,
                                         std::chrono::nanoseconds timeout) {
+  return InsertBatches({BatchToInsert{actor, sequence, &records}}, timeout).front();
+}
+
+std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchToInsert>& batches,
+                                                       std::chrono::nanoseconds timeout) {
   std::lock_guard<std::mutex> log_lock(log_mu_);
   if (!log_) throw std::logic_error("ReplayService::InsertBatch: call Recover(dir) first");
-  if (sequence == 0) {
-    throw std::invalid_argument("ReplayService::InsertBatch: actor " + std::to_string(actor) +
-                                " sent sequence 0; sequences start at 1");
-  }
-  InsertResult result;
-  {
-    std::unique_lock<std::mutex> lock(mu_);
-    const auto mark = watermarks_.find(actor);
-    result.watermark = mark == watermarks_.end() ? 0 : mark->second;
-    if (sequence <= result.watermark) {
-      ++duplicate_batches_;
-      result.duplicate = true;
-      return result;
-    }
-    if (HasTransition(records)) {
-      result.wait = env_.limiter().AwaitCanInsert(lock, 1, timeout);
-      if (result.wait != WaitStatus::kOk) return result;
+  for (const BatchToInsert& b : batches) {
+    if (b.sequence == 0) {
+      throw std::invalid_argument("ReplayService::InsertBatch: actor " + std::to_string(b.actor) +
+                                  " sent sequence 0; sequences start at 1");
     }
   }
-  const LogPosition where = log_->Append(EncodeStepBatch(actor, sequence, records));
+  std::vector<InsertResult> results(batches.size());
+  std::vector<LogPosition> where(batches.size());
+  Watermarks marks;         // the watermarks with this group's appended batches
+  int64_t appended = 0;     // batches of this group with transitions, not yet in "env"
+  std::size_t handled = 0;  // batches [0, handled) are appended or duplicates
+  for (; handled < batches.size(); ++handled) {
+    const BatchToInsert& b = batches[handled];
+    InsertResult& result = results[handled];
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      auto mark = marks.find(b.actor);
+      if (mark == marks.end()) {
+        const auto stored = watermarks_.find(b.actor);
+        mark = marks.emplace(b.actor, stored == watermarks_.end() ? 0 : stored->second).first;
+      }
+      result.watermark = mark->second;
+      if (b.sequence <= result.watermark) {
+        ++duplicate_batches_;
+        result.duplicate = true;
+        continue;
+      }
+      if (HasTransition(*b.records)) {
+        result.wait = env_.limiter().AwaitCanInsert(lock, appended + 1, timeout);
+        if (result.wait != WaitStatus::kOk) break;
+        ++appended;
+      }
+      mark->second = b.sequence;
+    }
+    where[handled] = log_->AppendUnsynced(EncodeStepBatch(b.actor, b.sequence, *b.records));
+  }
+  for (std::size_t i = handled + 1; i < batches.size(); ++i) {
+    results[i].wait = results[handled].wait;
+  }
+  log_->Sync();
   std::lock_guard<std::mutex> lock(mu_);
-  result.transitions = env_.Insert(records, where.segment);
-  watermarks_[actor] = sequence;
-  result.watermark = sequence;
-  result.stored = true;
-  ++batches_;
+  for (std::size_t i = 0; i < handled; ++i) {
+    if (results[i].duplicate) continue;
+    const BatchToInsert& b = batches[i];
+    results[i].transitions = env_.Insert(*b.records, where[i].segment);
+    watermarks_[b.actor] = b.sequence;
+    results[i].watermark = b.sequence;
+    results[i].stored = true;
+    ++batches_;
+  }
   DeleteEvictedSegments();
   log_counters_ = log_->counters();
-  return result;
+  return results;
 }
 
 WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,

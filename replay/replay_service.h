@@ -6,9 +6,10 @@
 // Sequences per actor start at 1 and increase.
 //
 // Thread-safe. Two mutexes, always taken in this order when both are: log_mu_ serializes
-// InsertBatch and Recover (the log, the watermark checks) and is held across the log write and
-// fsync; mu_ guards the tables, rate limiters, watermarks and counters and is held only while
-// they are read or changed (rate-limited waits release it), so sampling goes on during an fsync.
+// InsertBatch(es) and Recover (the log, the watermark checks) and is held across the log writes
+// and their one fsync; mu_ guards the tables, rate limiters, watermarks and counters and is held
+// only while they are read or changed (rate-limited waits release it), so sampling goes on during
+// an fsync.
 
 #include <chrono>
 #include <cstdint>
@@ -41,6 +42,13 @@ struct InsertResult {
   bool duplicate = false;             // at or below the watermark: dropped
   std::size_t transitions = 0;        // items the batch added to "env"
   uint64_t watermark = 0;             // the actor's watermark after this call (0: none yet)
+};
+
+// One batch for ReplayService::InsertBatches; `records` must outlive the call.
+struct BatchToInsert {
+  uint32_t actor = 0;
+  uint64_t sequence = 0;
+  const std::vector<StepRecord>* records = nullptr;
 };
 
 using SampledItem = std::variant<TransitionSample, ImaginedItem>;
@@ -81,6 +89,15 @@ class ReplayService {
   InsertResult InsertBatch(uint32_t actor, uint64_t sequence,
                            const std::vector<StepRecord>& records,
                            std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
+
+  // InsertBatch for several batches with one log fsync (group commit): in order, each is checked
+  // (a duplicate of the watermark or of an earlier batch of the group is dropped), waits for the
+  // rate limiter and is appended; then the log is synced once and every appended batch goes into
+  // "env" and moves its actor's watermark. A wait that ends without kOk ends the group there:
+  // that batch and the later ones carry its status and are not stored. One result per batch.
+  std::vector<InsertResult> InsertBatches(
+      const std::vector<BatchToInsert>& batches,
+      std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
 
   // Stores imagined items in "model" once its rate limiter lets one insert go ahead (waiting up
   // to `timeout`); the items go in whole.

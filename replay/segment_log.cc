@@ -228,6 +228,7 @@ void SegmentLog::OpenForAppend(uint64_t index, uint64_t size) {
 }
 
 void SegmentLog::StartSegment(uint64_t index) {
+  Sync();
   CloseActive();
   const std::string path = SegmentPath(options_.directory, index);
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
@@ -245,6 +246,21 @@ void SegmentLog::StartSegment(uint64_t index) {
 }
 
 LogPosition SegmentLog::Append(std::string_view payload) {
+  const LogPosition where = AppendUnsynced(payload);
+  Sync();
+  return where;
+}
+
+void SegmentLog::Sync() {
+  if (!unsynced_ || !options_.fsync) return;
+  if (::fdatasync(fd_) != 0) {
+    throw SegmentLogError(Errno("cannot fsync", SegmentPath(options_.directory, active_)));
+  }
+  ++counters_.fsyncs;
+  unsynced_ = false;
+}
+
+LogPosition SegmentLog::AppendUnsynced(std::string_view payload) {
   if (payload.size() > kMaxRecordBytes) {
     throw SegmentLogError("replay log: a record of " + std::to_string(payload.size()) +
                           " bytes exceeds the limit of " + std::to_string(kMaxRecordBytes));
@@ -289,12 +305,7 @@ void SegmentLog::WriteRecord(std::string_view payload) {
       next->iov_len -= left;
     }
   }
-  if (options_.fsync) {
-    if (::fdatasync(fd_) != 0) {
-      throw SegmentLogError(Errno("cannot fsync", SegmentPath(options_.directory, active_)));
-    }
-    ++counters_.fsyncs;
-  }
+  unsynced_ = true;
   active_size_ += kRecordHeaderBytes + payload.size();
   ++counters_.appends;
   counters_.bytes += kRecordHeaderBytes + payload.size();

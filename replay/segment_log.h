@@ -29,7 +29,7 @@ class SegmentLogError : public std::runtime_error {
 struct SegmentLogOptions {
   std::string directory;
   uint64_t segment_bytes = 64ull << 20;  // a new segment starts before a record would pass this
-  bool fsync = true;                     // fdatasync after every append
+  bool fsync = true;                     // fdatasync after every Append (and in Sync)
   // When set, its result is written as the first record of every segment this log starts (a
   // snapshot of state that lets older segments be deleted).
   std::function<std::string()> segment_preamble;
@@ -74,6 +74,14 @@ class SegmentLog {
   // written and, with options.fsync, on disk. Throws SegmentLogError when it cannot.
   LogPosition Append(std::string_view payload);
 
+  // Writes one record as Append does, but only the next Sync (or the start of a new segment)
+  // makes it durable: a group of records then costs one fsync.
+  LogPosition AppendUnsynced(std::string_view payload);
+
+  // Puts every record written so far on disk (with options.fsync; nothing to do when none is
+  // pending). Throws SegmentLogError when it cannot.
+  void Sync();
+
   // Deletes the segments numbered below `segment`, except the one being appended to; returns
   // how many went.
   std::size_t DeleteSegmentsBefore(uint64_t segment);
@@ -96,7 +104,8 @@ class SegmentLog {
   std::deque<uint64_t> segments_;  // present, ascending
   uint64_t active_ = 0;
   uint64_t active_size_ = 0;
-  int fd_ = -1;  // the active segment, or -1 before the first
+  int fd_ = -1;            // the active segment, or -1 before the first
+  bool unsynced_ = false;  // records written to fd_ since its last fdatasync
   SegmentLogCounters counters_;
 };
 

@@ -1,5 +1,6 @@
 #pragma once
-// replay::StepRecord <-> wire::AgentStep / TransitionBatch, and validation of received steps.
+// replay::StepRecord <-> wire::TransitionBatch (one column per field, idl/socnav.idl), and
+// validation of received batches.
 
 #include <cstdint>
 #include <functional>
@@ -12,28 +13,29 @@
 
 namespace socnav::common::dds {
 
-// Fills `out` from `in`. out->scan_mm borrows in.scan_mm's storage (no copy, not released by
-// DDS): `in` must stay unchanged while `out` is used, which a dds_write satisfies.
-void BorrowToWire(const replay::StepRecord& in, wire::AgentStep* out);
-
-// Copies the received step `in` into `out` (reusing out->scan_mm's storage).
-void FromWire(const wire::AgentStep& in, replay::StepRecord* out);
-
-// Builds TransitionBatch samples over borrowed StepRecords without copying scans; reuse one
-// encoder per writer so its step array is allocated once.
+// Builds TransitionBatch samples from StepRecords; reuse one encoder per writer so its columns
+// are allocated once.
 class BatchEncoder {
  public:
-  // A batch of `steps` for `actor` with `sequence_number`; valid until the next Encode or until
-  // `steps` changes.
+  // A batch of `steps` for `actor` with `sequence_number`; valid until the next Encode. Scans
+  // are concatenated as they are (beams = the first step's scan length), so ragged scans reach
+  // the receiver's ValidateBatch as a "scan_total" error.
   const wire::TransitionBatch& Encode(uint32_t actor, uint64_t sequence_number,
                                       const std::vector<replay::StepRecord>& steps);
 
  private:
-  std::vector<wire::AgentStep> steps_;
+  std::vector<uint32_t> world_, agent_, step_;
+  std::vector<uint64_t> episode_, policy_version_;
+  std::vector<float> pose_, velocity_, goal_local_, action_, reward_;
+  std::vector<uint8_t> terminal_, truncated_;  // bool, one byte each, as the C struct has
+  std::vector<uint16_t> scan_mm_;
   wire::TransitionBatch batch_{};
 };
 
-// What a received step must satisfy.
+// The number of steps in `batch` (the length of its `step` column).
+uint32_t StepCount(const wire::TransitionBatch& batch);
+
+// What a received batch must satisfy.
 struct StepLimits {
   uint32_t beams = 360;  // scan length
   // Whether a policy version may be stored; empty: any.
@@ -43,17 +45,20 @@ struct StepLimits {
 // A known_policy_version that accepts versions up to and including `max`.
 std::function<bool(uint64_t)> PolicyVersionAtMost(uint64_t max);
 
-// Why `step` must be dropped, or nullopt when it is fine. The reason starts with a stable kind
-// followed by ':' ("scan_length", "non_finite", "action_range", "policy_version") so a receiver
-// can count drops per kind.
-std::optional<std::string> ValidateStep(const wire::AgentStep& step, const StepLimits& limits);
-
-// ValidateStep over every step, plus "actor_mismatch" for a step of another actor, "empty" for
-// a batch without steps and "sequence" for sequence number 0. The reason names the step index.
+// Why `batch` must be dropped, or nullopt when it is fine. The reason starts with a stable kind
+// followed by ':' so a receiver can count drops per kind: "sequence" (sequence number 0),
+// "empty" (no steps), "column_length" (a column without steps x width elements),
+// "scan_length" (beams is not limits.beams), "scan_total" (scan_mm is not steps x beams long),
+// "non_finite", "action_range", "policy_version". Per-step reasons name the step index.
 std::optional<std::string> ValidateBatch(const wire::TransitionBatch& batch,
                                          const StepLimits& limits);
 
-// The kind of a reason from ValidateStep / ValidateBatch (its text before the first ':').
+// The kind of a reason from ValidateBatch (its text before the first ':').
 std::string ReasonKind(const std::string& reason);
+
+// Copies the steps of `batch`, which ValidateBatch accepted, into `out` (resized to the step
+// count, reusing its scans' storage); every record gets the batch's actor. Throws
+// std::invalid_argument when the columns' lengths disagree.
+void DecodeBatch(const wire::TransitionBatch& batch, std::vector<replay::StepRecord>* out);
 
 }  // namespace socnav::common::dds

@@ -8,7 +8,6 @@
 
 namespace socnav::wire {
 
-using AgentStep = socnav_wire_AgentStep;
 using TransitionBatch = socnav_wire_TransitionBatch;
 using Watermark = socnav_wire_Watermark;
 using EpisodeResult = socnav_wire_EpisodeResult;

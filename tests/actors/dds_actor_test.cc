@@ -69,11 +69,9 @@ std::vector<uint64_t> TakeSequences(const dds::Reader<wire::TransitionBatch>& re
       if (!samples.valid(i)) continue;
       out.push_back(samples[i].sequence_number);
       if (records == nullptr) continue;
-      for (uint32_t s = 0; s < samples[i].steps._length; ++s) {
-        replay::StepRecord r;
-        dds::FromWire(samples[i].steps._buffer[s], &r);
-        records->push_back(r);
-      }
+      std::vector<replay::StepRecord> decoded;
+      dds::DecodeBatch(samples[i], &decoded);
+      records->insert(records->end(), decoded.begin(), decoded.end());
     }
   }
   return out;

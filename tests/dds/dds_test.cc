@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -21,10 +22,13 @@
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
+#include "tests/replay/test_records.h"
 
 namespace socnav::common::dds {
 namespace {
 
+using replay::testing_records::ExpectSameRecord;
+using replay::testing_records::RandomRecord;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
@@ -37,45 +41,6 @@ CycloneOptions TestOptions(uint32_t domain) {
   return options;
 }
 
-replay::StepRecord RandomStep(std::mt19937& rng, uint32_t actor, uint32_t step, uint32_t beams) {
-  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
-  std::uniform_int_distribution<int> mm(210, 4000);
-  replay::StepRecord r;
-  r.actor = actor;
-  r.world = rng() % 8;
-  r.agent = rng() % 4;
-  r.episode = (uint64_t{rng()} << 32) | rng();
-  r.step = step;
-  r.scan_mm.resize(beams);
-  for (uint16_t& v : r.scan_mm) v = static_cast<uint16_t>(mm(rng));
-  r.pose = {10 * unit(rng), 10 * unit(rng), 3 * unit(rng)};
-  r.velocity = {unit(rng), 1.5f * unit(rng)};
-  r.goal_local = {5 * unit(rng), 5 * unit(rng)};
-  r.action = {unit(rng), unit(rng)};
-  r.reward = 20 * unit(rng);
-  r.terminal = rng() % 2;
-  r.truncated = rng() % 2;
-  r.policy_version = rng() % 1000;
-  return r;
-}
-
-void ExpectSameStep(const replay::StepRecord& a, const replay::StepRecord& b) {
-  EXPECT_EQ(a.actor, b.actor);
-  EXPECT_EQ(a.world, b.world);
-  EXPECT_EQ(a.agent, b.agent);
-  EXPECT_EQ(a.episode, b.episode);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(a.scan_mm, b.scan_mm);
-  EXPECT_EQ(a.pose, b.pose);
-  EXPECT_EQ(a.velocity, b.velocity);
-  EXPECT_EQ(a.goal_local, b.goal_local);
-  EXPECT_EQ(a.action, b.action);
-  EXPECT_EQ(a.reward, b.reward);
-  EXPECT_EQ(a.terminal, b.terminal);
-  EXPECT_EQ(a.truncated, b.truncated);
-  EXPECT_EQ(a.policy_version, b.policy_version);
-}
-
 TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
   Domain domain(TestOptions(180));
   Participant participant(domain);
@@ -86,7 +51,7 @@ TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
 
   std::mt19937 rng(1);
   std::vector<replay::StepRecord> steps;
-  for (uint32_t i = 0; i < 64; ++i) steps.push_back(RandomStep(rng, 7, i, 360));
+  for (uint32_t i = 0; i < 64; ++i) steps.push_back(RandomRecord(rng, 7, i, 360));
   BatchEncoder encoder;
   writer.Write(encoder.Encode(7, 42, steps));
 
@@ -97,12 +62,11 @@ TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
   const wire::TransitionBatch& got = samples[0];
   EXPECT_EQ(got.actor, 7u);
   EXPECT_EQ(got.sequence_number, 42u);
-  ASSERT_EQ(got.steps._length, 64u);
-  for (uint32_t i = 0; i < 64; ++i) {
-    replay::StepRecord decoded;
-    FromWire(got.steps._buffer[i], &decoded);
-    ExpectSameStep(decoded, steps[i]);
-  }
+  ASSERT_EQ(StepCount(got), 64u);
+  std::vector<replay::StepRecord> decoded;
+  DecodeBatch(got, &decoded);
+  ASSERT_EQ(decoded.size(), 64u);
+  for (uint32_t i = 0; i < 64; ++i) ExpectSameRecord(decoded[i], steps[i]);
 }
 
 // A PolicyWeights sample with a `bytes`-long bundle whose content depends on `version`.
@@ -252,71 +216,93 @@ TEST(DdsTransport, RequestReplyClientsGetOnlyTheirOwnReplies) {
   }
 }
 
-TEST(DdsStepCodec, RoundTripKeepsEveryField) {
+TEST(DdsStepCodec, EncodeThenDecodeKeepsEveryFieldInColumns) {
   std::mt19937 rng(2);
-  const replay::StepRecord in = RandomStep(rng, 3, 17, 360);
-  wire::AgentStep wire_step{};
-  BorrowToWire(in, &wire_step);
-  EXPECT_EQ(wire_step.scan_mm._buffer, in.scan_mm.data());  // borrowed, not copied
-  EXPECT_FALSE(wire_step.scan_mm._release);
-  replay::StepRecord out;
-  FromWire(wire_step, &out);
-  ExpectSameStep(out, in);
+  std::vector<replay::StepRecord> in;
+  for (uint32_t i = 0; i < 5; ++i) in.push_back(RandomRecord(rng, 3, 17 + i, 360));
+  BatchEncoder encoder;
+  const wire::TransitionBatch& batch = encoder.Encode(3, 8, in);
+  EXPECT_EQ(StepCount(batch), 5u);
+  EXPECT_EQ(batch.beams, 360u);
+  EXPECT_EQ(batch.pose._length, 15u);
+  EXPECT_EQ(batch.action._length, 10u);
+  ASSERT_EQ(batch.scan_mm._length, 5u * 360);
+  EXPECT_EQ(batch.scan_mm._buffer[360 + 7], in[1].scan_mm[7]);  // step 1's scan follows step 0's
+  EXPECT_FALSE(batch.scan_mm._release);
+
+  std::vector<replay::StepRecord> out(9);  // longer than needed: resized to the batch
+  out[0].scan_mm.assign(720, 1);
+  DecodeBatch(batch, &out);
+  ASSERT_EQ(out.size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) ExpectSameRecord(out[i], in[i]);
+
+  // The encoder reuses its columns: a smaller batch replaces the larger one.
+  const wire::TransitionBatch& again = encoder.Encode(3, 9, {in[4]});
+  EXPECT_EQ(StepCount(again), 1u);
+  EXPECT_EQ(again.scan_mm._length, 360u);
+  DecodeBatch(again, &out);
+  ASSERT_EQ(out.size(), 1u);
+  ExpectSameRecord(out[0], in[4]);
 }
 
-TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedStep) {
+TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedBatch) {
   std::mt19937 rng(3);
-  const replay::StepRecord good = RandomStep(rng, 1, 5, 360);
+  const std::vector<replay::StepRecord> good = {RandomRecord(rng, 1, 5, 360),
+                                                RandomRecord(rng, 1, 6, 360)};
   StepLimits limits;
   limits.beams = 360;
   limits.known_policy_version = PolicyVersionAtMost(1000);
-  wire::AgentStep step{};
-  BorrowToWire(good, &step);
-  EXPECT_EQ(ValidateStep(step, limits), std::nullopt);
+  BatchEncoder encoder;
+  EXPECT_EQ(ValidateBatch(encoder.Encode(1, 9, good), limits), std::nullopt);
+  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 0, good), limits).value()), "sequence");
+  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 9, {}), limits).value()), "empty");
 
+  // Corrupted step 1, one field per case.
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   struct Case {
     const char* kind;
-    void (*corrupt)(wire::AgentStep*, float, float);
+    std::function<void(std::vector<replay::StepRecord>*)> corrupt;
   };
-  const Case cases[] = {
-      {"scan_length", [](wire::AgentStep* s, float, float) { s->scan_mm._length = 359; }},
-      {"non_finite", [](wire::AgentStep* s, float n, float) { s->reward = n; }},
-      {"non_finite", [](wire::AgentStep* s, float, float i) { s->pose[2] = i; }},
-      {"non_finite", [](wire::AgentStep* s, float n, float) { s->velocity[0] = n; }},
-      {"non_finite", [](wire::AgentStep* s, float, float i) { s->goal_local[1] = -i; }},
-      {"non_finite", [](wire::AgentStep* s, float n, float) { s->action[1] = n; }},
-      {"action_range", [](wire::AgentStep* s, float, float) { s->action[0] = 1.5f; }},
-      {"action_range", [](wire::AgentStep* s, float, float) { s->action[1] = -1.01f; }},
-      {"policy_version", [](wire::AgentStep* s, float, float) { s->policy_version = 1001; }},
+  const std::vector<Case> cases = {
+      {"scan_length",
+       [](auto* s) {
+         for (auto& r : *s) r.scan_mm.resize(359);
+       }},
+      {"scan_total", [](auto* s) { (*s)[1].scan_mm.resize(359); }},
+      {"non_finite", [nan](auto* s) { (*s)[1].reward = nan; }},
+      {"non_finite", [inf](auto* s) { (*s)[1].pose[2] = inf; }},
+      {"non_finite", [nan](auto* s) { (*s)[1].velocity[0] = nan; }},
+      {"non_finite", [inf](auto* s) { (*s)[1].goal_local[1] = -inf; }},
+      {"non_finite", [nan](auto* s) { (*s)[1].action[1] = nan; }},
+      {"action_range", [](auto* s) { (*s)[1].action[0] = 1.5f; }},
+      {"action_range", [](auto* s) { (*s)[1].action[1] = -1.01f; }},
+      {"policy_version", [](auto* s) { (*s)[1].policy_version = 1001; }},
   };
   for (const Case& c : cases) {
-    wire::AgentStep bad{};
-    BorrowToWire(good, &bad);
-    c.corrupt(&bad, nan, inf);
-    const std::optional<std::string> reason = ValidateStep(bad, limits);
+    std::vector<replay::StepRecord> bad = good;
+    c.corrupt(&bad);
+    const std::optional<std::string> reason = ValidateBatch(encoder.Encode(1, 9, bad), limits);
     ASSERT_TRUE(reason.has_value()) << c.kind;
     EXPECT_EQ(ReasonKind(*reason), c.kind) << *reason;
+    if (ReasonKind(*reason) != "scan_length" && ReasonKind(*reason) != "scan_total") {
+      EXPECT_NE(reason->find("(step 1)"), std::string::npos) << *reason;
+    }
   }
 
-  // Without a version policy any version is accepted.
-  wire::AgentStep future{};
-  BorrowToWire(good, &future);
-  future.policy_version = 1u << 30;
-  EXPECT_EQ(ValidateStep(future, StepLimits{360, {}}), std::nullopt);
+  // A column one element short is named, and DecodeBatch refuses it.
+  wire::TransitionBatch short_pose = encoder.Encode(1, 9, good);
+  short_pose.pose._length -= 1;
+  const std::string reason = ValidateBatch(short_pose, limits).value();
+  EXPECT_EQ(ReasonKind(reason), "column_length");
+  EXPECT_NE(reason.find("pose"), std::string::npos) << reason;
+  std::vector<replay::StepRecord> out;
+  EXPECT_THROW(DecodeBatch(short_pose, &out), std::invalid_argument);
 
-  std::vector<replay::StepRecord> steps = {good, good};
-  BatchEncoder encoder;
-  EXPECT_EQ(ValidateBatch(encoder.Encode(1, 9, steps), limits), std::nullopt);
-  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 0, steps), limits).value()), "sequence");
-  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(2, 9, steps), limits).value()),
-            "actor_mismatch");
-  EXPECT_EQ(ReasonKind(ValidateBatch(encoder.Encode(1, 9, {}), limits).value()), "empty");
-  steps[1].action[0] = 2.0f;
-  const std::string reason = ValidateBatch(encoder.Encode(1, 9, steps), limits).value();
-  EXPECT_EQ(ReasonKind(reason), "action_range");
-  EXPECT_NE(reason.find("(step 1)"), std::string::npos) << reason;
+  // Without a version policy any version is accepted.
+  std::vector<replay::StepRecord> future = good;
+  future[0].policy_version = 1u << 30;
+  EXPECT_EQ(ValidateBatch(encoder.Encode(1, 9, future), StepLimits{360, {}}), std::nullopt);
 }
 
 TEST(DdsConfigTest, ReceiveBufferCheckNamesTheSysctlToRun) {

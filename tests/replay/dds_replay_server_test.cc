@@ -200,7 +200,9 @@ TEST(DdsReplayServer, CountsMatchPerActorAcrossTwoActors) {
 TEST(DdsReplayServer, MalformedBatchesAreDroppedPerKindAndGoodOnesStillStored) {
   ServerFixture f(202, "malformed");
   std::vector<StepRecord> short_scan = MakeEpisode(5, 1, 3, kBeams);
-  short_scan[1].scan_mm.resize(kBeams - 1);
+  for (StepRecord& r : short_scan) r.scan_mm.resize(kBeams - 1);
+  std::vector<StepRecord> ragged = MakeEpisode(5, 6, 3, kBeams);
+  ragged[1].scan_mm.resize(kBeams - 1);
   std::vector<StepRecord> nan_reward = MakeEpisode(5, 2, 3, kBeams);
   nan_reward[2].reward = std::numeric_limits<float>::quiet_NaN();
   std::vector<StepRecord> bad_action = MakeEpisode(5, 3, 3, kBeams);
@@ -211,13 +213,17 @@ TEST(DdsReplayServer, MalformedBatchesAreDroppedPerKindAndGoodOnesStillStored) {
   f.Send(5, 2, nan_reward);
   f.Send(5, 3, bad_action);
   f.Send(5, 4, bad_version);
-  f.Send(5, 5, MakeEpisode(5, 5, 3, kBeams));
-  ASSERT_TRUE(f.AwaitWatermark(5, 5));
+  f.Send(5, 5, ragged);
+  f.Send(5, 6, MakeEpisode(5, 5, 3, kBeams));
+  ASSERT_TRUE(f.AwaitWatermark(5, 6));
 
   const DdsReplayServerCounters d = f.server().counters();
-  EXPECT_EQ(d.batches_received, 5u);
-  const std::map<std::string, uint64_t> expected = {
-      {"scan_length", 1}, {"non_finite", 1}, {"action_range", 1}, {"policy_version", 1}};
+  EXPECT_EQ(d.batches_received, 6u);
+  const std::map<std::string, uint64_t> expected = {{"scan_length", 1},
+                                                    {"scan_total", 1},
+                                                    {"non_finite", 1},
+                                                    {"action_range", 1},
+                                                    {"policy_version", 1}};
   EXPECT_EQ(d.dropped, expected);
   const ServiceCounters c = f.service().Counters();
   EXPECT_EQ(c.batches, 1u);

@@ -293,7 +293,7 @@ TEST(DdsReplayServerReorder, AMalformedBatchDoesNotHoldBackTheOnesAfterIt) {
   f.Send(3, 2, bad);
   ASSERT_TRUE(f.AwaitWatermark(3, 3));
   EXPECT_EQ(f.service().Counters().batches, 2u);
-  EXPECT_EQ(f.server().counters().dropped.at("scan_length"), 1u);
+  EXPECT_EQ(f.server().counters().dropped.at("scan_total"), 1u);
   EXPECT_EQ(f.server().counters().reorder.held, 0u);
 }
 

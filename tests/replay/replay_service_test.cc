@@ -141,6 +141,64 @@ TEST(ReplayService, RecoveryRestoresEveryAcknowledgedBatch) {
   EXPECT_EQ(s.items.size(), 4u);
 }
 
+TEST(ReplayService, GroupCommitStoresEveryBatchWithOneFsync) {
+  const std::string dir = FreshDir("group");
+  config::Config cfg = Cfg();
+  cfg.mutable_replay()->set_fsync(true);
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    ASSERT_TRUE(service.InsertBatch(1, 1, Batch(1, 1)).stored);
+    const uint64_t fsyncs = service.Counters().log.fsyncs;
+    const std::vector<StepRecord> b12 = Batch(1, 2), b13 = Batch(1, 3), b21 = Batch(2, 1);
+    const std::vector<StepRecord> b11 = Batch(1, 1);
+    const std::vector<InsertResult> r = service.InsertBatches({{1, 2, &b12},
+                                                               {2, 1, &b21},
+                                                               {1, 1, &b11},  // duplicate
+                                                               {1, 3, &b13},
+                                                               {1, 3, &b13}});  // in-group
+    ASSERT_EQ(r.size(), 5u);
+    EXPECT_EQ(service.Counters().log.fsyncs, fsyncs + 1);
+    EXPECT_TRUE(r[0].stored);
+    EXPECT_EQ(r[0].watermark, 2u);
+    EXPECT_EQ(r[0].transitions, 3u);
+    EXPECT_TRUE(r[1].stored);
+    EXPECT_EQ(r[1].watermark, 1u);
+    EXPECT_TRUE(r[2].duplicate);
+    EXPECT_EQ(r[2].watermark, 2u);
+    EXPECT_TRUE(r[3].stored);
+    EXPECT_EQ(r[3].watermark, 3u);
+    EXPECT_TRUE(r[4].duplicate);
+    EXPECT_FALSE(r[4].stored);
+    EXPECT_EQ(service.Watermark(1), 3u);
+    EXPECT_EQ(service.Watermark(2), 1u);
+    const ServiceCounters c = service.Counters();
+    EXPECT_EQ(c.batches, 4u);
+    EXPECT_EQ(c.duplicate_batches, 2u);
+    EXPECT_EQ(c.env.items, 2u + 3 + 3 + 2);
+  }
+  ReplayService service(cfg);
+  service.Recover(dir);
+  EXPECT_EQ(service.Watermark(1), 3u);
+  EXPECT_EQ(service.Watermark(2), 1u);
+  EXPECT_EQ(service.Counters().env.items, 2u + 3 + 3 + 2);
+}
+
+TEST(ReplayService, GroupCommitStopsAtACancelledWait) {
+  ReplayService service(Cfg());
+  service.Recover(FreshDir("group_cancel"));
+  const std::vector<StepRecord> b1 = Batch(1, 1), b2 = Batch(1, 2);
+  service.Cancel();
+  const std::vector<InsertResult> r = service.InsertBatches({{1, 1, &b1}, {1, 2, &b2}});
+  ASSERT_EQ(r.size(), 2u);
+  for (const InsertResult& one : r) {
+    EXPECT_EQ(one.wait, WaitStatus::kCancelled);
+    EXPECT_FALSE(one.stored);
+  }
+  EXPECT_EQ(service.Watermark(1), 0u);
+  EXPECT_EQ(service.Counters().log.appends, 0u);
+}
+
 TEST(ReplayService, TornLastBatchIsNotAcknowledgedAndResendIsStored) {
   const std::string dir = FreshDir("torn");
   const config::Config cfg = Cfg();

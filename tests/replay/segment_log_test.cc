@@ -67,6 +67,33 @@ TEST(ReplaySegmentLog, ReopenRestoresEverythingAcrossSegments) {
   EXPECT_EQ(got, Expected(0, 40));
 }
 
+TEST(ReplaySegmentLog, UnsyncedAppendsShareOneFsyncAcrossSegments) {
+  const std::string dir = FreshDir("group");
+  SegmentLogOptions options = Options(dir, 200);
+  options.fsync = true;
+  std::vector<std::string> got;
+  RecoveryReport report;
+  {
+    auto log = Reopen(options, &got, &report);
+    for (int i = 0; i < 4; ++i) log->AppendUnsynced(Payload(i));
+    EXPECT_EQ(log->counters().fsyncs, 0u);  // one segment so far: nothing synced yet
+    log->Sync();
+    EXPECT_EQ(log->counters().fsyncs, 1u);
+    log->Sync();  // nothing pending
+    EXPECT_EQ(log->counters().fsyncs, 1u);
+    // Filling segments: each full one is synced before the next starts, then one Sync for the
+    // last: 1 + (segments - 1) + 1 in all.
+    for (int i = 4; i < 30; ++i) log->AppendUnsynced(Payload(i));
+    const uint64_t segments = log->counters().segments;
+    EXPECT_GT(segments, 3u);
+    log->Sync();
+    EXPECT_EQ(log->counters().fsyncs, segments + 1);
+    EXPECT_EQ(log->counters().appends, 30u);
+  }
+  Reopen(options, &got, &report);
+  EXPECT_EQ(got, Expected(0, 30));
+}
+
 TEST(ReplaySegmentLog, TornTailIsCutAndAppendingGoesOn) {
   const std::string dir = FreshDir("torn");
   const SegmentLogOptions options = Options(dir);

@@ -8,24 +8,8 @@
 namespace socnav::replay {
 namespace {
 
+using testing_records::ExpectSameRecord;
 using testing_records::MakeEpisode;
-
-void ExpectSameRecord(const StepRecord& a, const StepRecord& b) {
-  EXPECT_EQ(a.actor, b.actor);
-  EXPECT_EQ(a.world, b.world);
-  EXPECT_EQ(a.agent, b.agent);
-  EXPECT_EQ(a.episode, b.episode);
-  EXPECT_EQ(a.step, b.step);
-  EXPECT_EQ(a.scan_mm, b.scan_mm);
-  EXPECT_EQ(a.pose, b.pose);
-  EXPECT_EQ(a.velocity, b.velocity);
-  EXPECT_EQ(a.goal_local, b.goal_local);
-  EXPECT_EQ(a.action, b.action);
-  EXPECT_EQ(a.reward, b.reward);
-  EXPECT_EQ(a.terminal, b.terminal);
-  EXPECT_EQ(a.truncated, b.truncated);
-  EXPECT_EQ(a.policy_version, b.policy_version);
-}
 
 TEST(ReplayCodec, StepBatchRoundTrips) {
   std::vector<StepRecord> records = MakeEpisode(3, 9, 4, 360);
