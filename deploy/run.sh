@@ -33,6 +33,8 @@ else
   echo "run.sh: training with $config for $duration_s s ($((duration_s / 60)) min); results in $out"
 fi
 status=0
-deploy/launch.sh --all --config "$config" --duration-s "$duration_s" --run-dir "$out" || status=$?
+# A 60 s grace lets the learner finish its final evaluation after SIGTERM.
+deploy/launch.sh --all --config "$config" --duration-s "$duration_s" --run-dir "$out" \
+  --grace-s 60 || status=$?
 deploy/summarize_run.sh "$out" || true
 exit "$status"

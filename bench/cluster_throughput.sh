@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Cluster throughput for 1, 2 and 4 actors (deploy/launch.sh --all, one machine): env steps/s
+# (all actors), learner updates/s, imagined transitions/s and policy lag in updates (learner
+# updates minus the update at which the slowest actor's policy version was published), each the
+# median over the second half of a DURATION-second run, from the run's monitor.csv.
+# usage: bench/cluster_throughput.sh [BUILD_DIR]   (default build/release)
+#   CONFIG=config (deploy/configs/quickstart.textproto), DURATION=seconds per run (120),
+#   ACTOR_COUNTS="1 2 4"
+set -euo pipefail
+cd "$(dirname "$(readlink -f "$0")")/.."
+build=${1:-build/release}
+config=${CONFIG:-deploy/configs/quickstart.textproto}
+duration=${DURATION:-120}
+counts=${ACTOR_COUNTS:-1 2 4}
+publish_every=$(sed -n 's/.*publish_every: *\([0-9]*\).*/\1/p' "$config" | head -1)
+publish_every=${publish_every:-50}
+
+# Medians over the second half of monitor.csv ($1) of per-second values: env steps/s summed over
+# actors, updates/s, imagined/s, and the lag (updates - (slowest actor version - 1) * K).
+summarize() {
+  awk -F, -v k="$publish_every" '
+    NR == 1 { next }
+    { t = int($1); if (!t0 || t < t0) t0 = t; if (t > t1) t1 = t }
+    $3 == "actor" && $4 == "steps_per_s" { steps[t, $2] = $5; actors[$2] = 1 }
+    $3 == "actor" && $4 == "policy_version" { ver[t, $2] = $5 }
+    $3 == "learner" && $4 == "updates_per_s" { ups[t] = $5 }
+    $3 == "learner" && $4 == "updates" { upd[t] = $5 }
+    $3 == "modelserver" && $4 == "imagined_per_s" { img[t] = $5 }
+    function median(a, n,    i, j, x) {
+      for (i = 2; i <= n; i++) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; j--) a[j + 1] = a[j]; a[j + 1] = x }
+      return n ? a[int((n + 1) / 2)] : 0
+    }
+    END {
+      ns = nu = ni = nl = 0
+      for (t = t0 + int((t1 - t0) / 2); t <= t1; t++) {
+        s = 0; have = 0; slow = -1
+        for (p in actors) {
+          if ((t, p) in steps) { s += steps[t, p]; have = 1 }
+          if ((t, p) in ver && (slow < 0 || ver[t, p] < slow)) slow = ver[t, p]
+        }
+        if (have) S[++ns] = s
+        if (t in ups) U[++nu] = ups[t]
+        if (t in img) I[++ni] = img[t]
+        if ((t in upd) && slow >= 1) L[++nl] = upd[t] - (slow - 1) * k
+      }
+      printf "%.1f %.2f %.1f %.0f\n", median(S, ns), median(U, nu), median(I, ni), median(L, nl)
+    }' "$1"
+}
+
+printf "%-7s %14s %12s %14s %12s\n" actors env_steps/s updates/s imagined/s lag_updates
+for n in $counts; do
+  out="runs/cluster-throughput-$n-$(date -u +%Y%m%dT%H%M%SZ)"
+  deploy/launch.sh --all --no-monitor --config "$config" --actors "$n" --duration-s "$duration" \
+    --build-dir "$build" --run-dir "$out" > /dev/null
+  read -r steps updates imagined lag < <(summarize "$out/monitor.csv")
+  printf "%-7s %14s %12s %14s %12s\n" "$n" "$steps" "$updates" "$imagined" "$lag"
+  echo "figure: cluster_${n}_actors env_steps_per_s=$steps updates_per_s=$updates imagined_per_s=$imagined policy_lag_updates=$lag"
+done
