@@ -140,6 +140,11 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
     for (replay::TransitionSample& s : reply->transitions) samples.push_back(std::move(s));
   }
   if (should_stop()) return;
+  if (samples.size() < 2) {
+    spdlog::warn("training at {} env inserts: only {} samples came back; trying again later",
+                 env_inserts, samples.size());
+    return;
+  }
   const std::size_t n_train =
       std::min<std::size_t>(samples.size(), cfg_.modelserver().dataset_size());
   std::vector<replay::TransitionSample> fresh;

@@ -81,6 +81,7 @@ void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* 
   out->terminal = sample.terminal;
   out->truncated = sample.truncated;
   out->policy_version = sample.policy_version;
+  out->key = sample.key;
 }
 
 TransitionSample FromWire(const wire::SampledTransition& in) {
@@ -100,6 +101,7 @@ TransitionSample FromWire(const wire::SampledTransition& in) {
   s.terminal = in.terminal;
   s.truncated = in.truncated;
   s.policy_version = in.policy_version;
+  s.key = in.key;
   return s;
 }
 

@@ -89,7 +89,7 @@ void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* 
                   wire::SampledTransition* out);
 
 // Copies a received transition back into a TransitionSample (ready for RebuildStacks); the
-// ids and key, which the wire does not carry, stay 0.
+// ids, which the wire does not carry, stay 0; the key comes along.
 TransitionSample FromWire(const wire::SampledTransition& in);
 
 class DdsReplayServer {

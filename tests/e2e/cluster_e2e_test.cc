@@ -141,18 +141,26 @@ TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
 
   // The model table holds imagined transitions made by a trained model and a published policy.
   replay::ReplayClient client(common::LoadConfig(cluster.config_path()), participant, "e2e-test");
-  const double newest_version = MaxOf(watcher.Poll(), "learner", "policy_version");
   client.Request(replay::kModelTable, 8);
   const std::optional<replay::SampleBatch> imagined =
       client.NextReply(replay::kModelTable, seconds(20));
   ASSERT_TRUE(imagined.has_value()) << logs();
   ASSERT_TRUE(imagined->error.empty()) << imagined->error;
   ASSERT_EQ(imagined->imagined.size(), 8u);
+  uint64_t newest_tag = 0;
   for (const replay::ImaginedItem& item : imagined->imagined) {
     EXPECT_GE(item.model_version, 1u);
     EXPECT_GE(item.policy_version, 1u);
-    EXPECT_LE(static_cast<double>(item.policy_version), newest_version);
+    newest_tag = std::max(newest_tag, item.policy_version);
   }
+  // Every tag is a version the learner published (its 1 Hz stats may lag the weights).
+  EXPECT_TRUE(watcher.WaitFor(
+      [&](const ClusterStats& s) {
+        return MaxOf(s, "learner", "policy_version") >= static_cast<double>(newest_tag);
+      },
+      seconds(10)))
+      << "imagined items tagged with policy version " << newest_tag << ", learner reports "
+      << MaxOf(watcher.Poll(), "learner", "policy_version");
 
   // SIGTERM checkpoints the learner; --resume continues with increasing versions.
   const int learner_status = learner->Stop(SIGTERM);

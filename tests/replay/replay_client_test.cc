@@ -120,6 +120,8 @@ TEST(ReplayClient, EnvSampleEqualsWhatWasStored) {
   EXPECT_EQ(reply->env_inserts, 5u);  // steps 1..5 complete transitions
   EXPECT_TRUE(reply->imagined.empty());
   ASSERT_EQ(reply->transitions.size(), 16u);
+  std::map<std::size_t, uint64_t> key_of_step;  // the key travels: one per stored transition
+  std::set<uint64_t> keys;
   for (const TransitionSample& s : reply->transitions) {
     ASSERT_FALSE(s.frames.empty());
     // The newest frame names the step: scans differ from step to step.
@@ -141,7 +143,12 @@ TEST(ReplayClient, EnvSampleEqualsWhatWasStored) {
     EXPECT_EQ(s.terminal, episode[k].terminal);
     EXPECT_EQ(s.truncated, episode[k].truncated);
     EXPECT_EQ(s.policy_version, episode[k].policy_version);
+    const auto [it, first_draw] = key_of_step.emplace(k, s.key);
+    EXPECT_EQ(it->second, s.key) << "step " << k << " came with two keys";
+    if (first_draw) keys.insert(s.key);
   }
+  EXPECT_EQ(keys.size(), key_of_step.size()) << "two steps came with one key";
+  EXPECT_GT(keys.size(), 1u);
   EXPECT_EQ(client.in_flight(kEnvTable), 0u);
 }
 
@@ -206,8 +213,11 @@ TEST(ReplayClient, ImaginedItemsComeBackByteIdenticalWithTheirVersions) {
       EXPECT_EQ(got.policy_version, it->second.second);
       EXPECT_NO_THROW(DecodeImagined(kShape, got.data));
     }
-    EXPECT_EQ(client.in_flight(kModelTable), 2u);  // the stream keeps its depth
   }
+  // The stream keeps its depth: at least one new request per reply taken (3 taken + 2), never
+  // more than 2 unanswered (in_flight may be lower: replies are taken off the wire on arrival).
+  EXPECT_TRUE(WaitUntil([&] { return f.server().counters().requests >= 5; }));
+  EXPECT_LE(client.in_flight(kModelTable), 2u);
 }
 
 TEST(ReplayClient, BadInsertsAndOversizedRequestsAreErrors) {
