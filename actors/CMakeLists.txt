@@ -10,7 +10,7 @@ target_link_libraries(socnav_actor PUBLIC socnav_sim socnav_policy socnav_td3 so
 target_precompile_headers(socnav_actor PRIVATE <torch/torch.h>)
 
 add_executable(socnav-actor socnav_actor_main.cc)
-target_link_libraries(socnav-actor PRIVATE socnav_actor CLI11::CLI11)
+target_link_libraries(socnav-actor PRIVATE socnav_actor socnav_process)
 endif()
 # --- end actor ---
 
@@ -25,6 +25,6 @@ add_library(socnav_robot STATIC robot_sim_driver.cc robot_observation.cc robot_c
 target_link_libraries(socnav_robot PUBLIC socnav_actor socnav_weights socnav_sim spdlog::spdlog)
 
 add_executable(socnav-robot socnav_robot_main.cc)
-target_link_libraries(socnav-robot PRIVATE socnav_robot CLI11::CLI11)
+target_link_libraries(socnav-robot PRIVATE socnav_robot socnav_process)
 endif()
 # --- end robot ---

@@ -3,7 +3,6 @@
 #include <zlib.h>
 
 #include <algorithm>
-#include <cmath>
 #include <functional>
 #include <numeric>
 #include <stdexcept>
@@ -11,6 +10,7 @@
 
 #include "learner/td3.h"
 #include "sim/agent_state.h"
+#include "sim/scan_codec.h"
 #include "sim/state_normalization.h"
 
 namespace socnav::actors {
@@ -30,28 +30,6 @@ constexpr uint32_t kLoopStream = 0xffffffffu;
 
 uint64_t DeriveSeed(uint64_t run_seed, uint32_t actor, uint32_t world) {
   return SplitMix64(SplitMix64(SplitMix64(run_seed) ^ actor) ^ world);
-}
-
-std::vector<uint16_t> ScanToMillimetres(const sim::Scan& scan, double range_max_m) {
-  std::vector<uint16_t> mm(scan.size());
-  for (std::size_t i = 0; i < scan.size(); ++i) {
-    const double r = scan[i];
-    if (!(r < range_max_m)) continue;  // also NaN: no return
-    const double rounded = std::round(std::max(r, 0.0) * 1000.0);
-    mm[i] = static_cast<uint16_t>(std::clamp(rounded, 1.0, 65535.0));
-  }
-  return mm;
-}
-
-sim::Scan MillimetresToScan(const std::vector<uint16_t>& mm, double range_max_m) {
-  const double limit_mm = range_max_m * 1000.0;
-  const auto no_return = static_cast<float>(range_max_m);
-  sim::Scan scan(mm.size());
-  for (std::size_t i = 0; i < mm.size(); ++i) {
-    const uint16_t v = mm[i];
-    scan[i] = (v == 0 || v >= limit_mm) ? no_return : static_cast<float>(v) / 1000.0f;
-  }
-  return scan;
 }
 
 uint32_t StackDigest(const float* stack, std::size_t size) {
@@ -108,7 +86,7 @@ replay::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
   r.agent = agent;
   r.episode = world.episode;
   r.step = world.step[agent];
-  r.scan_mm = ScanToMillimetres(obs.scan, cfg_.laser().range_max_m());
+  r.scan_mm = sim::ScanToMm(obs.scan, cfg_.laser().range_max_m());
   r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
             static_cast<float>(obs.odom.yaw)};
   r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};
@@ -149,8 +127,8 @@ void ActorLoop::EncodeStates(const std::vector<std::pair<uint32_t, uint32_t>>& r
     sim::ScanWindow wire_window(window.size());
     for (std::size_t k = 0; k < window.size(); ++k) {
       const sim::Pose2& odom = window[k]->odom;
-      wire_frames_[k].ranges =
-          MillimetresToScan(ScanToMillimetres(window[k]->ranges, range_max_m), range_max_m);
+      const std::vector<uint16_t> mm = sim::ScanToMm(window[k]->ranges, range_max_m);
+      sim::MmToScan(mm.data(), mm.size(), range_max_m, &wire_frames_[k].ranges);
       wire_frames_[k].odom = {static_cast<float>(odom.x), static_cast<float>(odom.y),
                               static_cast<float>(odom.yaw)};
       wire_window[k] = &wire_frames_[k];

@@ -178,14 +178,6 @@ class ActorLoop {
 // derived from the run seed by SplitMix64, distinct for distinct inputs in practice.
 uint64_t DeriveSeed(uint64_t run_seed, uint32_t actor, uint32_t world);
 
-// A scan in metres as uint16 millimetres the way replay/scan_codec.h reads them: rounded, at
-// least 1 mm, and 0 ("no return") at or beyond range_max_m.
-std::vector<uint16_t> ScanToMillimetres(const sim::Scan& scan, double range_max_m);
-
-// Metre ranges of a scan in uint16 millimetres the way replay/scan_codec.h's MmToScan reads them:
-// mm / 1000 as float, range_max_m for 0 ("no return") and for readings at or beyond it.
-sim::Scan MillimetresToScan(const std::vector<uint16_t>& mm, double range_max_m);
-
 // The zlib CRC-32 of `size` stack values written as bytes 1 (value != 0) and 0, which is how
 // sim::ObstacleMapEncoder::EncodeBinary writes the same obstacle-map stack.
 uint32_t StackDigest(const float* stack, std::size_t size);

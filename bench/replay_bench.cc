@@ -13,7 +13,7 @@
 
 #include "replay/replay_service.h"
 #include "replay/sample.h"
-#include "replay/scan_codec.h"
+#include "sim/scan_codec.h"
 
 namespace socnav::replay {
 namespace {
@@ -49,7 +49,7 @@ std::vector<uint16_t> SyntheticScan(const config::LaserConfig& laser, std::mt199
     scan[i] = std::min<float>(laser.range_max_m(), wall + 0.05f * uni(rng));
     if (uni(rng) < 0.05f) scan[i] = 0.8f + 2.0f * uni(rng);
   }
-  return ScanToMm(scan, laser.range_max_m());
+  return sim::ScanToMm(scan, laser.range_max_m());
 }
 
 // Steps `step0 .. step0 + steps - 1` of every agent of every world of one actor.

@@ -40,10 +40,10 @@ endif()
 # Thin RAII over the Cyclone DDS C API, QoS profiles, config XML, StepRecord codec; no LibTorch.
 add_library(socnav_dds STATIC dds/cyclone_config.cc dds/step_codec.cc dds/dds_error.cc
                               dds/participant.cc dds/qos.cc dds/reader_core.cc dds/matching.cc
-                              dds/open_domain.cc)
+                              dds/open_domain.cc dds/stats_publisher.cc)
 target_include_directories(socnav_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS::ddsc
-                      PRIVATE fmt::fmt)
+                      PRIVATE fmt::fmt spdlog::spdlog)
 # --- end dds wrappers ---
 
 # --- policy weights ---
@@ -65,5 +65,11 @@ add_library(socnav_monitor STATIC monitor/monitor_state.cc monitor/monitor_rende
                                   monitor/csv_sink.cc monitor/from_wire.cc)
 target_link_libraries(socnav_monitor PUBLIC socnav_dds PRIVATE fmt::fmt)
 add_executable(socnav-monitor monitor/socnav_monitor_main.cc)
-target_link_libraries(socnav-monitor PRIVATE socnav_monitor CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(socnav-monitor PRIVATE socnav_monitor socnav_process spdlog::spdlog)
 # --- end monitor ---
+
+# --- process support ---
+# What every process main shares: options, config, domain, stop signals, exit codes.
+add_library(socnav_process STATIC process/process_main.cc)
+target_link_libraries(socnav_process PUBLIC socnav_dds CLI11::CLI11)
+# --- end process support ---

@@ -22,6 +22,6 @@ add_library(socnav_learner_sampler STATIC mixed_sampler.cc)
 target_link_libraries(socnav_learner_sampler PUBLIC socnav_learner socnav_replay_client)
 
 add_executable(socnav-learner socnav_learner_main.cc)
-target_link_libraries(socnav-learner PRIVATE socnav_learner_sampler socnav_weights CLI11::CLI11)
+target_link_libraries(socnav-learner PRIVATE socnav_learner_sampler socnav_weights socnav_process)
 endif()
 # --- end learner process ---

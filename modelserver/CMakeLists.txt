@@ -29,6 +29,6 @@ target_link_libraries(socnav_modelserver_dds PUBLIC socnav_modelserver socnav_re
                                                     socnav_weights socnav_dds spdlog::spdlog)
 target_precompile_headers(socnav_modelserver_dds PRIVATE <torch/torch.h>)
 add_executable(socnav-modelserver socnav_modelserver_main.cc)
-target_link_libraries(socnav-modelserver PRIVATE socnav_modelserver_dds CLI11::CLI11)
+target_link_libraries(socnav-modelserver PRIVATE socnav_modelserver_dds socnav_process)
 endif()
 # --- end modelserver process ---

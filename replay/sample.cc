@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "replay/scan_codec.h"
+#include "sim/scan_codec.h"
 
 namespace socnav::replay {
 
@@ -18,7 +18,7 @@ void RebuildStacks(const TransitionSample& sample, const sim::ObstacleMapEncoder
   sim::ScanWindow window(frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const SampleFrame& f = sample.frames[i];
-    MmToScan(f.scan_mm.data(), f.scan_mm.size(), laser.range_max_m(), &frames[i].ranges);
+    sim::MmToScan(f.scan_mm.data(), f.scan_mm.size(), laser.range_max_m(), &frames[i].ranges);
     frames[i].odom = {f.pose[0], f.pose[1], f.pose[2]};
     window[i] = &frames[i];
   }

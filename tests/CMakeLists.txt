@@ -12,7 +12,8 @@ function(socnav_add_test name)
 endfunction()
 
 socnav_add_test(socnav_test_config common/config_loader_test.cc LIBS socnav_common)
-socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc LIBS socnav_sim_core)
+socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_test.cc
+                LIBS socnav_sim_core)
 
 # --- world (Bullet) ---
 socnav_add_test(socnav_test_crowd_world sim/crowd_world_test.cc LIBS socnav_sim_world)
@@ -90,6 +91,10 @@ socnav_add_test(socnav_test_replay_imagined replay/imagined_codec_test.cc
                 replay/reorder_buffer_test.cc LIBS socnav_replay)
 socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc LIBS socnav_replay_client)
 # --- end replay client ---
+
+# --- process support ---
+socnav_add_test(socnav_test_process common/process_main_test.cc LIBS socnav_process socnav_common)
+# --- end process support ---
 
 # --- monitor ---
 socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)

@@ -233,10 +233,5 @@ TEST(ActorLoop, RealPolicyGivesActionsInRange) {
   }
 }
 
-TEST(ActorLoop, ScansBecomeMillimetresWithNoReturnAsZero) {
-  EXPECT_EQ(ScanToMillimetres({0.2104f, 1.0f, 3.9994f, 4.0f, 7.0f}, 4.0),
-            (std::vector<uint16_t>{210, 1000, 3999, 0, 0}));
-}
-
 }  // namespace
 }  // namespace socnav::actors

@@ -27,9 +27,12 @@
 #include "common/dds/participant.h"
 #include "common/policy_net.h"
 #include "common/tensor_bundle.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::common {
 namespace {
+
+using test_support::WaitUntil;
 
 using std::chrono::seconds;
 
@@ -173,15 +176,6 @@ class Inbox {
   std::condition_variable cv_;
   std::vector<ReceivedPolicy> got_;
 };
-
-bool WaitUntil(const std::function<bool()>& done) {
-  const auto end = std::chrono::steady_clock::now() + seconds(20);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return true;
-}
 
 TEST(WeightsReceiver, RestoredActorGivesTheSourceOutputsExactly) {
   const config::Config cfg = SmallConfig();

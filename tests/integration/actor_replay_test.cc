@@ -88,15 +88,16 @@ class ActorReplayTest : public ::testing::Test {
     // Warm-up ends after 20 env steps (10 loop steps of 2 worlds): the policy acts after that.
     config_ = WriteSmokeConfig(dir_, "mbpo { warmup_steps: 20 }\n");
     const std::string domain = std::to_string(kDomain);
-    Child replay({SOCNAV_REPLAY_BIN, "--config", config_, "--run-dir", dir_, "--domain", domain},
-                 dir_ + "/replay.log");
+    ChildProcess replay(
+        {SOCNAV_REPLAY_BIN, "--config", config_, "--run-dir", dir_, "--domain", domain},
+        dir_ + "/replay.log");
     ASSERT_TRUE(WaitUntil([&] {
       return ReadFile(dir_ + "/replay.log").find("serving on DDS domain") != std::string::npos;
     })) << ReadFile(dir_ + "/replay.log");
-    std::vector<std::unique_ptr<Child>> actors;
+    std::vector<std::unique_ptr<ChildProcess>> actors;
     for (uint32_t a = 0; a < kActors; ++a) {
       const std::string id = std::to_string(a);
-      actors.push_back(std::make_unique<Child>(
+      actors.push_back(std::make_unique<ChildProcess>(
           std::vector<std::string>{SOCNAV_ACTOR_BIN, "--config", config_, "--actor-id", id,
                                    "--domain", domain, "--all-agents", "--max-steps", kMaxSteps,
                                    "--batch-steps", "4", "--stack-digests", DigestPath(a)},

@@ -55,7 +55,7 @@ class Launch {
     }
   }
 
-  Child& child() { return child_; }
+  ChildProcess& child() { return child_; }
   std::string output() const { return ReadFile(output_); }
 
  private:
@@ -78,7 +78,7 @@ class Launch {
 
   std::string run_dir_;
   std::string output_;
-  Child child_;
+  ChildProcess child_;
 };
 
 // Whether every process of a 2-actor cluster has been started, both actors are stepping (their

@@ -1,24 +1,23 @@
 #pragma once
-// Helpers for tests that start socnav processes: a fork/exec child with its output in a file,
-// polling with a deadline, liveness of a PID, the smoke config with test overrides, files.
+// Helpers for tests that start socnav processes: liveness of a PID, the smoke config with test
+// overrides, files; children and polling come from tests/support.
 
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <sys/types.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <functional>
-#include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
-#include <utility>
-#include <vector>
+
+#include "tests/support/child_process.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::integration {
+
+using test_support::ChildProcess;
+using test_support::ExitCode;
+using test_support::WaitUntil;
 
 // The whole of file `path` ("" when it cannot be read).
 inline std::string ReadFile(const std::string& path) {
@@ -50,17 +49,6 @@ inline std::string WriteSmokeConfig(const std::string& dir, const std::string& e
   return path;
 }
 
-// Polls `done` every 20 ms until it holds or `timeout` passes; whether it held.
-inline bool WaitUntil(const std::function<bool()>& done,
-                      std::chrono::nanoseconds timeout = std::chrono::seconds(60)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return done();
-}
-
 // Whether process `pid` exists and has not exited (a zombie counts as gone).
 inline bool Alive(pid_t pid) {
   std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
@@ -68,58 +56,6 @@ inline bool Alive(pid_t pid) {
   if (!std::getline(stat, line)) return false;
   const std::size_t close = line.rfind(')');
   return close != std::string::npos && close + 2 < line.size() && line[close + 2] != 'Z';
-}
-
-// A child started by fork/exec with stdout and stderr appended to `output`; SIGKILLed and reaped
-// if still running when this goes.
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const std::string& output) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      if (freopen(output.c_str(), "a", stdout) == nullptr) _exit(126);
-      dup2(fileno(stdout), fileno(stderr));
-      std::vector<char*> argv;
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  // Sends `signal` to the child (while it has not been reaped).
-  void Signal(int signal) const {
-    if (pid_ > 0) kill(pid_, signal);
-  }
-
-  // Its wait status once it has exited; nothing after `timeout` (it keeps running then) or when it
-  // was reaped before.
-  std::optional<int> Wait(std::chrono::nanoseconds timeout = std::chrono::seconds(60)) {
-    if (pid_ <= 0) return std::nullopt;
-    int status = 0;
-    const bool exited = WaitUntil([&] { return waitpid(pid_, &status, WNOHANG) == pid_; }, timeout);
-    if (!exited) return std::nullopt;
-    pid_ = -1;
-    return status;
-  }
-
-  pid_t pid() const { return pid_; }
-
- private:
-  pid_t pid_ = -1;
-};
-
-// The exit code of wait status `status`, or -1 when the process did not exit normally.
-inline int ExitCode(const std::optional<int>& status) {
-  return status && WIFEXITED(*status) ? WEXITSTATUS(*status) : -1;
 }
 
 }  // namespace socnav::integration

@@ -4,7 +4,6 @@
 #include "learner/checkpoint.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -19,17 +18,10 @@ namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("socnav_learner_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::unique_ptr<Td3> MakeTd3(const config::Config& cfg, uint64_t seed) {
   torch::manual_seed(seed);

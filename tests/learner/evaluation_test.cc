@@ -3,7 +3,6 @@
 #include "learner/evaluation.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -19,16 +18,10 @@ namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("socnav_learner_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path);

@@ -8,26 +8,21 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <thread>
 
 #include "common/config_loader.h"
 #include "learner/checkpoint.h"
 #include "tests/learner/learner_test_util.h"
 #include "tests/support/child_process.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
 using test_support::ChildProcess;
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("socnav_learner_proc_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using test_support::ExitCode;
+using test_support::WaitUntil;
+using testing::FreshDir;
 
 // The tiny config on DDS domain `domain`, written into `dir`; returns its path.
 std::string WriteConfig(const fs::path& dir, uint32_t domain) {
@@ -41,22 +36,12 @@ std::string WriteConfig(const fs::path& dir, uint32_t domain) {
   return path.string();
 }
 
-int Wait(ChildProcess* child, std::chrono::seconds limit) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (child->Running() && std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return child->Stop(SIGKILL, std::chrono::seconds(1));
-}
-
 TEST(SocnavLearnerProcess, BadConfigExitsTwoWithOneLine) {
   const fs::path dir = FreshDir("badcfg");
   std::ofstream(dir / "bad.textproto") << "learner { publish_every: 0 }\n";
   ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", (dir / "bad.textproto").string()},
                        (dir / "log.txt").string());
-  const int status = Wait(&learner, std::chrono::seconds(60));
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_EQ(ExitCode(learner.Wait(std::chrono::seconds(60))), 2) << learner.Log();
   EXPECT_NE(learner.Log().find("socnav-learner: bad config:"), std::string::npos) << learner.Log();
   EXPECT_NE(learner.Log().find("publish_every"), std::string::npos) << learner.Log();
 }
@@ -69,9 +54,7 @@ TEST(SocnavLearnerProcess, ResumeWithOnlyBadCheckpointsExitsOneNamingThem) {
   ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", cfg, "--run-dir", (dir / "run").string(),
                         "--resume", "--duration-s", "5"},
                        (dir / "log.txt").string());
-  const int status = Wait(&learner, std::chrono::seconds(120));
-  ASSERT_TRUE(WIFEXITED(status)) << learner.Log();
-  EXPECT_EQ(WEXITSTATUS(status), 1) << learner.Log();
+  EXPECT_EQ(ExitCode(learner.Wait(std::chrono::seconds(120))), 1) << learner.Log();
   EXPECT_NE(learner.Log().find("ckpt-000000000010.bundle"), std::string::npos) << learner.Log();
   EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-000000000010.bundle"));
 }
@@ -84,16 +67,16 @@ TEST(SocnavLearnerProcess, WaitsForTheReplayAndCheckpointsOnSigterm) {
                       (dir / "replay.txt").string());
   ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", cfg, "--run-dir", run},
                        (dir / "learner.txt").string());
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (learner.Log().find("training on DDS domain 160") == std::string::npos &&
-         learner.Running() && std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  WaitUntil(
+      [&] {
+        return learner.Log().find("training on DDS domain 160") != std::string::npos ||
+               !learner.Running();
+      },
+      std::chrono::seconds(120));
   ASSERT_TRUE(learner.Running()) << learner.Log();
   const int status = learner.Stop(SIGTERM, std::chrono::seconds(120));
   replay.Stop(SIGTERM);
-  ASSERT_TRUE(WIFEXITED(status)) << learner.Log();
-  EXPECT_EQ(WEXITSTATUS(status), 0) << learner.Log();
+  EXPECT_EQ(ExitCode(status), 0) << learner.Log();
   const std::vector<std::string> files =
       CheckpointStore((dir / "run" / "checkpoints").string()).List();
   ASSERT_EQ(files.size(), 1u) << learner.Log();

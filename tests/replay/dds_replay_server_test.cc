@@ -7,17 +7,14 @@
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <functional>
 #include <limits>
 #include <map>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "common/config_loader.h"
-#include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
@@ -26,6 +23,7 @@
 #include "common/dds/writer.h"
 #include "replay/sample.h"
 #include "sim/encoders.h"
+#include "tests/replay/replay_dds_fixture.h"
 #include "tests/replay/test_records.h"
 
 namespace socnav::replay {
@@ -34,6 +32,8 @@ namespace {
 namespace dds = common::dds;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
+using testing_dds::ServerFixture;
+using testing_dds::WaitUntil;
 using testing_records::MakeEpisode;
 
 constexpr uint32_t kBeams = 90;
@@ -45,88 +45,10 @@ config::Config TestConfig() {
       "test");
 }
 
-dds::CycloneOptions TestOptions(uint32_t domain) {
-  dds::CycloneOptions options;
-  options.domain_id = domain;
-  options.receive_buffer_bytes =
-      std::min<uint64_t>(4ull << 20, dds::GrantableReceiveBuffer(dds::ReadRmemMax()));
-  return options;
+// Server options accepting policy versions up to kNewestPolicy.
+void KnownUpToNewest(DdsReplayServerOptions* options) {
+  options->known_policy_version = dds::PolicyVersionAtMost(kNewestPolicy);
 }
-
-std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_dds_replay_" + name;
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
-// Polls `done` every 10 ms; true once it holds, false after `timeout`.
-bool WaitUntil(const std::function<bool()>& done, std::chrono::nanoseconds timeout = seconds(10)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(milliseconds(10));
-  }
-  return done();
-}
-
-// A replay service with its server on `domain`, plus an actor's writer and watermark reader.
-class ServerFixture {
- public:
-  ServerFixture(uint32_t domain, const std::string& name,
-                const std::function<void(ReplayService*)>& before_serving = {})
-      : cfg_(TestConfig()),
-        domain_(TestOptions(domain)),
-        participant_(domain_),
-        service_(cfg_),
-        batches_topic_(participant_),
-        watermarks_topic_(participant_),
-        batches_(participant_, batches_topic_, dds::qos::Transitions()),
-        watermarks_(participant_, watermarks_topic_, dds::qos::Watermarks()) {
-    service_.Recover(FreshDir(name));
-    if (before_serving) before_serving(&service_);
-    DdsReplayServerOptions options;
-    options.process = "replay-test";
-    options.known_policy_version = dds::PolicyVersionAtMost(kNewestPolicy);
-    options.stats_period = milliseconds(200);
-    options.sample_timeout = milliseconds(300);
-    server_ = std::make_unique<DdsReplayServer>(cfg_, &service_, participant_, options);
-    EXPECT_TRUE(batches_.WaitForMatch(1, seconds(5)));
-  }
-
-  void Send(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& steps) {
-    batches_.Write(encoder_.Encode(actor, sequence, steps));
-  }
-
-  // Takes watermarks into marks_ until `actor`'s reaches `sequence`; false after 10 s.
-  bool AwaitWatermark(uint32_t actor, uint64_t sequence) {
-    return WaitUntil([&] {
-      const auto loan = watermarks_.TakeLoan();
-      for (std::size_t i = 0; i < loan.size(); ++i) {
-        if (loan.valid(i)) marks_[loan[i].actor] = loan[i].sequence_number;
-      }
-      return marks_[actor] >= sequence;
-    });
-  }
-
-  const config::Config& cfg() const { return cfg_; }
-  const dds::Participant& participant() const { return participant_; }
-  ReplayService& service() { return service_; }
-  DdsReplayServer& server() { return *server_; }
-  std::map<uint32_t, uint64_t>& marks() { return marks_; }
-
- private:
-  config::Config cfg_;
-  dds::Domain domain_;
-  dds::Participant participant_;
-  ReplayService service_;
-  dds::Topic<wire::TransitionBatch> batches_topic_;
-  dds::Topic<wire::Watermark> watermarks_topic_;
-  dds::Writer<wire::TransitionBatch> batches_;
-  dds::Reader<wire::Watermark> watermarks_;
-  dds::BatchEncoder encoder_;
-  std::map<uint32_t, uint64_t> marks_;
-  std::unique_ptr<DdsReplayServer> server_;
-};
 
 // A sampling client: requests in its own partition, replies read from it.
 class Client {
@@ -173,7 +95,7 @@ class Client {
 };
 
 TEST(DdsReplayServer, PublishedBatchIsStoredAndWatermarked) {
-  ServerFixture f(200, "stored");
+  ServerFixture f(200, "stored", TestConfig(), KnownUpToNewest);
   f.Send(3, 1, MakeEpisode(3, 1, 5, kBeams));
   ASSERT_TRUE(f.AwaitWatermark(3, 1));
   EXPECT_EQ(f.marks()[3], 1u);
@@ -183,7 +105,7 @@ TEST(DdsReplayServer, PublishedBatchIsStoredAndWatermarked) {
 }
 
 TEST(DdsReplayServer, CountsMatchPerActorAcrossTwoActors) {
-  ServerFixture f(201, "two_actors");
+  ServerFixture f(201, "two_actors", TestConfig(), KnownUpToNewest);
   for (uint64_t s = 1; s <= 3; ++s) f.Send(1, s, MakeEpisode(1, s, 4, kBeams));
   for (uint64_t s = 1; s <= 2; ++s) f.Send(2, s, MakeEpisode(2, 100 + s, 6, kBeams));
   f.Send(1, 2, MakeEpisode(1, 2, 4, kBeams));  // a resend: dropped as a duplicate
@@ -198,7 +120,7 @@ TEST(DdsReplayServer, CountsMatchPerActorAcrossTwoActors) {
 }
 
 TEST(DdsReplayServer, MalformedBatchesAreDroppedPerKindAndGoodOnesStillStored) {
-  ServerFixture f(202, "malformed");
+  ServerFixture f(202, "malformed", TestConfig(), KnownUpToNewest);
   std::vector<StepRecord> short_scan = MakeEpisode(5, 1, 3, kBeams);
   for (StepRecord& r : short_scan) r.scan_mm.resize(kBeams - 1);
   std::vector<StepRecord> ragged = MakeEpisode(5, 6, 3, kBeams);
@@ -232,7 +154,7 @@ TEST(DdsReplayServer, MalformedBatchesAreDroppedPerKindAndGoodOnesStillStored) {
 }
 
 TEST(DdsReplayServer, SampleReplyCarriesRebuildableFramesOnlyToTheRequester) {
-  ServerFixture f(203, "sample",
+  ServerFixture f(203, "sample", TestConfig(), KnownUpToNewest,
                   [](ReplayService* s) { s->InsertBatch(7, 1, MakeEpisode(7, 1, 15, kBeams)); });
   Client a(f.participant(), "learner-a");
   Client b(f.participant(), "learner-b");
@@ -269,7 +191,7 @@ TEST(DdsReplayServer, SampleReplyCarriesRebuildableFramesOnlyToTheRequester) {
 }
 
 TEST(DdsReplayServer, RateLimiterTimeoutIsAReplyErrorAndStatsArePublished) {
-  ServerFixture f(204, "stats");
+  ServerFixture f(204, "stats", TestConfig(), KnownUpToNewest);
   Client a(f.participant(), "modelserver");
   a.Request(1, kEnvTable, 2);  // the table is empty: the limiter holds the sample back
   ASSERT_TRUE(a.Next([](const wire::SampleReply& r) {

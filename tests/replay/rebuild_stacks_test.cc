@@ -9,8 +9,8 @@
 #include "common/config_loader.h"
 #include "replay/env_table.h"
 #include "replay/sample.h"
-#include "replay/scan_codec.h"
 #include "sim/crowd_env.h"
+#include "sim/scan_codec.h"
 #include "sim/scripted_policy.h"
 
 namespace socnav::replay {
@@ -30,7 +30,7 @@ StepRecord ToRecord(const sim::AgentObservation& obs, const config::Config& cfg,
   r.agent = agent;
   r.episode = episode;
   r.step = step;
-  r.scan_mm = ScanToMm(obs.scan, cfg.laser().range_max_m());
+  r.scan_mm = sim::ScanToMm(obs.scan, cfg.laser().range_max_m());
   r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
             static_cast<float>(obs.odom.yaw)};
   r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};

@@ -24,8 +24,11 @@
 #include "common/dds/writer.h"
 #include "replay/dds_replay_server.h"
 #include "replay/replay_service.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::replay::testing_dds {
+
+using test_support::WaitUntil;
 
 namespace dds = common::dds;
 
@@ -45,23 +48,14 @@ inline std::string FreshDir(const std::string& name) {
   return dir;
 }
 
-// Polls `done` every 10 ms; true once it holds, false after `timeout`.
-inline bool WaitUntil(const std::function<bool()>& done,
-                      std::chrono::nanoseconds timeout = std::chrono::seconds(10)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return done();
-}
-
 // A replay service (fresh log in `name`) with its server on `domain`, plus an actor's writer
-// and watermark reader. `configure` may change the server options before it starts.
+// and watermark reader. `configure` may change the server options and `before_serving` the
+// recovered service before the server starts.
 class ServerFixture {
  public:
   ServerFixture(uint32_t domain, const std::string& name, const config::Config& cfg,
-                const std::function<void(DdsReplayServerOptions*)>& configure = {})
+                const std::function<void(DdsReplayServerOptions*)>& configure = {},
+                const std::function<void(ReplayService*)>& before_serving = {})
       : cfg_(cfg),
         domain_(TestOptions(domain)),
         participant_(domain_),
@@ -71,6 +65,7 @@ class ServerFixture {
         batches_(participant_, batches_topic_, dds::qos::Transitions()),
         watermarks_(participant_, watermarks_topic_, dds::qos::Watermarks()) {
     service_.Recover(FreshDir(name));
+    if (before_serving) before_serving(&service_);
     DdsReplayServerOptions options;
     options.process = "replay-test";
     options.stats_period = std::chrono::milliseconds(200);

@@ -28,6 +28,8 @@
 #include "common/dds/writer.h"
 #include "replay/dds_replay_server.h"
 #include "tests/replay/test_records.h"
+#include "tests/support/child_process.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::replay {
 namespace {
@@ -35,6 +37,8 @@ namespace {
 namespace dds = common::dds;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
+using test_support::ChildProcess;
+using test_support::WaitUntil;
 using testing_records::MakeEpisode;
 
 constexpr uint32_t kBeams = 90;
@@ -60,57 +64,13 @@ std::string GoodConfig() {
          "replay { min_size_to_sample: 1 segment_bytes: 16384 }\n";
 }
 
-// A socnav-replay child started by fork/exec; killed (SIGKILL) and reaped if still running when
-// this goes.
-class ReplayProcess {
- public:
-  ReplayProcess(const std::string& config, const std::string& run_dir, uint32_t domain) {
-    const std::vector<std::string> args = {SOCNAV_REPLAY_BIN,     "--config", config,
-                                           "--run-dir",           run_dir,    "--domain",
-                                           std::to_string(domain)};
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~ReplayProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      Wait();
-    }
-  }
-
-  // Sends `signal` to the child and returns its wait status once it has exited.
-  int Stop(int signal) {
-    kill(pid_, signal);
-    return Wait();
-  }
-
-  // Waits for the child to exit; its wait status.
-  int Wait() {
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return status;
-  }
-
-  bool started() const { return pid_ > 0; }
-
- private:
-  pid_t pid_ = -1;
-};
-
-bool WaitUntil(const std::function<bool()>& done, std::chrono::nanoseconds timeout = seconds(20)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(milliseconds(20));
-  }
-  return done();
+// socnav-replay serving run directory `dir` on `domain`; its output is appended to dir/replay.log.
+std::unique_ptr<ChildProcess> StartReplay(const std::string& config, const std::string& dir,
+                                          uint32_t domain) {
+  return std::make_unique<ChildProcess>(
+      std::vector<std::string>{SOCNAV_REPLAY_BIN, "--config", config, "--run-dir", dir, "--domain",
+                               std::to_string(domain)},
+      dir + "/replay.log");
 }
 
 // The test's side: an actor's batch writer and the watermark and stats readers.
@@ -225,23 +185,23 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
   const std::string config = WriteConfig(dir, GoodConfig());
   Peer peer(kDomain);
   {
-    ReplayProcess replay(config, dir, kDomain);
-    ASSERT_TRUE(replay.started());
+    const auto replay = StartReplay(config, dir, kDomain);
+    ASSERT_GT(replay->pid(), 0);
     ASSERT_TRUE(peer.AwaitReplay());
     for (uint64_t s = 1; s <= kBatches; ++s)
       peer.Send(kActor, s, MakeEpisode(kActor, s, 6, kBeams));
     ASSERT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
-    const int status = replay.Stop(SIGKILL);
+    const int status = replay->Stop(SIGKILL);
     ASSERT_TRUE(WIFSIGNALED(status));
   }
   {
-    ReplayProcess replay(config, dir, kDomain);
+    const auto replay = StartReplay(config, dir, kDomain);
     EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
     const auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
     EXPECT_EQ(values.at(replay_stats::kEnvItems), kBatches * kItemsPerBatch);
     EXPECT_GE(values.at(replay_stats::kRecoveredRecords), static_cast<double>(kBatches));
     EXPECT_EQ(values.at(replay_stats::kTornTailBytes), 0.0);
-    const int status = replay.Stop(SIGTERM);
+    const int status = replay->Stop(SIGTERM, seconds(60));
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
   }
@@ -251,7 +211,7 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
   ASSERT_FALSE(segment.empty());
   std::filesystem::resize_file(segment, std::filesystem::file_size(segment) - 5);
   {
-    ReplayProcess replay(config, dir, kDomain);
+    const auto replay = StartReplay(config, dir, kDomain);
     EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches - 1), kBatches - 1);
     auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
     EXPECT_EQ(values.at(replay_stats::kEnvItems), (kBatches - 1) * kItemsPerBatch);
@@ -263,7 +223,7 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
     values = peer.AwaitStats(
         [&](auto& v) { return v[replay_stats::kEnvItems] == kBatches * kItemsPerBatch; });
     EXPECT_EQ(values.at(replay_stats::kEnvItems), kBatches * kItemsPerBatch);
-    const int status = replay.Stop(SIGTERM);
+    const int status = replay->Stop(SIGTERM, seconds(60));
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
   }
@@ -274,7 +234,7 @@ TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
   const std::string dir = FreshDir("versions");
   const std::string config = WriteConfig(dir, GoodConfig());
   Peer peer(kDomain);  // has published version kNewestPolicy
-  ReplayProcess replay(config, dir, kDomain);
+  const auto replay = StartReplay(config, dir, kDomain);
   ASSERT_TRUE(peer.AwaitReplay());
   std::vector<StepRecord> too_new = MakeEpisode(2, 1, 4, kBeams);
   too_new[3].policy_version = kNewestPolicy + 1;
@@ -286,7 +246,7 @@ TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
   const auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
   EXPECT_EQ(values.at(replay_stats::kEnvItems), 3.0);
   EXPECT_EQ(values.at("dropped_policy_version"), 1.0);
-  const int status = replay.Stop(SIGTERM);
+  const int status = replay->Stop(SIGTERM, seconds(60));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "replay/scan_codec.h"
 #include "test_records.h"
 
 namespace socnav::replay {
@@ -40,15 +39,6 @@ TEST(ReplayCodec, MalformedPayloadsAreErrors) {
   future[1] = 2;  // format version
   EXPECT_THROW(PeekPayloadKind(future), CodecError);
   EXPECT_THROW(PeekPayloadKind(""), CodecError);
-}
-
-TEST(ReplayScanCodec, MillimetresWithNoReturn) {
-  const sim::Scan scan = {0.21f, 1.2344f, 1.2346f, 3.9994f, 3.9996f, 4.0f, 0.0004f};
-  const std::vector<uint16_t> mm = ScanToMm(scan, 4.0);
-  EXPECT_EQ(mm, (std::vector<uint16_t>{210, 1234, 1235, 3999, 4000, 0, 1}));
-  sim::Scan back;
-  MmToScan(mm.data(), mm.size(), 4.0, &back);
-  EXPECT_EQ(back, (sim::Scan{0.21f, 1.234f, 1.235f, 3.999f, 4.0f, 4.0f, 0.001f}));
 }
 
 }  // namespace

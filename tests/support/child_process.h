@@ -9,13 +9,21 @@
 
 #include <chrono>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
+#include "tests/support/wait_until.h"
+
 namespace socnav::test_support {
+
+// The exit code of wait status `status`, or -1 when the process did not exit normally.
+inline int ExitCode(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
+
+// The exit code of an optional wait status; -1 when there is none (the process still runs).
+inline int ExitCode(const std::optional<int>& status) { return status ? ExitCode(*status) : -1; }
 
 class ChildProcess {
  public:
@@ -46,19 +54,26 @@ class ChildProcess {
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 
+  // Sends `signal` to the child while it has not been reaped.
+  void Signal(int signal) const {
+    if (pid_ > 0) kill(pid_, signal);
+  }
+
   // Sends `signal`, waits up to `grace` for the exit, then SIGKILLs; the wait status.
   int Stop(int signal, std::chrono::nanoseconds grace = std::chrono::seconds(20)) {
-    if (pid_ <= 0) return status_;
-    kill(pid_, signal);
-    const auto end = std::chrono::steady_clock::now() + grace;
-    while (std::chrono::steady_clock::now() < end) {
-      if (!Running()) return status_;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    Signal(signal);
+    if (Wait(grace)) return status_;
     kill(pid_, SIGKILL);
     waitpid(pid_, &status_, 0);
     pid_ = -1;
     return status_;
+  }
+
+  // The wait status once the child has exited (at once if it was reaped before); nothing when it
+  // still runs after `timeout`.
+  std::optional<int> Wait(std::chrono::nanoseconds timeout = std::chrono::seconds(60)) {
+    if (WaitUntil([this] { return !Running(); }, timeout)) return status_;
+    return std::nullopt;
   }
 
   // Whether the child still runs (reaps it, keeping its status, once it has exited).
@@ -73,6 +88,8 @@ class ChildProcess {
 
   // The wait status once the child has exited (after Running() returned false or Stop()).
   int status() const { return status_; }
+  // The child's PID while it has not been reaped, else -1.
+  pid_t pid() const { return pid_; }
   // The child's log so far.
   std::string Log() const {
     std::ifstream in(log_path_);

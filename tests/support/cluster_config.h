@@ -1,7 +1,7 @@
 #pragma once
-// The cluster config of multi-process tests: deploy/configs/smoke.textproto (the world) plus network,
-// model and schedule sizes small enough that every process of Algorithm 1 runs in seconds on
-// two cores under AddressSanitizer.
+// The cluster config of multi-process tests: deploy/configs/smoke.textproto (the world) plus
+// network, model and schedule sizes small enough that every process of Algorithm 1 runs in seconds
+// on two cores under AddressSanitizer.
 
 #include <fstream>
 #include <sstream>

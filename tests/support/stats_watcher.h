@@ -5,13 +5,13 @@
 #include <functional>
 #include <map>
 #include <string>
-#include <thread>
 
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
 #include "common/dds/topic.h"
 #include "common/dds/wire_types.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::test_support {
 
@@ -59,12 +59,7 @@ class StatsWatcher {
   // Polls until `done(stats)` holds or `timeout` passes; whether it held.
   bool WaitFor(const std::function<bool(const ClusterStats&)>& done,
                std::chrono::nanoseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      if (done(Poll())) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return done(Poll());
+    return WaitUntil([&] { return done(Poll()); }, timeout);
   }
 
  private:

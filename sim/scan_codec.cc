@@ -1,11 +1,11 @@
-#include "replay/scan_codec.h"
+#include "sim/scan_codec.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace socnav::replay {
+namespace socnav::sim {
 
-std::vector<uint16_t> ScanToMm(const sim::Scan& scan, double range_max_m) {
+std::vector<uint16_t> ScanToMm(const Scan& scan, double range_max_m) {
   const auto no_return = static_cast<float>(range_max_m);
   std::vector<uint16_t> mm(scan.size());
   for (std::size_t i = 0; i < scan.size(); ++i) {
@@ -17,7 +17,7 @@ std::vector<uint16_t> ScanToMm(const sim::Scan& scan, double range_max_m) {
   return mm;
 }
 
-void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, sim::Scan* out) {
+void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, Scan* out) {
   const double limit_mm = range_max_m * 1000.0;
   const auto no_return = static_cast<float>(range_max_m);
   out->resize(n);
@@ -27,4 +27,4 @@ void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, sim::Scan* 
   }
 }
 
-}  // namespace socnav::replay
+}  // namespace socnav::sim

@@ -1,7 +1,8 @@
 #pragma once
 // Laser scans at the wire's millimetre resolution: ranges in metres <-> uint16 mm, where 0 mm
 // and anything at or beyond range_max mean "no return" (decoded as range_max, as the encoders
-// expect).
+// expect). The actor quantizes with it what it sends and what its encoder sees; the replay
+// decodes with it what it stores, so both rebuild the same stacks.
 
 #include <cstddef>
 #include <cstdint>
@@ -9,14 +10,14 @@
 
 #include "sim/laser_geometry.h"
 
-namespace socnav::replay {
+namespace socnav::sim {
 
 // Quantizes a scan to whole millimetres (round to nearest, at least 1 mm); readings at or above
-// range_max_m become 0 ("no return").
-std::vector<uint16_t> ScanToMm(const sim::Scan& scan, double range_max_m);
+// range_max_m, and NaN, become 0 ("no return").
+std::vector<uint16_t> ScanToMm(const Scan& scan, double range_max_m);
 
 // Writes the metre ranges of `n` mm readings into `out` (resized to n): mm / 1000 as float, or
 // range_max_m for 0 mm and readings at or beyond range_max_m.
-void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, sim::Scan* out);
+void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, Scan* out);
 
-}  // namespace socnav::replay
+}  // namespace socnav::sim

@@ -1,0 +1,99 @@
+#include "common/process/process_main.h"
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <stdexcept>
+
+#include "common/config_loader.h"
+#include "common/dds/open_domain.h"
+
+namespace socnav::common::process {
+namespace {
+
+static_assert(std::atomic<bool>::is_always_lock_free, "the stop flag is set in a signal handler");
+std::atomic<bool> g_stop{false};
+
+void OnStopSignal(int) { g_stop.store(true); }
+
+}  // namespace
+
+void AddCommonOptions(CLI::App* app, CommonOptions* options, const std::string& run_dir_help) {
+  app->add_option("--config", options->config_path, "config file (protobuf text format)")
+      ->required();
+  if (!run_dir_help.empty()) {
+    app->add_option("--run-dir", options->run_dir,
+                    run_dir_help + " (default: <run.output_dir>/<run.name>)");
+  }
+  app->add_option("--domain", options->domain, "DDS domain id (overrides dds.domain_id)")
+      ->check(CLI::Range(0, 232));
+  app->add_option("--duration-s", options->duration_s, "seconds to run; 0: until SIGINT/SIGTERM")
+      ->check(CLI::NonNegativeNumber);
+}
+
+std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv) {
+  try {
+    app->parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app->exit(e) == 0 ? kExitOk : kExitBadConfig;
+  }
+  return std::nullopt;
+}
+
+std::optional<config::Config> LoadProcessConfig(
+    const std::string& process, CommonOptions* options,
+    const std::function<void(const config::Config&)>& check) {
+  config::Config cfg;
+  try {
+    cfg = LoadConfig(options->config_path);
+    if (check) check(cfg);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: bad config: %s\n", process.c_str(), e.what());
+    return std::nullopt;
+  }
+  if (options->domain >= 0)
+    cfg.mutable_dds()->set_domain_id(static_cast<uint32_t>(options->domain));
+  if (options->run_dir.empty()) {
+    options->run_dir = (std::filesystem::path(cfg.run().output_dir()) / cfg.run().name()).string();
+  }
+  return cfg;
+}
+
+std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
+                                               const config::Config& cfg) {
+  try {
+    return dds::OpenDomain(cfg.dds());
+  } catch (const dds::DomainStartupError& e) {
+    std::fprintf(stderr, "%s: %s\n", process.c_str(), e.what());
+    return nullptr;
+  }
+}
+
+const std::atomic<bool>& InstallStopSignals() {
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+  return g_stop;
+}
+
+int RunReportingFailure(const std::string& process, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", process.c_str(), e.what());
+    return kExitFailure;
+  }
+}
+
+StopCondition::StopCondition(double duration_s)
+    : signal_(InstallStopSignals()),
+      duration_(std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::duration<double>(duration_s))),
+      start_(std::chrono::steady_clock::now()) {}
+
+bool StopCondition::operator()() const {
+  return signal_.load() ||
+         (duration_.count() > 0 && std::chrono::steady_clock::now() - start_ >= duration_);
+}
+
+}  // namespace socnav::common::process
