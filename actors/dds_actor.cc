@@ -20,12 +20,6 @@ namespace dds = common::dds;
 // The stream id of the untrained policy's initialization seed.
 constexpr uint32_t kPolicyInitStream = 0xfffffffeu;
 
-int64_t WallClockNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
 
 class DdsActor::Sink : public ActorSink {
@@ -49,11 +43,11 @@ DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
       transitions_topic_(participant_),
       watermark_topic_(participant_),
       episode_topic_(participant_),
-      stats_topic_(participant_),
-      transitions_(participant_, transitions_topic_, dds::qos::Transitions()),
+      transitions_(participant_, transitions_topic_, dds::qos::Transitions(),
+                   dds::Sending::kBatched),
       watermarks_(participant_, watermark_topic_, dds::qos::Watermarks()),
       episodes_(participant_, episode_topic_, dds::qos::EpisodeResults()),
-      stats_(participant_, stats_topic_, dds::qos::Stats()),
+      stats_(participant_, process_, "actor"),
       sink_(std::make_unique<Sink>(this)),
       last_stats_(std::chrono::steady_clock::now()) {
   const torch::Device device(cfg.compute().device());
@@ -188,7 +182,7 @@ void DdsActor::SendUnsent() {
       if (e.code() != DDS_RETCODE_TIMEOUT) throw;
       spdlog::warn("{}: transitions write blocked (replay behind); batch {} retried next step",
                    process_, p.sequence);
-      return;
+      break;
     }
     if (p.sequence <= max_written_) {
       ++resent_;
@@ -198,6 +192,7 @@ void DdsActor::SendUnsent() {
     }
     sent_upto_ = p.sequence;
   }
+  transitions_.Flush();
 }
 
 void DdsActor::PublishStats() {
@@ -208,7 +203,7 @@ void DdsActor::PublishStats() {
   last_stats_ = now;
   last_stats_env_steps_ = c.loop.env_steps;
 
-  const std::pair<const char*, double> values[] = {
+  stats_.Publish({
       {"env_steps", static_cast<double>(c.loop.env_steps)},
       {"steps_per_s", steps_per_s_.load()},
       {"episodes", static_cast<double>(c.loop.episodes)},
@@ -218,17 +213,7 @@ void DdsActor::PublishStats() {
       {"agent_steps", static_cast<double>(c.loop.agent_steps)},
       {"sent_batches", static_cast<double>(c.sent_batches)},
       {"weights_rejected", static_cast<double>(c.weights_rejected)},
-  };
-  std::vector<wire::StatValue> stat_values;
-  for (const auto& [name, value] : values) stat_values.push_back({const_cast<char*>(name), value});
-  wire::Stats sample{};
-  sample.process = const_cast<char*>(process_.c_str());
-  sample.role = const_cast<char*>("actor");
-  sample.timestamp_ns = WallClockNs();
-  sample.values._buffer = stat_values.data();
-  sample.values._length = sample.values._maximum = static_cast<uint32_t>(stat_values.size());
-  sample.values._release = false;
-  stats_.Write(sample);
+  });
 }
 
 DdsActorCounters DdsActor::counters() const {

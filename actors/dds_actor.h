@@ -16,6 +16,7 @@
 #include "actors/actor_loop.h"
 #include "common/dds/participant.h"
 #include "common/dds/reader.h"
+#include "common/dds/stats_publisher.h"
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
@@ -56,7 +57,8 @@ class DdsActor {
   DdsActor& operator=(const DdsActor&) = delete;
 
   // One loop step, then: watermarks applied, a resend after a new match, unsent batches
-  // written in sequence order, Stats when a period has passed.
+  // written in sequence order (packed into datagrams, sent at once by one flush), Stats when a
+  // period has passed.
   void Step();
 
   // Steps until `stop` is set, `max_steps` steps (0: no limit) or `duration` (0: no limit), then
@@ -91,11 +93,10 @@ class DdsActor {
   common::dds::Topic<wire::TransitionBatch> transitions_topic_;
   common::dds::Topic<wire::Watermark> watermark_topic_;
   common::dds::Topic<wire::EpisodeResult> episode_topic_;
-  common::dds::Topic<wire::Stats> stats_topic_;
   common::dds::Writer<wire::TransitionBatch> transitions_;
   common::dds::Reader<wire::Watermark> watermarks_;
   common::dds::Writer<wire::EpisodeResult> episodes_;
-  common::dds::Writer<wire::Stats> stats_;
+  common::dds::StatsPublisher stats_;
   common::dds::BatchEncoder encoder_;
   common::dds::Samples<wire::Watermark> watermark_samples_{16};
 

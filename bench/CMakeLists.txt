@@ -41,6 +41,14 @@ add_executable(socnav_dds_perf dds_perf_main.cc)
 target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
 # --- end dds ---
 
+# --- actor bench ---
+# BM_ActorStep: the real ActorLoop with batched inference of the default policy, without DDS.
+if(Torch_FOUND)
+add_executable(socnav_bench_actor bench_main.cc actor_bench.cc)
+target_link_libraries(socnav_bench_actor PRIVATE benchmark::benchmark socnav_actor)
+endif()
+# --- end actor bench ---
+
 # --- replay ---
 add_executable(socnav_bench_replay bench_main.cc replay_bench.cc)
 target_link_libraries(socnav_bench_replay PRIVATE benchmark::benchmark socnav_replay)

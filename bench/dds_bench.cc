@@ -1,6 +1,7 @@
 // BM_TransitionThroughput: actor-sized TransitionBatch samples (32 steps x 360 beams, ~25 KB)
-// from a writer to a reader taking with loans in another thread of this process, on a loopback
-// domain of its own (190), with the Transitions() QoS. Items are agent-steps delivered; bytes
+// from a batched writer (as DdsActor's) to a BatchingReader (as DdsReplayServer's ingest) taking
+// in another thread of this process, on a loopback domain of its own (190), with the
+// Transitions() QoS. Items are agent-steps delivered; bytes
 // are wire bytes. The reader lags at most its resource limit (back-pressure), and the run fails
 // unless every written batch arrives. bench/dds_vs_ddsperf.sh puts it next to ddsperf.
 #include <benchmark/benchmark.h>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "bench/dds_bench_batch.h"
+#include "common/dds/batching_reader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
@@ -33,8 +35,9 @@ void BM_TransitionThroughput(benchmark::State& state) {
   dds::Domain domain(options);
   dds::Participant participant(domain);
   dds::Topic<wire::TransitionBatch> topic(participant);
-  dds::Reader<wire::TransitionBatch> reader(participant, topic, dds::qos::Transitions());
-  dds::Writer<wire::TransitionBatch> writer(participant, topic, dds::qos::Transitions());
+  dds::BatchingReader<wire::TransitionBatch> reader(participant, topic, dds::qos::Transitions());
+  dds::Writer<wire::TransitionBatch> writer(participant, topic, dds::qos::Transitions(),
+                                            dds::Sending::kBatched);
   if (!writer.WaitForMatch(1, std::chrono::seconds(5))) {
     state.SkipWithError("writer and reader did not match");
     return;
@@ -42,11 +45,10 @@ void BM_TransitionThroughput(benchmark::State& state) {
 
   std::atomic<uint64_t> received_steps{0};
   std::atomic<bool> stop{false};
-  dds::Samples<wire::TransitionBatch> taken(64);
+  dds::Samples<wire::TransitionBatch> taken(256);
   std::thread consumer([&] {
     while (!stop.load(std::memory_order_relaxed)) {
-      if (!reader.WaitForData(std::chrono::milliseconds(10))) continue;
-      reader.Take(taken);
+      if (reader.Pop(std::chrono::milliseconds(10), taken) == 0) continue;
       uint64_t steps = 0;
       for (std::size_t i = 0; i < taken.size(); ++i) {
         if (taken.valid(i)) steps += dds::StepCount(taken[i]);
@@ -61,6 +63,7 @@ void BM_TransitionThroughput(benchmark::State& state) {
   for (auto _ : state) {
     writer.Write(encoder.Encode(1, ++sequence, steps));
   }
+  writer.Flush();
   const uint64_t sent_steps = sequence * steps_per_batch;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (received_steps.load() < sent_steps && std::chrono::steady_clock::now() < deadline) {

@@ -3,18 +3,21 @@
 //   socnav_dds_perf xml --domain D           print the Cyclone XML used (for CYCLONEDDS_URI)
 //   socnav_dds_perf sub --domain D -s SECS   count batches for SECS after the first arrives
 //   socnav_dds_perf pub --domain D -s SECS   write actor-sized batches as fast as allowed
+// Both ends use what the actor and the replay use: a batched writer (Sending::kBatched, as
+// DdsActor) and a BatchingReader (as DdsReplayServer's ingest).
 // sub prints "socnav_dds_perf sub: ... samples/s", then "sample_bytes N" and
 // "rate_samples_per_s VALUE".
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "bench/dds_bench_batch.h"
+#include "common/dds/batching_reader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
-#include "common/dds/reader.h"
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
@@ -29,7 +32,8 @@ int Publish(const dds::CycloneOptions& options, double seconds, uint32_t steps_p
   dds::Domain domain(options);
   dds::Participant participant(domain);
   dds::Topic<wire::TransitionBatch> topic(participant);
-  dds::Writer<wire::TransitionBatch> writer(participant, topic, dds::qos::Transitions());
+  dds::Writer<wire::TransitionBatch> writer(participant, topic, dds::qos::Transitions(),
+                                            dds::Sending::kBatched);
   if (!writer.WaitForMatch(1, std::chrono::seconds(10))) {
     std::cerr << "socnav_dds_perf pub: no subscriber within 10 s\n";
     return 1;
@@ -48,6 +52,7 @@ int Publish(const dds::CycloneOptions& options, double seconds, uint32_t steps_p
       ++blocked;
     }
   }
+  writer.Flush();
   std::printf("socnav_dds_perf pub: %llu batches, %llu writes timed out\n",
               static_cast<unsigned long long>(sequence), static_cast<unsigned long long>(blocked));
   return 0;
@@ -57,27 +62,30 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
   dds::Domain domain(options);
   dds::Participant participant(domain);
   dds::Topic<wire::TransitionBatch> topic(participant);
-  dds::Reader<wire::TransitionBatch> reader(participant, topic, dds::qos::Transitions());
-  if (!reader.WaitForMatch(1, std::chrono::seconds(10)) ||
-      !reader.WaitForData(std::chrono::seconds(10))) {
-    std::cerr << "socnav_dds_perf sub: no data within 10 s\n";
+  dds::BatchingReader<wire::TransitionBatch> reader(participant, topic, dds::qos::Transitions());
+  if (!reader.WaitForMatch(1, std::chrono::seconds(10))) {
+    std::cerr << "socnav_dds_perf sub: no publisher within 10 s\n";
     return 1;
   }
-  dds::Samples<wire::TransitionBatch> taken(64);
   uint64_t samples = 0;
   uint64_t steps = 0;
-  const auto start = Clock::now();
-  const auto end = start + std::chrono::duration<double>(seconds);
-  while (Clock::now() < end) {
-    if (!reader.WaitForData(std::chrono::milliseconds(10))) continue;
-    reader.Take(taken);
+  dds::Samples<wire::TransitionBatch> taken(256);
+  std::optional<Clock::time_point> start;
+  const auto give_up = Clock::now() + std::chrono::seconds(10);
+  while (!start || Clock::now() < *start + std::chrono::duration<double>(seconds)) {
+    if (!start && Clock::now() > give_up) {
+      std::cerr << "socnav_dds_perf sub: no data within 10 s\n";
+      return 1;
+    }
+    if (reader.Pop(std::chrono::milliseconds(10), taken) == 0) continue;
+    if (!start) start = Clock::now();
     for (std::size_t i = 0; i < taken.size(); ++i) {
       if (!taken.valid(i)) continue;
       ++samples;
       steps += dds::StepCount(taken[i]);
     }
   }
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - *start).count();
   const double bytes = static_cast<double>(samples) * BatchWireBytes(steps_per_batch, kBeams);
   std::printf(
       "socnav_dds_perf sub: %llu samples in %.2f s: %.0f samples/s, %.0f steps/s, %.1f MB/s\n",

@@ -10,9 +10,11 @@
 #include <utility>
 #include <variant>
 
+#include "common/dds/batching_reader.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
+#include "common/dds/stats_publisher.h"
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
@@ -25,6 +27,8 @@ using std::chrono::milliseconds;
 
 // How long a loop waits for data before it looks at the stop flag again.
 constexpr milliseconds kPoll{100};
+// The most transition batches one ingest pass takes (and stores with one fsync).
+constexpr std::size_t kIngestTake = 256;
 // The most transitions one reply may carry (a reply of 4096 is about 30 MB).
 constexpr uint32_t kMaxBatchSize = 4096;
 // The most imagined bytes one reply may carry (1047 items at the default map size).
@@ -52,12 +56,6 @@ std::array<float, N> FromArray(const float (&in)[N]) {
   std::array<float, N> out{};
   std::copy(in, in + N, out.begin());
   return out;
-}
-
-int64_t WallClockNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace
@@ -106,29 +104,29 @@ TransitionSample FromWire(const wire::SampledTransition& in) {
 }
 
 struct DdsReplayServer::Endpoints {
-  explicit Endpoints(const dds::Participant& p)
+  Endpoints(const dds::Participant& p, const std::string& process)
       : batches_topic(p),
         watermarks_topic(p),
         requests_topic(p),
         replies_topic(p),
-        stats_topic(p),
         imagined_topic(p),
         batches(p, batches_topic, dds::qos::Transitions()),
+        batch_samples(kIngestTake),
         watermarks(p, watermarks_topic, dds::qos::Watermarks()),
         requests(p, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition)),
-        stats(p, stats_topic, dds::qos::Stats()),
+        stats(p, process, "replay"),
         imagined(p, imagined_topic, dds::qos::Imagined()) {}
 
   dds::Topic<wire::TransitionBatch> batches_topic;
   dds::Topic<wire::Watermark> watermarks_topic;
   dds::Topic<wire::SampleRequest> requests_topic;
   dds::Topic<wire::SampleReply> replies_topic;
-  dds::Topic<wire::Stats> stats_topic;
   dds::Topic<wire::ImaginedBatch> imagined_topic;
-  dds::Reader<wire::TransitionBatch> batches;
+  dds::BatchingReader<wire::TransitionBatch> batches;
+  dds::Samples<wire::TransitionBatch> batch_samples;  // the ingest thread's
   dds::Writer<wire::Watermark> watermarks;
   dds::Reader<wire::SampleRequest> requests;
-  dds::Writer<wire::Stats> stats;
+  dds::StatsPublisher stats;
   dds::Reader<wire::ImaginedBatch> imagined;
   // One reply writer per client partition; used by the request thread only.
   std::map<std::string, std::unique_ptr<dds::Writer<wire::SampleReply>>> replies;
@@ -142,7 +140,7 @@ DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* servi
       options_(std::move(options)),
       beams_(cfg.laser().beams()),
       shape_{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()},
-      endpoints_(std::make_unique<Endpoints>(participant)),
+      endpoints_(std::make_unique<Endpoints>(participant, options_.process)),
       reorder_(options_.reorder_max_per_actor),
       rng_(options_.seed),
       last_time_(std::chrono::steady_clock::now()) {
@@ -173,11 +171,11 @@ DdsReplayServerCounters DdsReplayServer::counters() const {
 }
 
 void DdsReplayServer::IngestLoop() {
+  dds::Samples<wire::TransitionBatch>& taken = endpoints_->batch_samples;
   while (!stop_) {
-    if (!endpoints_->batches.WaitForData(kPoll)) continue;
-    const dds::Loan<wire::TransitionBatch> loan = endpoints_->batches.TakeLoan(16);
-    for (std::size_t i = 0; i < loan.size() && !stop_; ++i) {
-      if (loan.valid(i)) HandleBatch(loan[i]);
+    if (endpoints_->batches.Pop(kPoll, taken) == 0) continue;
+    for (std::size_t i = 0; i < taken.size() && !stop_; ++i) {
+      if (taken.valid(i)) HandleBatch(taken[i]);
     }
     CommitQueued();
   }
@@ -502,24 +500,6 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
   return v;
 }
 
-void DdsReplayServer::PublishStats() {
-  const std::vector<std::pair<std::string, double>> values = StatValues();
-  std::vector<wire::StatValue> wire_values(values.size());
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    wire_values[i].name = CString(values[i].first);
-    wire_values[i].value = values[i].second;
-  }
-  const std::string role = "replay";
-  wire::Stats stats{};
-  stats.process = CString(options_.process);
-  stats.role = CString(role);
-  stats.timestamp_ns = WallClockNs();
-  Borrow(&stats.values, wire_values.data(), wire_values.size());
-  try {
-    endpoints_->stats.Write(stats);
-  } catch (const dds::DdsError& e) {
-    spdlog::warn("stats not published: {}", e.what());
-  }
-}
+void DdsReplayServer::PublishStats() { endpoints_->stats.Publish(StatValues()); }
 
 }  // namespace socnav::replay

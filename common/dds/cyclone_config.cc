@@ -1,5 +1,6 @@
 #include "common/dds/cyclone_config.h"
 
+#include <algorithm>
 #include <fstream>
 #include <stdexcept>
 
@@ -64,6 +65,9 @@ std::string CycloneXml(const CycloneOptions& options) {
     throw std::invalid_argument(fmt::format("dds fragment size {} exceeds max message size {}",
                                             options.fragment_size, options.max_message_size));
   }
+  const uint64_t window =
+      std::max<uint64_t>(options.max_message_size,
+                         std::min(options.writer_window_bytes, options.receive_buffer_bytes));
   const bool loopback = options.interface.empty() && options.peers.empty();
   if (!loopback && (options.interface.empty() || options.peers.empty())) {
     throw std::invalid_argument(
@@ -83,11 +87,12 @@ std::string CycloneXml(const CycloneOptions& options) {
       "<MaxMessageSize>{}B</MaxMessageSize><FragmentSize>{}B</FragmentSize></General>"
       "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
       "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
-      R"(<Internal><SocketReceiveBufferSize min="{}B"/></Internal>)"
-      "</Domain></CycloneDDS>",
+      R"(<Internal><SocketReceiveBufferSize min="{}B"/>)"
+      "<Watermarks><WhcHigh>{}B</WhcHigh><WhcHighInit>{}B</WhcHighInit><WhcLow>{}B</WhcLow>"
+      "</Watermarks></Internal></Domain></CycloneDDS>",
       InterfaceElement(loopback ? "127.0.0.1" : options.interface), options.max_message_size,
       options.fragment_size, options.max_auto_participant_index, peers,
-      options.receive_buffer_bytes);
+      options.receive_buffer_bytes, window, window, window / 4);
 }
 
 uint64_t ReadRmemMax() {

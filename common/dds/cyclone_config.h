@@ -24,6 +24,13 @@ struct CycloneOptions {
   // 64 KB datagrams with one fragment each: about 2x throughput for multi-MB samples.
   uint32_t max_message_size = 65500;
   uint32_t fragment_size = 62000;
+  // Bytes a reliable writer may have unacknowledged before it waits for acknowledgements
+  // (Internal/Watermarks WhcHigh and WhcHighInit); once waiting it goes on when a quarter is
+  // left (WhcLow). Cyclone's defaults (30 kB at first, growing to 500 kB; go on at 1 kB) make a
+  // stream of 25 KB samples stop for a round trip every one or two samples. Capped at
+  // receive_buffer_bytes, so a full window never overflows the receiving socket, and raised to
+  // at least max_message_size.
+  uint64_t writer_window_bytes = 2ull << 20;
 };
 
 // The options a DdsConfig message asks for (receive_buffer_mb in MiB).

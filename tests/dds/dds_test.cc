@@ -10,11 +10,13 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <random>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "common/dds/batching_reader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
@@ -67,6 +69,42 @@ TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
   DecodeBatch(got, &decoded);
   ASSERT_EQ(decoded.size(), 64u);
   for (uint32_t i = 0; i < 64; ++i) ExpectSameRecord(decoded[i], steps[i]);
+}
+
+TEST(DdsTransport, BatchedWriterAndBatchingReaderDeliverEveryBatchInOrder) {
+  Domain domain(TestOptions(187));
+  Participant participant(domain);
+  Topic<wire::TransitionBatch> topic(participant);
+  BatchingReader<wire::TransitionBatch> reader(participant, topic, qos::Transitions());
+  Writer<wire::TransitionBatch> writer(participant, topic, qos::Transitions(), Sending::kBatched);
+  ASSERT_TRUE(writer.WaitForMatch(1, seconds(5)));
+
+  std::mt19937 rng(2);
+  std::vector<replay::StepRecord> steps;
+  for (uint32_t i = 0; i < 32; ++i) steps.push_back(RandomRecord(rng, 3, i, 360));
+  BatchEncoder encoder;
+  constexpr uint64_t kBatches = 50;
+  for (uint64_t sequence = 1; sequence <= kBatches; ++sequence) {
+    writer.Write(encoder.Encode(3, sequence, steps));
+  }
+  writer.Flush();
+
+  Samples<wire::TransitionBatch> taken(8);  // fewer than were sent: several passes
+  std::vector<uint64_t> got;
+  const auto deadline = std::chrono::steady_clock::now() + seconds(10);
+  while (got.size() < kBatches && std::chrono::steady_clock::now() < deadline) {
+    const std::size_t n = reader.Pop(milliseconds(100), taken);
+    EXPECT_LE(n, taken.capacity());
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_TRUE(taken.valid(i));
+      ASSERT_EQ(StepCount(taken[i]), 32u);
+      got.push_back(taken[i].sequence_number);
+    }
+  }
+  std::vector<uint64_t> expected(kBatches);
+  std::iota(expected.begin(), expected.end(), 1);
+  EXPECT_EQ(got, expected);
+  EXPECT_EQ(reader.Pop(milliseconds(50), taken), 0u);  // nothing more arrives
 }
 
 // A PolicyWeights sample with a `bytes`-long bundle whose content depends on `version`.
@@ -372,6 +410,27 @@ TEST(DdsConfigTest, GeneratedXmlCreatesADomain) {
   bad = loopback;
   bad.peers = {"10.0.0.2"};
   EXPECT_THROW(CycloneXml(bad), std::invalid_argument);
+}
+
+TEST(DdsConfigTest, WriterWindowFitsTheReceiveBuffer) {
+  CycloneOptions options = TestOptions(188);
+  options.receive_buffer_bytes = 4ull << 20;
+  options.writer_window_bytes = 2ull << 20;
+  const std::string xml = CycloneXml(options);
+  for (const char* part : {"<WhcHigh>2097152B</WhcHigh>", "<WhcHighInit>2097152B</WhcHighInit>",
+                           "<WhcLow>524288B</WhcLow>"}) {
+    EXPECT_NE(xml.find(part), std::string::npos) << part << " not in " << xml;
+  }
+  options.receive_buffer_bytes = 1ull << 20;
+  EXPECT_NE(CycloneXml(options).find("<WhcHigh>1048576B</WhcHigh>"), std::string::npos);
+  options.writer_window_bytes = 1;
+  EXPECT_NE(CycloneXml(options).find("<WhcHigh>65500B</WhcHigh>"), std::string::npos);
+  options.receive_buffer_bytes =
+      std::min<uint64_t>(4ull << 20, GrantableReceiveBuffer(ReadRmemMax()));
+  options.writer_window_bytes = 2ull << 20;
+  Domain domain(options);
+  Participant participant(domain);
+  EXPECT_GT(participant.handle(), 0);
 }
 
 TEST(DdsConfigTest, OptionsFromConfigUsesEveryField) {
