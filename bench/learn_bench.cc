@@ -101,6 +101,8 @@ void BM_TD3Update(benchmark::State& state) {
       benchmark::Counter(flops * state.iterations() / 1e9, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0);
+// The same in wall time (name suffix /real_time), the figure to compare SOCNAV_THREADS=1 and 2 by.
+BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0)->UseRealTime();
 
 // One piece of the dense 3D-CNN trunk at batch 32, built standalone (the trunk's own block 1 may
 // be the sparse one): arg0 = block 1..4 or 5 (flatten + FC 256 + FC 256), arg1 = 0 forward only,

@@ -165,6 +165,28 @@ TEST(PolicyNetTest, FusedPoolBlockEqualsTheDenseComposition) {
   }
 }
 
+// ConvLeakyPool122(x, weight, bias) against conv3d -> max_pool3d -> leaky_relu: the values
+// (of `expected_sizes`) and the gradients of `inputs` (some of x, weight, bias) to 1e-5.
+void ExpectFusedEqualsDense(const torch::Tensor& x, const torch::Tensor& weight,
+                            const torch::Tensor& bias, double slope, int64_t groups,
+                            torch::IntArrayRef expected_sizes,
+                            const std::vector<torch::Tensor>& inputs) {
+  const torch::Tensor fused = ConvLeakyPool122(x, weight, bias, slope, groups);
+  const torch::Tensor dense = torch::leaky_relu(
+      torch::max_pool3d(torch::conv3d(x, weight, bias, 1, 1, 1, groups), {1, 2, 2}, {1, 2, 2}),
+      slope);
+  ASSERT_EQ(fused.sizes(), expected_sizes);
+  EXPECT_TRUE(torch::allclose(fused, dense, 1e-5, 1e-5));
+  const torch::Tensor upstream = torch::randn_like(dense);
+  const auto fused_grads = torch::autograd::grad({fused}, inputs, {upstream});
+  const auto dense_grads = torch::autograd::grad({dense}, inputs, {upstream});
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(fused_grads[i], dense_grads[i], 1e-5, 1e-5))
+        << "gradient " << i << ": max diff "
+        << (fused_grads[i] - dense_grads[i]).abs().max().item<float>();
+  }
+}
+
 struct ConvPoolCase {
   int64_t group_in, group_out, groups;
   double slope;
@@ -185,22 +207,10 @@ TEST_P(ConvLeakyPool122Test, EqualsTheDenseComposition) {
   const torch::Tensor weight =
       (torch::randn({c.group_out * c.groups, c.group_in, 3, 3, 3}) * 0.3).set_requires_grad(true);
   const torch::Tensor bias = (torch::randn({c.group_out * c.groups}) * 0.1).set_requires_grad(true);
-  const torch::Tensor fused = ConvLeakyPool122(x, weight, bias, c.slope, c.groups);
-  const torch::Tensor dense = torch::leaky_relu(
-      torch::max_pool3d(torch::conv3d(x, weight, bias, 1, 1, 1, c.groups), {1, 2, 2}, {1, 2, 2}),
-      c.slope);
-  ASSERT_EQ(fused.sizes(), torch::IntArrayRef({3, c.group_out * c.groups, 3, 3, 4}));
-  EXPECT_TRUE(torch::allclose(fused, dense, 1e-5, 1e-5));
-  const torch::Tensor upstream = torch::randn_like(dense);
   std::vector<torch::Tensor> inputs = {weight, bias};
   if (c.input_grad) inputs.push_back(x);
-  const auto fused_grads = torch::autograd::grad({fused}, inputs, {upstream});
-  const auto dense_grads = torch::autograd::grad({dense}, inputs, {upstream});
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    EXPECT_TRUE(torch::allclose(fused_grads[i], dense_grads[i], 1e-5, 1e-5))
-        << "gradient " << i << ": max diff "
-        << (fused_grads[i] - dense_grads[i]).abs().max().item<float>();
-  }
+  ExpectFusedEqualsDense(x, weight, bias, c.slope, c.groups, {3, c.group_out * c.groups, 3, 3, 4},
+                         inputs);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -208,6 +218,18 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(ConvPoolCase{4, 8, 1, 0.01, true}, ConvPoolCase{4, 8, 2, 0.01, true},
                       ConvPoolCase{8, 16, 2, 0.0, true}, ConvPoolCase{16, 4, 2, 1.0, true},
                       ConvPoolCase{3, 5, 2, 0.2, true}, ConvPoolCase{8, 3, 1, 0.01, false}));
+
+// Rows wider than one vector of conv outputs (37 columns: three vectors, the last partly used,
+// and pooled rows in two chunks), an odd height and channel counts that leave the last block of
+// output channels partly empty.
+TEST(ConvLeakyPool122Test, WideRowsAndPartialChannelBlocksEqualTheDenseComposition) {
+  torch::manual_seed(22);
+  const torch::Tensor x =
+      (torch::rand({2, 6, 2, 5, 37}) < 0.3).to(torch::kFloat).set_requires_grad(true);
+  const torch::Tensor weight = (torch::randn({24, 3, 3, 3, 3}) * 0.3).set_requires_grad(true);
+  const torch::Tensor bias = (torch::randn({24}) * 0.1).set_requires_grad(true);
+  ExpectFusedEqualsDense(x, weight, bias, 0.01, 2, {2, 24, 2, 2, 18}, {weight, bias, x});
+}
 
 TEST(ConvLeakyPool122Test, NaNsPropagateAndBadArgumentsThrow) {
   torch::Tensor x = torch::zeros({1, 4, 1, 2, 2});
