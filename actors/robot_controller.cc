@@ -9,21 +9,31 @@
 namespace socnav::actors {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
 int64_t SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
       .count();
 }
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+// Adds `ms` to a counter only the control thread writes.
+void Add(std::atomic<double>* total, double ms) { total->store(total->load() + ms); }
 
 }  // namespace
 
 RobotController::RobotController(const config::Config& cfg, std::unique_ptr<RobotDriver> driver)
-    : driver_(std::move(driver)), limits_(sim::LimitsFromConfig(cfg.sim())), observation_(cfg) {
+    : driver_(std::move(driver)),
+      limits_(sim::LimitsFromConfig(cfg.sim())),
+      observation_(cfg),
+      blank_(observation_.batch()) {
   if (!driver_) throw std::invalid_argument("RobotController: a driver is required");
 }
 
 void RobotController::Offer(std::shared_ptr<Policy> policy, int64_t received_ns) {
   if (!policy) throw std::invalid_argument("RobotController::Offer: null policy");
+  policy->Act(blank_);
   std::lock_guard<std::mutex> lock(standby_mu_);
   standby_ = {std::move(policy), received_ns};
 }
@@ -47,11 +57,19 @@ std::optional<RobotSwap> RobotController::TakeStandby() {
 
 std::optional<RobotSwap> RobotController::Tick() {
   const std::optional<RobotSwap> swap = TakeStandby();
+  const auto start = Clock::now();
   const RobotSensors sensors = driver_->Read();
   observation_.Push(sensors);
+  const auto sensed = Clock::now();
+  Add(&sense_ms_, Ms(sensed - start));
   sim::Velocity command;  // standing still until a policy is in charge
+  auto decided = sensed;
   if (policy_) {
     const std::vector<Action> actions = policy_->Act(observation_.batch());
+    decided = Clock::now();
+    const double policy_ms = Ms(decided - sensed);
+    Add(&policy_ms_, policy_ms);
+    max_policy_ms_ = std::max(max_policy_ms_.load(), policy_ms);
     if (actions.size() != 1) {
       throw std::runtime_error("RobotController: the policy returned a wrong number of actions");
     }
@@ -65,6 +83,7 @@ std::optional<RobotSwap> RobotController::Tick() {
     observation_.Clear();
     ++episodes_;
   }
+  Add(&actuate_ms_, Ms(Clock::now() - decided));
   ++ticks_;
   return swap;
 }
@@ -77,6 +96,10 @@ RobotCounters RobotController::counters() const {
   c.policy_version = policy_version_.load();
   c.last_swap_latency_ms = last_swap_ms_.load();
   c.max_swap_latency_ms = max_swap_ms_.load();
+  c.sense_ms_total = sense_ms_.load();
+  c.policy_ms_total = policy_ms_.load();
+  c.actuate_ms_total = actuate_ms_.load();
+  c.max_policy_ms = max_policy_ms_.load();
   return c;
 }
 

@@ -1,9 +1,15 @@
 #include "actors/robot_node.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <torch/torch.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <exception>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -18,10 +24,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-int64_t WallClockNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
+// How much nicer than the control loop the weights loader thread runs.
+constexpr int kLoaderNice = 10;
+
+double PerTick(double total_ms, uint64_t ticks) {
+  return ticks > 0 ? total_ms / static_cast<double>(ticks) : 0.0;
 }
 
 // Sleeps until `until` in slices short enough to notice `stop` soon.
@@ -39,16 +46,34 @@ RobotNode::RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> dri
     : cfg_(cfg),
       options_(std::move(options)),
       participant_(domain),
-      stats_topic_(participant_),
-      stats_(participant_, stats_topic_, common::dds::qos::Stats()),
+      stats_(participant_, options_.process, "robot"),
       controller_(cfg, std::move(driver)),
       last_stats_(Clock::now()) {
   const torch::Device device(cfg.compute().device());
-  weights_ = std::make_unique<common::WeightsReceiver>(
-      cfg, participant_, options_.process, [this, device](common::ReceivedPolicy policy) {
-        controller_.Offer(std::make_shared<TorchPolicy>(policy.actor, policy.version, device),
-                          policy.received_ns);
-      });
+  // A thread inherits its creator's nice value (Linux keeps one per thread): the receiver is
+  // made on a helper thread niced by kLoaderNice, so its loader thread (verify, restore and the
+  // warm-up run in Offer) yields the CPU to the control loop, and nothing else is niced.
+  std::exception_ptr error;
+  std::thread starter([&] {
+    const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+    errno = 0;
+    const int nice = getpriority(PRIO_PROCESS, tid);
+    if (errno != 0 || setpriority(PRIO_PROCESS, tid, nice + kLoaderNice) != 0) {
+      spdlog::warn("{}: the weights loader runs at the control loop's priority: {}",
+                   options_.process, std::strerror(errno));
+    }
+    try {
+      weights_ = std::make_unique<common::WeightsReceiver>(
+          cfg, participant_, options_.process, [this, device](common::ReceivedPolicy policy) {
+            controller_.Offer(std::make_shared<TorchPolicy>(policy.actor, policy.version, device),
+                              policy.received_ns);
+          });
+    } catch (...) {
+      error = std::current_exception();
+    }
+  });
+  starter.join();
+  if (error) std::rethrow_exception(error);
 }
 
 RobotNode::~RobotNode() { weights_.reset(); }
@@ -66,8 +91,10 @@ void RobotNode::Run(const std::atomic<bool>& stop, std::chrono::nanoseconds dura
     const double tick_ms = std::chrono::duration<double, std::milli>(end - tick_start).count();
     max_tick_ms_ = std::max(max_tick_ms_.load(), tick_ms);
     if (swap) {
-      spdlog::info("{}: policy version {} in charge ({:.1f} ms after its weights arrived)",
-                   options_.process, swap->version, (swap->swapped_ns - swap->received_ns) / 1e6);
+      spdlog::info(
+          "{}: policy version {} in charge ({:.1f} ms after its weights arrived; its first tick "
+          "took {:.2f} ms)",
+          options_.process, swap->version, (swap->swapped_ns - swap->received_ns) / 1e6, tick_ms);
       if (options_.on_swap) options_.on_swap(*swap);
     }
     if (end - last_stats_ >= options_.stats_period) PublishStats();
@@ -85,7 +112,7 @@ void RobotNode::Run(const std::atomic<bool>& stop, std::chrono::nanoseconds dura
 void RobotNode::PublishStats() {
   last_stats_ = Clock::now();
   const RobotNodeCounters c = counters();
-  const std::pair<const char*, double> values[] = {
+  stats_.Publish({
       {"ticks", static_cast<double>(c.control.ticks)},
       {"missed_deadlines", static_cast<double>(c.missed_deadlines)},
       {"max_tick_ms", c.max_tick_ms},
@@ -94,19 +121,13 @@ void RobotNode::PublishStats() {
       {"policy_version", static_cast<double>(c.control.policy_version)},
       {"last_swap_latency_ms", c.control.last_swap_latency_ms},
       {"max_swap_latency_ms", c.control.max_swap_latency_ms},
+      {"sense_ms_per_tick", PerTick(c.control.sense_ms_total, c.control.ticks)},
+      {"policy_ms_per_tick", PerTick(c.control.policy_ms_total, c.control.ticks)},
+      {"actuate_ms_per_tick", PerTick(c.control.actuate_ms_total, c.control.ticks)},
+      {"max_policy_ms", c.control.max_policy_ms},
       {"weights_rejected", static_cast<double>(c.weights_rejected)},
       {"weights_stale", static_cast<double>(c.weights_stale)},
-  };
-  std::vector<wire::StatValue> stat_values;
-  for (const auto& [name, value] : values) stat_values.push_back({const_cast<char*>(name), value});
-  wire::Stats sample{};
-  sample.process = const_cast<char*>(options_.process.c_str());
-  sample.role = const_cast<char*>("robot");
-  sample.timestamp_ns = WallClockNs();
-  sample.values._buffer = stat_values.data();
-  sample.values._length = sample.values._maximum = static_cast<uint32_t>(stat_values.size());
-  sample.values._release = false;
-  stats_.Write(sample);
+  });
 }
 
 RobotNodeCounters RobotNode::counters() const {

@@ -2,7 +2,9 @@
 // socnav-robot's DDS side around RobotController: a fixed-rate control loop at robot.rate_hz
 // that counts ticks ending after their deadline, PolicyWeights taken by a WeightsReceiver into
 // the controller's standby slot (swapped in at the start of a tick only; a bad blob is logged
-// and rejected while the old policy keeps driving), and Stats about once a second.
+// and rejected while the old policy keeps driving), and Stats about once a second, with the
+// mean time per tick of each phase (sense, policy, actuate) so that misses can be explained.
+// The weights loader thread runs niced below the control loop.
 
 #include <atomic>
 #include <chrono>
@@ -14,6 +16,7 @@
 #include "actors/robot_controller.h"
 #include "actors/robot_driver.h"
 #include "common/dds/participant.h"
+#include "common/dds/stats_publisher.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
 #include "idl/config.pb.h"
@@ -64,8 +67,7 @@ class RobotNode {
   config::Config cfg_;
   RobotNodeOptions options_;
   common::dds::Participant participant_;
-  common::dds::Topic<wire::Stats> stats_topic_;
-  common::dds::Writer<wire::Stats> stats_;
+  common::dds::StatsPublisher stats_;
   RobotController controller_;
   std::unique_ptr<common::WeightsReceiver> weights_;  // after controller_: it offers into it
 

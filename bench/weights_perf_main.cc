@@ -4,13 +4,16 @@
 //   socnav_weights_perf xml   --config C --domain D      the Cyclone XML our processes use
 //   socnav_weights_perf robot --config C --domain D --rate-hz R -s SECS
 //       a RobotNode on the sim driver; "swap VERSION RECEIVED_NS SWAPPED_NS" per swap, then
-//       "ticks N", "missed_deadlines N", "max_tick_ms X", "swaps N", "rejected N"
+//       "ticks N", "missed_deadlines N", "max_tick_ms X", "swaps N", "rejected N", then the mean
+//       milliseconds per tick of each phase ("sense_ms", "policy_ms", "actuate_ms") and
+//       "max_policy_ms X"
 //   socnav_weights_perf pub   --config C --domain D --count N --period-s P
 //       waits for a weights reader, then publishes versions 1..N every P seconds;
 //       "publish VERSION NS BYTES" per version (NS taken before serializing)
 #include <torch/torch.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -61,6 +64,10 @@ int RunRobot(const socnav::config::Config& cfg, double seconds) {
               static_cast<unsigned long>(c.missed_deadlines), c.max_tick_ms,
               static_cast<unsigned long>(c.control.swaps),
               static_cast<unsigned long>(c.weights_rejected));
+  const double ticks = static_cast<double>(std::max<uint64_t>(c.control.ticks, 1));
+  std::printf("sense_ms %.3f\npolicy_ms %.3f\nactuate_ms %.3f\nmax_policy_ms %.3f\n",
+              c.control.sense_ms_total / ticks, c.control.policy_ms_total / ticks,
+              c.control.actuate_ms_total / ticks, c.control.max_policy_ms);
   return 0;
 }
 

@@ -45,9 +45,9 @@ std::string CheckpointPath(const std::string& run_dir, const std::string& checkp
   return (std::filesystem::path(run_dir) / checkpoint_dir / "modelserver.bundle").string();
 }
 
-void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path) {
+bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& state) {
   if (state.holdout_loss.size() != ensemble.size()) {
-    throw common::BundleError("SaveCheckpoint: " + std::to_string(state.holdout_loss.size()) +
+    throw common::BundleError("CheckpointBundle: " + std::to_string(state.holdout_loss.size()) +
                               " held-out losses for " + std::to_string(ensemble.size()) +
                               " members");
   }
@@ -61,6 +61,12 @@ void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::s
     entries.push_back(common::AdamEntry(MemberEntry(m) + ".adam", ensemble.optimizer(m)));
   }
   entries.push_back(common::ModuleEntry("state", *module));
+  return common::MakeBundle(kCheckpointArchitecture, EnsembleHash(ensemble, module),
+                            state.model_version, std::move(entries));
+}
+
+void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path) {
+  const bundle::TensorBundle bundle = CheckpointBundle(ensemble, state);
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   std::error_code ec;
   if (!folder.empty()) std::filesystem::create_directories(folder, ec);
@@ -68,14 +74,11 @@ void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::s
     throw common::BundleError("SaveCheckpoint: cannot create " + folder.string() + ": " +
                               ec.message());
   }
-  common::WriteBundleFile(
-      common::MakeBundle(kCheckpointArchitecture, EnsembleHash(ensemble, module),
-                         state.model_version, std::move(entries)),
-      path);
+  common::WriteBundleFile(bundle, path);
 }
 
-EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
-  const bundle::TensorBundle bundle = common::ReadBundleFile(path);
+EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
+                                const std::string& source) {
   auto module = std::make_shared<StateModule>(ensemble->size(), ensemble->elites().size());
   common::BundleTargets targets;
   targets.architecture_id = kCheckpointArchitecture;
@@ -103,7 +106,7 @@ EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
     common::RestoreBundle(bundle, targets);
     ensemble->set_elites(elites);
   } catch (const std::exception& e) {
-    throw common::BundleError(path + ": " + e.what());
+    throw common::BundleError(source + ": " + e.what());
   }
   EnsembleState state;
   state.model_version = bundle.version();
@@ -111,6 +114,10 @@ EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
   const torch::Tensor h = module->holdout_loss.contiguous();
   state.holdout_loss.assign(h.data_ptr<double>(), h.data_ptr<double>() + h.numel());
   return state;
+}
+
+EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
+  return RestoreCheckpoint(ensemble, common::ReadBundleFile(path), path);
 }
 
 }  // namespace socnav::modelserver

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "idl/tensor_bundle.pb.h"
 #include "modelserver/ensemble.h"
 
 namespace socnav::modelserver {
@@ -25,8 +26,17 @@ struct EnsembleState {
 // <run_dir>/<checkpoint_dir>/modelserver.bundle (checkpoint_dir used as is when absolute).
 std::string CheckpointPath(const std::string& run_dir, const std::string& checkpoint_dir);
 
-// Writes `ensemble` (members, optimizers, elites) and `state` to `path` atomically, creating
-// its folder; holdout_loss must have one value per member. Throws common::BundleError.
+// `ensemble` (members, optimizers, elites) and `state` as one bundle; holdout_loss must have one
+// value per member. Throws common::BundleError.
+bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& state);
+
+// Restores what CheckpointBundle made into `ensemble` (same config) and returns the state.
+// Throws common::BundleError naming `source` and the first mismatch; then nothing changed.
+EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
+                                const std::string& source);
+
+// Writes CheckpointBundle(ensemble, state) to `path` atomically, creating its folder. Throws
+// common::BundleError.
 void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path);
 
 // Restores what SaveCheckpoint wrote into `ensemble` (same config) and returns the state.

@@ -12,6 +12,7 @@
 #include "common/compute.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
+#include "common/dds/stats_publisher.h"
 #include "common/dds/topic.h"
 #include "common/dds/wire_types.h"
 #include "common/dds/writer.h"
@@ -38,20 +39,7 @@ constexpr milliseconds kPoll{100};
 // Pause after a reply that cannot be used (replay below min size, no model or policy yet).
 constexpr milliseconds kBackoff{200};
 
-int64_t WallClockNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
-
-struct DdsModelServer::StatsEndpoints {
-  explicit StatsEndpoints(const dds::Participant& p)
-      : topic(p), writer(p, topic, dds::qos::Stats()) {}
-  dds::Topic<wire::Stats> topic;
-  dds::Writer<wire::Stats> writer;
-};
 
 DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant& participant,
                                DdsModelServerOptions options)
@@ -63,7 +51,7 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
       train_client_(cfg, participant, options_.process + "-train"),
       rollout_client_(cfg, participant, options_.process + "-rollout"),
       last_time_(std::chrono::steady_clock::now()),
-      stats_(std::make_unique<StatsEndpoints>(participant)) {
+      stats_(participant, options_.process, "modelserver") {
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
   if (options_.resume) {
     if (std::filesystem::exists(path)) {
@@ -111,7 +99,7 @@ void DdsModelServer::Run(const std::function<bool()>& should_stop) {
       std::this_thread::sleep_for(kBackoff);
       continue;
     }
-    Imagine(*batch);
+    Imagine(*batch, should_stop);
   }
 }
 
@@ -156,7 +144,18 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
   samples.resize(n_train);
 
   const auto start = std::chrono::steady_clock::now();
-  const TrainingSummary summary = core_.Train(builder_.Build(samples), env_inserts);
+  spdlog::info("training model version {} at {} env inserts on {} samples",
+               core_.model_version() + 1, env_inserts, samples.size());
+  const TrainingSummary summary = core_.Train(builder_.Build(samples), env_inserts, should_stop);
+  if (summary.discarded) {
+    spdlog::info(
+        "training of model version {} stopped after {} steps in {:.1f} s and discarded; model "
+        "version {} and its checkpoint are kept",
+        summary.model_version + 1, summary.report.steps,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+        summary.model_version);
+    return;
+  }
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
   core_.Save(path);
   double mse = 0.0;
@@ -188,7 +187,8 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
       summary.holdout_loss, mse, fresh.size(), path);
 }
 
-void DdsModelServer::Imagine(const replay::SampleBatch& batch) {
+void DdsModelServer::Imagine(const replay::SampleBatch& batch,
+                             const std::function<bool()>& should_stop) {
   std::shared_ptr<common::PolicyActor> policy;
   uint64_t policy_version = 0;
   {
@@ -207,7 +207,9 @@ void DdsModelServer::Imagine(const replay::SampleBatch& batch) {
   }
   const Imagined imagined =
       core_.Imagine(builder_.Starts(batch.transitions), ActorPolicyFn(policy, device_),
-                    policy_version, batch.env_inserts);
+                    policy_version, batch.env_inserts, should_stop);
+  // Stopping: a rollout cut short is dropped rather than waiting on the replay's back-pressure.
+  if (should_stop()) return;
   try {
     rollout_client_.InsertImagined(imagined.items, cfg_.modelserver().items_per_sample());
   } catch (const dds::DdsError& e) {
@@ -248,26 +250,7 @@ void DdsModelServer::StatsLoop() {
       continue;
     }
     next += options_.stats_period;
-    const std::vector<std::pair<std::string, double>> values = StatValues();
-    std::vector<wire::StatValue> wire_values(values.size());
-    for (std::size_t i = 0; i < values.size(); ++i) {
-      wire_values[i].name = const_cast<char*>(values[i].first.c_str());
-      wire_values[i].value = values[i].second;
-    }
-    const std::string role = "modelserver";
-    wire::Stats stats{};
-    stats.process = const_cast<char*>(options_.process.c_str());
-    stats.role = const_cast<char*>(role.c_str());
-    stats.timestamp_ns = WallClockNs();
-    stats.values._maximum = static_cast<uint32_t>(wire_values.size());
-    stats.values._length = static_cast<uint32_t>(wire_values.size());
-    stats.values._buffer = wire_values.data();
-    stats.values._release = false;
-    try {
-      stats_->writer.Write(stats);
-    } catch (const dds::DdsError& e) {
-      spdlog::warn("stats not published: {}", e.what());
-    }
+    stats_.Publish(StatValues());
   }
 }
 

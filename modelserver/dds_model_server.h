@@ -7,7 +7,10 @@
 // mbpo.rollout_batch-sized start-state requests in flight; each reply carries the replay's env
 // insert count, and when ModelServerCore::Due says so it first gathers dataset_size env samples
 // (plus a few more, not trained on, for prediction_mse and the figure), trains, checkpoints and
-// draws Fig. 5 every figure_every trainings. Otherwise it rolls the reply's states out.
+// draws Fig. 5 every figure_every trainings. Otherwise it rolls the reply's states out. A stop
+// request is seen between optimizer steps: a training it interrupts is discarded (the previous
+// model version stays in memory and its checkpoint on disk) and Run returns; so is a batch of
+// rollouts it interrupts (checked before every imagined step).
 // Rollouts wait for the learner's first PolicyWeights: an untrained random actor's imagined
 // data would only teach the critics about a policy that never acts (weights are transient-local,
 // so a learner that published once is heard at once).
@@ -23,6 +26,7 @@
 #include <vector>
 
 #include "common/dds/participant.h"
+#include "common/dds/stats_publisher.h"
 #include "common/policy_weights.h"
 #include "idl/config.pb.h"
 #include "modelserver/dataset.h"
@@ -64,7 +68,7 @@ class DdsModelServer {
   DdsModelServer& operator=(const DdsModelServer&) = delete;
 
   // Trains and rolls out until `should_stop` returns true (checked at least every 100 ms while
-  // idle, between steps while working).
+  // idle, before every optimizer step while training and every imagined step while rolling out).
   void Run(const std::function<bool()>& should_stop);
 
   // A snapshot of the counters (thread-safe).
@@ -72,7 +76,7 @@ class DdsModelServer {
 
  private:
   void Train(uint64_t env_inserts, const std::function<bool()>& should_stop);
-  void Imagine(const replay::SampleBatch& batch);
+  void Imagine(const replay::SampleBatch& batch, const std::function<bool()>& should_stop);
   std::vector<std::pair<std::string, double>> StatValues();
   void StatsLoop();
 
@@ -91,8 +95,7 @@ class DdsModelServer {
   std::chrono::steady_clock::time_point last_time_;
   bool waiting_logged_ = false;
 
-  struct StatsEndpoints;
-  std::unique_ptr<StatsEndpoints> stats_;
+  common::dds::StatsPublisher stats_;
   std::unique_ptr<common::WeightsReceiver> weights_;
   std::atomic<bool> stop_stats_{false};
   std::thread stats_thread_;

@@ -80,7 +80,8 @@ void Ensemble::set_elites(const std::vector<int64_t>& elites) {
   elites_ = elites;
 }
 
-TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& limits) {
+TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& limits,
+                            const StopFn& stop) {
   const int64_t n = data.size();
   if (n < 1 || limits.max_epochs < 1 || limits.max_steps < 1) {
     throw std::invalid_argument(
@@ -103,7 +104,12 @@ TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& li
     std::uniform_int_distribution<std::size_t> pick(0, train_indices_.size() - 1);
     bootstrap_[m].resize(train_indices_.size());
     for (int64_t& i : bootstrap_[m]) i = train_indices_[pick(member_rngs_[m])];
-    report.steps += TrainMember(m, data, limits);
+    report.steps += TrainMember(m, data, limits, stop, &report.stopped);
+    if (report.stopped || (stop && stop())) {
+      report.stopped = true;
+      report.elites = elites_;
+      return report;
+    }
     report.holdout_loss.push_back(Evaluate(m, scored));
   }
   std::vector<int64_t> ranked(members_.size());
@@ -117,7 +123,7 @@ TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& li
 }
 
 int64_t Ensemble::TrainMember(std::size_t m, const TransitionDataset& data,
-                              const TrainLimits& limits) {
+                              const TrainLimits& limits, const StopFn& stop, bool* stopped) {
   WorldModelImpl& model = *members_[m];
   torch::optim::Adam& optimizer = *optimizers_[m];
   model.train();
@@ -127,6 +133,10 @@ int64_t Ensemble::TrainMember(std::size_t m, const TransitionDataset& data,
     std::shuffle(order.begin(), order.end(), member_rngs_[m]);
     for (std::size_t start = 0; start < order.size() && steps < limits.max_steps;
          start += batch_size_) {
+      if (stop && stop()) {
+        *stopped = true;
+        return steps;
+      }
       const std::size_t end = std::min(order.size(), start + static_cast<std::size_t>(batch_size_));
       const TransitionDataset batch = data.Select(
           ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end)));

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <random>
 #include <vector>
@@ -35,10 +36,17 @@ struct TrainLimits {
   int64_t max_steps = 1;   // optimizer steps
 };
 
+// Asked before every optimizer step and every member's held-out scoring of a Train call; true
+// ends the call there (an empty function never stops it).
+using StopFn = std::function<bool()>;
+
 struct TrainReport {
   std::vector<double> holdout_loss;  // per member, after training (weighted total loss)
   std::vector<int64_t> elites;       // member indices, best held-out loss first
   int64_t steps = 0;                 // optimizer steps over all members
+  // The StopFn ended the call: holdout_loss covers only the members scored before, the elites
+  // are the previous ones, and the members trained so far keep their partial updates.
+  bool stopped = false;
 };
 
 class Ensemble {
@@ -52,8 +60,10 @@ class Ensemble {
   // Splits `data` into train and held-out (holdout_fraction, at least one held-out sample when
   // N >= 2 and the fraction is positive), draws each member a fresh bootstrap resample of the
   // training split, trains every member within `limits`, then ranks the members by held-out
-  // loss (training loss when nothing is held out) and keeps the best `elites` of them.
-  TrainReport Train(const TransitionDataset& data, const TrainLimits& limits);
+  // loss (training loss when nothing is held out) and keeps the best `elites` of them; returns
+  // early with report.stopped once `stop` returns true.
+  TrainReport Train(const TransitionDataset& data, const TrainLimits& limits,
+                    const StopFn& stop = {});
 
   // Mean weighted loss of member m over `data` (no gradients).
   double Evaluate(std::size_t m, const TransitionDataset& data) const;
@@ -80,7 +90,9 @@ class Ensemble {
   const std::vector<int64_t>& bootstrap(std::size_t m) const { return bootstrap_[m]; }
 
  private:
-  int64_t TrainMember(std::size_t m, const TransitionDataset& data, const TrainLimits& limits);
+  // Optimizer steps taken on member m; sets *stopped when `stop` ended them.
+  int64_t TrainMember(std::size_t m, const TransitionDataset& data, const TrainLimits& limits,
+                      const StopFn& stop, bool* stopped);
 
   int64_t batch_size_;
   double holdout_fraction_;

@@ -1,6 +1,7 @@
 #include "modelserver/model_server_core.h"
 
 #include <algorithm>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -30,9 +31,20 @@ bool ModelServerCore::Due(uint64_t env_inserts) const {
   return env_inserts >= state_.trained_at_env_inserts + mbpo_.model_train_every();
 }
 
-TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t env_inserts) {
+TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t env_inserts,
+                                       const StopFn& stop) {
   TrainingSummary summary;
-  summary.report = ensemble_.Train(data, limits_);
+  // Without a stop function nothing can interrupt the round, and no snapshot is needed.
+  const std::optional<bundle::TensorBundle> before =
+      stop ? std::optional<bundle::TensorBundle>(CheckpointBundle(ensemble_, state_))
+           : std::nullopt;
+  summary.report = ensemble_.Train(data, limits_, stop);
+  if (summary.report.stopped) {
+    state_ = RestoreCheckpoint(&ensemble_, *before, "the model before the stopped training");
+    summary.discarded = true;
+    summary.model_version = state_.model_version;
+    return summary;
+  }
   state_.holdout_loss = summary.report.holdout_loss;
   state_.trained_at_env_inserts = env_inserts;
   ++state_.model_version;
@@ -87,12 +99,13 @@ std::vector<FigureSample> ModelServerCore::FigureSamples(const TransitionDataset
 }
 
 Imagined ModelServerCore::Imagine(const StartStates& start, const PolicyFn& policy,
-                                  uint64_t policy_version, uint64_t env_inserts) {
+                                  uint64_t policy_version, uint64_t env_inserts,
+                                  const StopFn& stop) {
   if (!ready()) throw std::logic_error("Imagine: the model has not been trained or restored");
   Imagined out;
   out.rollout_length = RolloutLength(mbpo_, env_inserts);
   torch::NoGradGuard no_grad;
-  const ImaginedTransitions t = rollout_.Run(start, out.rollout_length, policy, rng_);
+  const ImaginedTransitions t = rollout_.Run(start, out.rollout_length, policy, rng_, stop);
   out.items = ToImaginedItems(t, shape_, state_.model_version, policy_version);
   return out;
 }

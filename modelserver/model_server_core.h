@@ -22,6 +22,7 @@ struct TrainingSummary {
   uint64_t model_version = 0;
   TrainReport report;
   double holdout_loss = 0.0;  // mean held-out loss of the elites
+  bool discarded = false;     // stopped before the end: the previous model is in place
 };
 
 struct Imagined {
@@ -40,8 +41,11 @@ class ModelServerCore {
   bool Due(uint64_t env_inserts) const;
 
   // Trains every member on `data` within modelserver.train_max_epochs/steps, then the model
-  // version goes up by one and the training is remembered as made at `env_inserts`.
-  TrainingSummary Train(const TransitionDataset& data, uint64_t env_inserts);
+  // version goes up by one and the training is remembered as made at `env_inserts`. When `stop`
+  // (Ensemble::Train) ends it early the round is discarded: members, optimizers, elites and the
+  // state are restored to those before the call and summary.discarded is set.
+  TrainingSummary Train(const TransitionDataset& data, uint64_t env_inserts,
+                        const StopFn& stop = {});
 
   // Mean squared error of the elites' next-map probabilities against `fresh`'s next maps under
   // its recorded actions (a random elite per sample).
@@ -51,10 +55,10 @@ class ModelServerCore {
   std::vector<FigureSample> FigureSamples(const TransitionDataset& fresh, int64_t count);
 
   // Rolls the elites from `start` for RolloutLength(mbpo, env_inserts) steps with `policy`
-  // (version `policy_version`) and encodes the transitions; throws std::logic_error before any
-  // training or restored checkpoint.
+  // (version `policy_version`) and encodes the transitions; `stop` (Rollout::Run) may end the
+  // rollouts early. Throws std::logic_error before any training or restored checkpoint.
   Imagined Imagine(const StartStates& start, const PolicyFn& policy, uint64_t policy_version,
-                   uint64_t env_inserts);
+                   uint64_t env_inserts, const StopFn& stop = {});
 
   // Writes the checkpoint (checkpoint.h) to `path`.
   void Save(const std::string& path);

@@ -34,7 +34,7 @@ Rollout::Rollout(const Ensemble& model, const config::Config& cfg)
       r_collision_(cfg.reward().r_collision()) {}
 
 ImaginedTransitions Rollout::Run(const StartStates& start, uint32_t length, const PolicyFn& policy,
-                                 std::mt19937_64& rng) const {
+                                 std::mt19937_64& rng, const StopFn& stop) const {
   torch::NoGradGuard no_grad;
   if (start.stack.scalar_type() != torch::kUInt8) {
     throw std::invalid_argument("Rollout: start stacks must be uint8 0/1 maps");
@@ -45,7 +45,7 @@ ImaginedTransitions Rollout::Run(const StartStates& start, uint32_t length, cons
   torch::Tensor v = start.velocity.to(torch::kFloat);
   torch::Tensor g = start.goal.to(torch::kFloat);
   torch::Tensor row = torch::arange(s.size(0), torch::kLong);
-  for (uint32_t t = 0; t < length && row.size(0) > 0; ++t) {
+  for (uint32_t t = 0; t < length && row.size(0) > 0 && !(stop && stop()); ++t) {
     const torch::Tensor a = policy(s, v, g).to(torch::kFloat).clamp(-1.0, 1.0).contiguous();
     if (a.dim() != 2 || a.size(0) != s.size(0) || a.size(1) != 2) {
       throw std::invalid_argument("Rollout: the policy must return [B, 2] actions");

@@ -69,9 +69,10 @@ class Rollout {
   Rollout(const Ensemble& model, const config::Config& cfg);
 
   // Rolls every start state for up to `length` steps with `policy`; a rollout stops after its
-  // first terminal step. `rng` picks the elite of every sample at every step.
+  // first terminal step. `rng` picks the elite of every sample at every step. `stop` is asked
+  // before every step; true ends all rollouts there (the steps made so far are returned).
   ImaginedTransitions Run(const StartStates& start, uint32_t length, const PolicyFn& policy,
-                          std::mt19937_64& rng) const;
+                          std::mt19937_64& rng, const StopFn& stop = {}) const;
 
  private:
   const Ensemble& model_;

@@ -97,19 +97,29 @@ struct ReplayClient::Endpoints {
     in_flight.clear();
   }
 
+  // The request stays in flight until its reply is queued, so that in flight plus queued never
+  // reads one short while the reply is converted.
   void Deliver(const wire::SampleReply& reply) {
+    const uint64_t id = reply.header.correlation_id;
     std::string table;
     {
       std::lock_guard<std::mutex> lock(mu);
-      const auto it = in_flight.find(reply.header.correlation_id);
+      const auto it = in_flight.find(id);
       if (it == in_flight.end()) return;
-      table = std::move(it->second);
-      in_flight.erase(it);
+      table = it->second;
     }
     SampleBatch batch = FromWire(reply, table);
     std::lock_guard<std::mutex> lock(mu);
+    in_flight.erase(id);
     ready[table].push_back(std::move(batch));
     cv.notify_all();
+  }
+
+  // Requests for `table` in flight; mu must be held.
+  std::size_t InFlightLocked(const std::string& table) const {
+    return static_cast<std::size_t>(
+        std::count_if(in_flight.begin(), in_flight.end(),
+                      [&](const auto& entry) { return entry.second == table; }));
   }
 
   std::string client_id;
@@ -193,9 +203,14 @@ std::optional<SampleBatch> ReplayClient::NextReply(const std::string& table,
 
 std::size_t ReplayClient::in_flight(const std::string& table) const {
   std::lock_guard<std::mutex> lock(endpoints_->mu);
-  return static_cast<std::size_t>(
-      std::count_if(endpoints_->in_flight.begin(), endpoints_->in_flight.end(),
-                    [&](const auto& entry) { return entry.second == table; }));
+  return endpoints_->InFlightLocked(table);
+}
+
+std::size_t ReplayClient::outstanding(const std::string& table) const {
+  std::lock_guard<std::mutex> lock(endpoints_->mu);
+  const auto queued = endpoints_->ready.find(table);
+  return endpoints_->InFlightLocked(table) +
+         (queued == endpoints_->ready.end() ? 0 : queued->second.size());
 }
 
 void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
@@ -263,10 +278,11 @@ SampleStream::SampleStream(ReplayClient* client, std::string table, uint32_t bat
 
 std::optional<SampleBatch> SampleStream::Next(std::chrono::nanoseconds timeout) {
   std::optional<SampleBatch> batch = client_->NextReply(table_, timeout);
-  // One new request per reply taken; requests lost with a replay that went away, or sent
+  // One new request per reply taken: replies that arrived and wait to be taken count towards
+  // the depth like those still on their way. Requests lost with a replay that went away, or sent
   // before one matched, are replaced once one is there.
   if (client_->connected()) {
-    while (client_->in_flight(table_) < depth_) client_->Request(table_, batch_size_);
+    while (client_->outstanding(table_) < depth_) client_->Request(table_, batch_size_);
   }
   return batch;
 }

@@ -59,6 +59,10 @@ class ReplayClient {
   // Requests for `table` sent and not yet answered.
   std::size_t in_flight(const std::string& table) const;
 
+  // Requests for `table` whose replies have not been taken by NextReply: in flight, or answered
+  // and waiting in its queue.
+  std::size_t outstanding(const std::string& table) const;
+
   // Sends imagined items to the "model" table in samples of at most `items_per_sample`
   // (reliable; blocks while the replay applies back-pressure). Throws common::dds::DdsError, or
   // std::invalid_argument (before sending anything) on items_per_sample 0 or an item whose size
@@ -73,9 +77,11 @@ class ReplayClient {
   std::unique_ptr<Endpoints> endpoints_;
 };
 
-// Keeps `depth` requests of one (table, batch_size) in flight on `client` and hands out the
-// replies in arrival order, sending a new request for each one taken: so a consumer that trains
-// while the replay samples never waits for a round trip.
+// Keeps `depth` requests of one (table, batch_size) outstanding on `client` (in flight or
+// answered and not yet taken; ReplayClient::outstanding) and hands out the replies in arrival
+// order, sending a new request for each one taken: so a consumer that trains while the replay
+// samples never waits for a round trip, and never has more than `depth` replies in memory. The
+// stream should be the only taker of `table`'s replies on its client.
 class SampleStream {
  public:
   // `client` must outlive this; sends the first `depth` requests now.

@@ -11,6 +11,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -38,6 +39,7 @@
 #include "sim/encoders.h"
 #include "sim/state_normalization.h"
 #include "tests/actors/actor_test_util.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::actors {
 namespace {
@@ -45,15 +47,7 @@ namespace {
 namespace dds = common::dds;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
-
-bool WaitUntil(const std::function<bool()>& done, std::chrono::nanoseconds timeout = seconds(30)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(milliseconds(10));
-  }
-  return true;
-}
+using test_support::WaitUntil;
 
 // A driver whose readings are scripted per tick and which keeps every command it is sent.
 class ScriptedDriver : public RobotDriver {
@@ -96,10 +90,12 @@ class FixedPolicy : public Policy {
   FixedPolicy(Action action, uint64_t version) : action_(action), version_(version) {}
   std::vector<Action> Act(const PolicyBatch& batch) override {
     seen = batch;
+    ++calls;
     return std::vector<Action>(batch.size, action_);
   }
   uint64_t version() const override { return version_; }
   PolicyBatch seen;
+  int calls = 0;
 
  private:
   Action action_;
@@ -140,6 +136,32 @@ TEST(RobotController, StandsStillUntilAPolicyArrivesAndSwapsAtTheStartOfATick) {
   EXPECT_EQ(c.swaps, 2u);
   EXPECT_EQ(c.policy_version, 5u);
   EXPECT_GT(c.max_swap_latency_ms, 0.0);
+}
+
+TEST(RobotController, OfferWarmsThePolicyUpOnABlankStateAndEachPhaseIsTimed) {
+  const config::Config cfg = testing::SmallConfig();
+  RobotController controller(cfg, std::make_unique<ScriptedDriver>(cfg.laser().beams()));
+  controller.Tick();  // no policy: only sensing and actuating
+  RobotCounters c = controller.counters();
+  EXPECT_GT(c.sense_ms_total, 0.0);
+  EXPECT_GT(c.actuate_ms_total, 0.0);
+  EXPECT_EQ(c.policy_ms_total, 0.0);
+
+  auto policy = std::make_shared<FixedPolicy>(Action{0.0f, 0.0f}, 2);
+  controller.Offer(policy, 0);
+  EXPECT_EQ(policy->calls, 1) << "run once on the offering thread";
+  EXPECT_EQ(policy->seen.size, 1u);
+  EXPECT_EQ(policy->seen.laser_shape, sim::MakeEncoder(cfg)->shape());
+  EXPECT_TRUE(std::all_of(policy->seen.laser.begin(), policy->seen.laser.end(),
+                          [](float v) { return v == 0.0f; }));
+  EXPECT_EQ(controller.counters().swaps, 0u);
+  for (int i = 0; i < 3; ++i) controller.Tick();
+  EXPECT_EQ(policy->calls, 4);
+  c = controller.counters();
+  EXPECT_EQ(c.swaps, 1u);
+  EXPECT_GT(c.policy_ms_total, 0.0);
+  EXPECT_GT(c.max_policy_ms, 0.0);
+  EXPECT_LE(c.max_policy_ms, c.policy_ms_total);
 }
 
 // What the actors' encoder makes of the scripted readings first..last.

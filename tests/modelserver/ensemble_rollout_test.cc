@@ -93,6 +93,32 @@ TEST(WorldModelEnsemble, BootstrapResamplesDifferAndElitesAreTheBestHeldOut) {
   EXPECT_NE(first, ensemble.bootstrap(0));
 }
 
+TEST(WorldModelEnsemble, AStopEndsTrainingBeforeTheNextStepAndKeepsTheElites) {
+  torch::set_num_threads(1);
+  torch::manual_seed(3);
+  const config::Config cfg = Tiny();
+  Ensemble ensemble(cfg, TinyOptions(cfg), 18);
+  const TransitionDataset data = Synthetic(40);
+  ensemble.set_elites({3, 1});
+  int asked = 0;
+  // Member 0 alone could not finish: the sixth question, before its sixth step, says stop.
+  const TrainReport report = ensemble.Train(data, {1000, 1000000}, [&asked] {
+    ++asked;
+    return asked == 6;
+  });
+  EXPECT_TRUE(report.stopped);
+  EXPECT_EQ(asked, 6);
+  EXPECT_EQ(report.steps, 5);
+  EXPECT_EQ(report.elites, (std::vector<int64_t>{3, 1}));
+  EXPECT_EQ(ensemble.elites(), (std::vector<int64_t>{3, 1}));
+  EXPECT_TRUE(report.holdout_loss.empty()) << "no member was scored";
+
+  const TrainReport full = ensemble.Train(data, {1, 2}, [] { return false; });
+  EXPECT_FALSE(full.stopped);
+  EXPECT_EQ(full.steps, 4 * 2);
+  EXPECT_EQ(full.holdout_loss.size(), ensemble.size());
+}
+
 TEST(WorldModelEnsemble, PredictionUsesARandomEliteForEverySample) {
   torch::set_num_threads(1);
   torch::manual_seed(3);
@@ -211,6 +237,14 @@ TEST_F(WorldModelRollout, PredictedCollisionEndsTheRollout) {
   EXPECT_TRUE(t.terminal.all().item<bool>());
   SetReward(-5.0f);
   EXPECT_EQ(Rollout(*ensemble_, cfg_).Run(Start({false, false}), 4, StandStill, rng).size(), 8);
+  // A stop before the third step ends both rollouts after two.
+  int asked = 0;
+  const ImaginedTransitions cut =
+      Rollout(*ensemble_, cfg_).Run(Start({false, false}), 4, StandStill, rng, [&asked] {
+        return ++asked > 2;
+      });
+  EXPECT_EQ(cut.size(), 4);
+  EXPECT_EQ(asked, 3);
 }
 
 TEST_F(WorldModelRollout, MultiStepPredictionFeedsItsOwnMapsBack) {

@@ -285,6 +285,43 @@ TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
   fs::remove_all(dir);
 }
 
+TEST(ModelServerCore, AStopMidTrainingDiscardsTheRoundAndKeepsThePreviousModel) {
+  torch::manual_seed(8);
+  const config::Config cfg = Tiny();
+  const fs::path dir = TempDir("stop");
+  const std::string path = (dir / "before.bundle").string();
+  const TransitionDataset d = DatasetBuilder(cfg).Build(HandMadeSamples(8, 9));
+  ModelServerCore first(cfg, TinyOptions(cfg), 41);
+  first.Train(d, 100);
+  first.Save(path);
+
+  // Limits no test could wait for: only the stop check ends this training.
+  config::Config endless = Tiny();
+  endless.mutable_modelserver()->set_train_max_epochs(100000);
+  endless.mutable_modelserver()->set_train_max_steps(1000000);
+  ModelServerCore core(endless, TinyOptions(endless), 42);
+  core.Resume(path);
+  int asked = 0;
+  const TrainingSummary s = core.Train(d, 200, [&asked] { return ++asked > 3; });
+  EXPECT_TRUE(s.discarded);
+  EXPECT_TRUE(s.report.stopped);
+  EXPECT_EQ(s.report.steps, 3) << "the stop is asked before every optimizer step";
+  EXPECT_EQ(s.model_version, 1u);
+  EXPECT_EQ(core.model_version(), 1u);
+  EXPECT_EQ(core.state().trained_at_env_inserts, 100u);
+  EXPECT_FALSE(core.Due(149));
+  const std::string after = (dir / "after.bundle").string();
+  core.Save(after);
+  EXPECT_EQ(ReadFile(path), ReadFile(after)) << "weights, Adam state, elites and version";
+
+  const TrainingSummary never = core.Train(d, 300, [] { return true; });
+  EXPECT_TRUE(never.discarded);
+  EXPECT_EQ(never.report.steps, 0);
+  core.Save(after);
+  EXPECT_EQ(ReadFile(path), ReadFile(after));
+  fs::remove_all(dir);
+}
+
 uint32_t BigEndian(const std::string& s, std::size_t at) {
   uint32_t v = 0;
   for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<uint8_t>(s[at + i]);

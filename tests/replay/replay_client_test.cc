@@ -1,6 +1,6 @@
 // ReplayClient and SampleStream against a DdsReplayServer in this process, plus the server's
 // imagined ingest, reorder buffer and policy-version check. Every test runs on a domain id of
-// its own (120-129), loopback only.
+// its own (120-130, 132), loopback only.
 
 #include "replay/replay_client.h"
 
@@ -214,10 +214,32 @@ TEST(ReplayClient, ImaginedItemsComeBackByteIdenticalWithTheirVersions) {
       EXPECT_NO_THROW(DecodeImagined(kShape, got.data));
     }
   }
-  // The stream keeps its depth: at least one new request per reply taken (3 taken + 2), never
-  // more than 2 unanswered (in_flight may be lower: replies are taken off the wire on arrival).
+  // The stream keeps its depth: one new request per reply taken (3 taken + 2), and 2 outstanding
+  // whether still in flight or arrived and waiting to be taken.
   EXPECT_TRUE(WaitUntil([&] { return f.server().counters().requests >= 5; }));
-  EXPECT_LE(client.in_flight(kModelTable), 2u);
+  EXPECT_EQ(client.outstanding(kModelTable), 2u);
+  EXPECT_EQ(f.server().counters().requests, 5u);
+}
+
+TEST(ReplayClient, StreamDepthCountsRepliesWaitingToBeTaken) {
+  ServerFixture f(132, "client_depth", TestConfig(), KnownUpTo1000);
+  f.Send(1, 1, MakeEpisode(1, 1, 4, kBeams));
+  ASSERT_TRUE(f.AwaitWatermark(1, 1));
+  ReplayClient client(f.cfg(), f.participant(), "learner");
+  constexpr uint32_t kDepth = 2;
+  SampleStream stream(&client, kEnvTable, 2, kDepth);
+  for (uint32_t taken = 1; taken <= 4; ++taken) {
+    // Every reply asked for arrives before the next one is taken: a stream that counted only
+    // the requests in flight would ask for kDepth more each time.
+    ASSERT_TRUE(WaitUntil([&] { return client.in_flight(kEnvTable) == 0; }));
+    EXPECT_EQ(client.outstanding(kEnvTable), kDepth);
+    ASSERT_TRUE(stream.Next(seconds(10)));
+    EXPECT_EQ(client.outstanding(kEnvTable), kDepth) << "after " << taken << " taken";
+    ASSERT_TRUE(WaitUntil([&] { return f.server().counters().requests >= kDepth + taken; }));
+  }
+  ASSERT_TRUE(WaitUntil([&] { return client.in_flight(kEnvTable) == 0; }));
+  EXPECT_EQ(f.server().counters().requests, kDepth + 4);
+  EXPECT_EQ(client.outstanding(kEnvTable), kDepth);
 }
 
 TEST(ReplayClient, BadInsertsAndOversizedRequestsAreErrors) {
