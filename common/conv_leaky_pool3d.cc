@@ -82,6 +82,51 @@ void Validate(const torch::Tensor& input, const torch::Tensor& weight, const tor
               "negative_slope must be in [0, 1], got ", negative_slope);
 }
 
+// One output row of PoolForward from conv rows row0 and row1: as max_pool3d, a later element
+// wins only if greater or NaN. Branch-free so that the compiler vectorizes it, built for
+// AVX-512, AVX2 and baseline x86-64 and chosen at load time.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void PoolRow(
+    const float* __restrict row0, const float* __restrict row1, int64_t width, float slope,
+    float* __restrict out, uint8_t* __restrict codes) {
+  for (int64_t i = 0; i < width; ++i) {
+    const float v1 = row0[2 * i + 1], v2 = row1[2 * i], v3 = row1[2 * i + 1];
+    float m = row0[2 * i];
+    int32_t k = 0;
+    const bool take1 = v1 > m || v1 != v1;
+    m = take1 ? v1 : m;
+    k = take1 ? 1 : k;
+    const bool take2 = v2 > m || v2 != v2;
+    m = take2 ? v2 : m;
+    k = take2 ? 2 : k;
+    const bool take3 = v3 > m || v3 != v3;
+    m = take3 ? v3 : m;
+    k = take3 ? 3 : k;
+    out[i] = m > 0 ? m : m * slope;
+    codes[i] = static_cast<uint8_t>(m > 0 ? k | kPositive : k);
+  }
+}
+
+// Max-pools conv outputs y [B, C, D, H, W] over (1, 2, 2) windows and applies LeakyReLU:
+// {pooled values, argmax codes}, both [B, C, D, H / 2, W / 2].
+std::array<torch::Tensor, 2> PoolForward(const torch::Tensor& y, float slope) {
+  const int64_t h = y.size(3), w = y.size(4), oh = h / 2, ow = w / 2;
+  const int64_t planes = y.size(0) * y.size(1) * y.size(2);
+  torch::Tensor out = torch::empty({y.size(0), y.size(1), y.size(2), oh, ow}, y.options());
+  torch::Tensor codes = torch::empty(out.sizes(), y.options().dtype(torch::kUInt8));
+  const float* src = y.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  uint8_t* code = codes.data_ptr<uint8_t>();
+  at::parallel_for(0, planes, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      for (int64_t r = 0; r < oh; ++r) {
+        const float* row0 = src + (p * h + 2 * r) * w;
+        PoolRow(row0, row0 + w, ow, slope, dst + (p * oh + r) * ow, code + (p * oh + r) * ow);
+      }
+    }
+  });
+  return {out, codes};
+}
+
 // Sixteen floats; GCC/Clang vector extensions lower to one AVX-512 register, two AVX or four SSE.
 using Vec16 = float __attribute__((vector_size(64)));
 using Mask16 = int32_t __attribute__((vector_size(64)));
@@ -93,200 +138,6 @@ __attribute__((always_inline)) inline void Load(const float* p, Vec16& v) {
 
 __attribute__((always_inline)) inline void Store(float* p, const Vec16& v) {
   std::memcpy(p, &v, sizeof v);
-}
-
-// Max-pools two conv rows over (1, 2, 2) windows and applies LeakyReLU: out_width values and
-// argmax codes. As max_pool3d, a later window element wins only if greater or NaN. Both rows
-// must be readable up to 2 * out_width rounded up to 2 * kLanes floats. Built for AVX-512, AVX2
-// and baseline x86-64 and chosen at load time.
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void PoolRowPair(
-    const float* __restrict row0, const float* __restrict row1, int64_t out_width, float slope,
-    float* __restrict out, uint8_t* __restrict codes) {
-  for (int64_t i0 = 0; i0 < out_width; i0 += kLanes) {
-    // A fixed count of branch-free steps, which the compiler turns into vector code.
-    float value[kLanes];
-    uint8_t code[kLanes];
-    for (int64_t j = 0; j < kLanes; ++j) {
-      const int64_t i = 2 * (i0 + j);
-      const float v[4] = {row0[i], row0[i + 1], row1[i], row1[i + 1]};
-      float m = v[0];
-      int32_t k = 0;
-      for (int32_t e = 1; e < 4; ++e) {
-        const bool take = v[e] > m || v[e] != v[e];
-        m = take ? v[e] : m;
-        k = take ? e : k;
-      }
-      value[j] = m > 0 ? m : m * slope;
-      code[j] = static_cast<uint8_t>(m > 0 ? k | kPositive : k);
-    }
-    const int64_t n = std::min(kLanes, out_width - i0);
-    std::memcpy(out + i0, value, n * sizeof(float));
-    std::memcpy(codes + i0, code, n);
-  }
-}
-
-// The forward works on one sample and group at a time in a zero-padded, channels-first copy
-// [group_in][D + 2][H + 2][RowStride] of its input; each row is padded to whole vectors of conv
-// outputs (plus the two columns the kernel reads past them), so that one vector load reads the
-// inputs of 16 consecutive conv outputs for one kernel tap. Output channels go in blocks of
-// kBlock, the last one padded with zero weights.
-constexpr int64_t kBlock = 8;
-
-struct ForwardDims {
-  Dims m;
-  int64_t vec_width;   // conv outputs computed per row: the width rounded up to whole vectors
-  int64_t tile_width;  // floats per tile row: vec_width rounded up to what PoolRowPair reads
-  int64_t row_stride;  // floats per padded input row
-  int64_t blocks;      // output-channel blocks per group
-
-  int64_t PaddedFloats() const { return m.group_in * (m.depth + 2) * (m.height + 2) * row_stride; }
-  // Offset in the padded copy of input voxel (c, d, h, w) (d, h, w may be -1 or the size).
-  int64_t Padded(int64_t c, int64_t d, int64_t h, int64_t w) const {
-    return ((c * (m.depth + 2) + d + 1) * (m.height + 2) + h + 1) * row_stride + w + 1;
-  }
-  // Floats of the per-group weight table [blocks][kd][group_in][kw][kh][kBlock].
-  int64_t TableFloats() const { return blocks * 27 * m.group_in * kBlock; }
-  // Floats of the tile of two conv rows of every output channel: [blocks * kBlock][2][tile_width].
-  int64_t TileFloats() const { return blocks * kBlock * 2 * tile_width; }
-};
-
-ForwardDims MakeForwardDims(const Dims& m) {
-  ForwardDims f{m, (m.width + kLanes - 1) / kLanes * kLanes,
-                (m.width + 2 * kLanes - 1) / (2 * kLanes) * 2 * kLanes, 0,
-                (m.group_out + kBlock - 1) / kBlock};
-  f.row_stride = f.vec_width + 2;
-  return f;
-}
-
-// The weights [C_out][group_in][kd][kh][kw] of every group as tables [blocks][kd][group_in][kw]
-// [kh][kBlock] (channels past group_out zero), and the biases as [groups][blocks * kBlock].
-std::array<std::vector<float>, 2> ForwardTables(const torch::Tensor& weight,
-                                                const torch::Tensor& bias, const ForwardDims& f) {
-  const Dims& m = f.m;
-  const torch::Tensor w = weight.contiguous();
-  const torch::Tensor b = bias.contiguous();
-  const float* w_data = w.data_ptr<float>();
-  const float* b_data = b.data_ptr<float>();
-  std::vector<float> table(m.groups * f.TableFloats(), 0.0f);
-  std::vector<float> biases(m.groups * f.blocks * kBlock, 0.0f);
-  for (int64_t g = 0; g < m.groups; ++g) {
-    for (int64_t k = 0; k < m.group_out; ++k) {
-      const int64_t c = g * m.group_out + k;
-      biases[g * f.blocks * kBlock + k] = b_data[c];
-      float* block = table.data() + g * f.TableFloats() + k / kBlock * 27 * m.group_in * kBlock;
-      for (int64_t ci = 0; ci < m.group_in; ++ci) {
-        for (int64_t tap = 0; tap < 27; ++tap) {
-          const int64_t kd = tap / 9, kh = tap / 3 % 3, kw = tap % 3;
-          block[(((kd * m.group_in + ci) * 3 + kw) * 3 + kh) * kBlock + k % kBlock] =
-              w_data[(c * m.group_in + ci) * 27 + tap];
-        }
-      }
-    }
-  }
-  return {table, biases};
-}
-
-// Conv rows 2 r and 2 r + 1 of plane d of every output channel of one group into `tile`, from
-// the group's padded input `x`, weight table and biases. Each step holds two rows of 16 outputs
-// of kBlock channels in registers; one load of the four input rows they read serves all three
-// kernel rows. Built for AVX-512, AVX2 and baseline x86-64 and chosen at load time.
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void ConvRowPair(
-    const float* __restrict x, const float* __restrict table, const float* __restrict biases,
-    const ForwardDims& f, int64_t d, int64_t r, float* __restrict tile) {
-  const Dims& m = f.m;
-  for (int64_t block = 0; block < f.blocks; ++block) {
-    const float* weights = table + block * 27 * m.group_in * kBlock;
-    for (int64_t w0 = 0; w0 < f.vec_width; w0 += kLanes) {
-      Vec16 acc[2][kBlock];
-#pragma GCC unroll 8
-      for (int64_t k = 0; k < kBlock; ++k) {
-        acc[0][k] = biases[block * kBlock + k] + Vec16{};
-        acc[1][k] = acc[0][k];
-      }
-      for (int64_t kd = 0; kd < 3; ++kd) {
-        for (int64_t ci = 0; ci < m.group_in; ++ci) {
-          const float* in = x + f.Padded(ci, d + kd - 1, 2 * r - 1, -1) + w0;
-          const float* wt = weights + (kd * m.group_in + ci) * 9 * kBlock;
-#pragma GCC unroll 3
-          for (int64_t kw = 0; kw < 3; ++kw) {
-            Vec16 rows[4];
-#pragma GCC unroll 4
-            for (int64_t j = 0; j < 4; ++j) Load(in + j * f.row_stride + kw, rows[j]);
-#pragma GCC unroll 3
-            for (int64_t kh = 0; kh < 3; ++kh) {
-#pragma GCC unroll 8
-              for (int64_t k = 0; k < kBlock; ++k) {
-                const float wv = wt[(kw * 3 + kh) * kBlock + k];
-                acc[0][k] += rows[kh] * wv;
-                acc[1][k] += rows[kh + 1] * wv;
-              }
-            }
-          }
-        }
-      }
-#pragma GCC unroll 8
-      for (int64_t k = 0; k < kBlock; ++k) {
-        float* out = tile + (block * kBlock + k) * 2 * f.tile_width + w0;
-        Store(out, acc[0][k]);
-        Store(out + f.tile_width, acc[1][k]);
-      }
-    }
-  }
-}
-
-// Copies group `group` of one sample's input [C_in][D][H][W] into the interior of a padded copy
-// whose padding is zero: every call writes the same interior floats, so a buffer zeroed once
-// serves every sample and group of one call.
-void PadChannelsFirst(const float* x, int64_t group, const ForwardDims& f, float* padded) {
-  const Dims& m = f.m;
-  for (int64_t c = 0; c < m.group_in; ++c) {
-    const float* src = x + (group * m.group_in + c) * m.InPlane();
-    for (int64_t d = 0; d < m.depth; ++d) {
-      for (int64_t h = 0; h < m.height; ++h) {
-        std::copy_n(src + (d * m.height + h) * m.width, m.width, padded + f.Padded(c, d, h, 0));
-      }
-    }
-  }
-}
-
-// The conv, bias, LeakyReLU and (1, 2, 2) max-pool of every sample: {pooled values, argmax
-// codes}, both [B, C_out, D, H / 2, W / 2]. Conv outputs live only in a tile of two rows.
-std::array<torch::Tensor, 2> ForwardCpu(const torch::Tensor& input, const torch::Tensor& weight,
-                                        const torch::Tensor& bias, float slope, int64_t groups) {
-  const ForwardDims f = MakeForwardDims(MakeDims(input.sizes(), weight.size(0), groups));
-  const Dims& m = f.m;
-  const auto [table, biases] = ForwardTables(weight, bias, f);
-  const torch::Tensor x = input.contiguous();
-  torch::Tensor out =
-      torch::empty({m.batch, m.out_channels, m.depth, m.out_height, m.out_width}, x.options());
-  torch::Tensor codes = torch::empty(out.sizes(), x.options().dtype(torch::kUInt8));
-  const float* x_data = x.data_ptr<float>();
-  float* out_data = out.data_ptr<float>();
-  uint8_t* code_data = codes.data_ptr<uint8_t>();
-  at::parallel_for(0, m.batch * groups, 1, [&](int64_t begin, int64_t end) {
-    std::vector<float> padded(f.PaddedFloats());  // zero padding, interior rewritten per job
-    std::vector<float> tile(f.TileFloats());
-    for (int64_t job = begin; job < end; ++job) {
-      const int64_t s = job / groups, group = job % groups;
-      PadChannelsFirst(x_data + s * m.in_channels * m.InPlane(), group, f, padded.data());
-      for (int64_t d = 0; d < m.depth; ++d) {
-        for (int64_t r = 0; r < m.out_height; ++r) {
-          ConvRowPair(padded.data(), table.data() + group * f.TableFloats(),
-                      biases.data() + group * f.blocks * kBlock, f, d, r, tile.data());
-          for (int64_t k = 0; k < m.group_out; ++k) {
-            const float* row0 = tile.data() + k * 2 * f.tile_width;
-            const int64_t at =
-                (((s * m.out_channels + group * m.group_out + k) * m.depth + d) * m.out_height +
-                 r) *
-                m.out_width;
-            PoolRowPair(row0, row0 + f.tile_width, m.out_width, slope, out_data + at,
-                        code_data + at);
-          }
-        }
-      }
-    }
-  });
-  return {out, codes};
 }
 
 // What one output channel's backward reads and writes, for one sample. Kernel rows are
@@ -412,9 +263,9 @@ RouteChannelAnyWidth(ChannelWork& work) {
   }
 }
 
-// Copies group `group` of one sample's input [C_in][D][H][W] into the interior of a padded copy
-// whose padding is zero (as PadChannelsFirst: zero the buffer once per call).
+// Copies group `group` of one sample's input [C_in][D][H][W] into the zeroed padded copy.
 void PadChannelsLast(const float* x, int64_t group, const Dims& m, float* padded) {
+  std::fill(padded, padded + m.PaddedFloats(), 0.0f);
   for (int64_t c = 0; c < m.group_in; ++c) {
     const float* src = x + (group * m.group_in + c) * m.InPlane();
     for (int64_t d = 0; d < m.depth; ++d) {
@@ -471,7 +322,7 @@ Gradients BackwardCpu(const torch::Tensor& grad_output, const torch::Tensor& cod
   const float* w_data = w_rows.data_ptr<float>();
   float* gx_data = input_grad ? out.input.data_ptr<float>() : nullptr;
   at::parallel_for(0, m.batch, 1, [&](int64_t begin, int64_t end) {
-    std::vector<float> padded(m.PaddedFloats());  // zero padding, interior rewritten per group
+    std::vector<float> padded(m.PaddedFloats());
     std::vector<float> padded_grad(input_grad ? m.PaddedFloats() : 0);
     std::vector<float> weight_grad(table);
     for (int64_t s = begin; s < end; ++s) {
@@ -522,7 +373,8 @@ class ConvLeakyPoolFunction : public torch::autograd::Function<ConvLeakyPoolFunc
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& input,
                                const torch::Tensor& weight, const torch::Tensor& bias,
                                double negative_slope, int64_t groups) {
-    auto [out, codes] = ForwardCpu(input, weight, bias, static_cast<float>(negative_slope), groups);
+    const torch::Tensor y = torch::conv3d(input, weight, bias, 1, 1, 1, groups).contiguous();
+    auto [out, codes] = PoolForward(y, static_cast<float>(negative_slope));
     ctx->save_for_backward({input, weight, codes});
     ctx->saved_data["slope"] = negative_slope;
     ctx->saved_data["groups"] = groups;
