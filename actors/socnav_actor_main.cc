@@ -43,6 +43,7 @@ class StackDigestFile : public socnav::actors::StackObserver {
 int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   const std::string name = "socnav-actor";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav-actor: crowd worlds on the shared policy, streaming transitions"};
   process::CommonOptions common;

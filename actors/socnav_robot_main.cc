@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   namespace dds = socnav::common::dds;
   namespace process = socnav::common::process;
   const std::string name = "socnav-robot";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav-robot: fixed-rate control loop that hot-swaps policy weights"};
   process::CommonOptions options;

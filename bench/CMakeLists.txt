@@ -1,10 +1,13 @@
 # Google Benchmark suites, one binary per area; names stay put (DESIGN.md §9). Each area adds its
-# sources with target_sources in its block.
-add_executable(socnav_bench_sim bench_main.cc)
-target_link_libraries(socnav_bench_sim PRIVATE benchmark::benchmark)
+# sources with target_sources in its block. socnav_bench_main is their shared main: it applies the
+# processes' malloc settings (common/malloc_tuning.h) so benchmarks time what the processes run.
+add_library(socnav_bench_main STATIC bench_main.cc)
+target_link_libraries(socnav_bench_main PUBLIC benchmark::benchmark socnav_common)
+
+add_executable(socnav_bench_sim sim_step_bench.cc)
+target_link_libraries(socnav_bench_sim PRIVATE socnav_bench_main)
 
 # --- world (Bullet) ---
-target_sources(socnav_bench_sim PRIVATE sim_step_bench.cc)
 target_link_libraries(socnav_bench_sim PRIVATE socnav_sim_world)
 # --- end world ---
 
@@ -17,26 +20,26 @@ if(Torch_FOUND)
 # Learning benchmarks: BM_PolicyInference, BM_TD3Update (socnav_bench_learn), BM_WorldModelTrain,
 # BM_WorldModelRollout (socnav_bench_model), the sparse first layer against torch::conv3d.
 # --- learn ---
-add_executable(socnav_bench_learn bench_main.cc learn_bench.cc)
-target_link_libraries(socnav_bench_learn PRIVATE benchmark::benchmark socnav_td3)
+add_executable(socnav_bench_learn learn_bench.cc)
+target_link_libraries(socnav_bench_learn PRIVATE socnav_bench_main socnav_td3)
 # --- end learn ---
 
 # --- sparse first layer ---
-add_executable(socnav_bench_sparse bench_main.cc sparse_conv3d_bench.cc)
-target_link_libraries(socnav_bench_sparse PRIVATE benchmark::benchmark socnav_sparse_conv)
+add_executable(socnav_bench_sparse sparse_conv3d_bench.cc)
+target_link_libraries(socnav_bench_sparse PRIVATE socnav_bench_main socnav_sparse_conv)
 # --- end sparse first layer ---
 
 # --- model ---
-add_executable(socnav_bench_model bench_main.cc model_bench.cc)
-target_link_libraries(socnav_bench_model PRIVATE benchmark::benchmark socnav_world_model)
+add_executable(socnav_bench_model model_bench.cc)
+target_link_libraries(socnav_bench_model PRIVATE socnav_bench_main socnav_world_model)
 # --- end model ---
 endif()
 
 # --- dds ---
 # BM_TransitionThroughput (in-process) and socnav_dds_perf (two processes); bench/dds_vs_ddsperf.sh
 # runs both next to ddsperf at the same sample size.
-add_executable(socnav_bench_dds bench_main.cc dds_bench.cc)
-target_link_libraries(socnav_bench_dds PRIVATE benchmark::benchmark socnav_dds)
+add_executable(socnav_bench_dds dds_bench.cc)
+target_link_libraries(socnav_bench_dds PRIVATE socnav_bench_main socnav_dds)
 add_executable(socnav_dds_perf dds_perf_main.cc)
 target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
 # --- end dds ---
@@ -44,14 +47,14 @@ target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
 # --- actor bench ---
 # BM_ActorStep: the real ActorLoop with batched inference of the default policy, without DDS.
 if(Torch_FOUND)
-add_executable(socnav_bench_actor bench_main.cc actor_bench.cc)
-target_link_libraries(socnav_bench_actor PRIVATE benchmark::benchmark socnav_actor)
+add_executable(socnav_bench_actor actor_bench.cc)
+target_link_libraries(socnav_bench_actor PRIVATE socnav_bench_main socnav_actor)
 endif()
 # --- end actor bench ---
 
 # --- replay ---
-add_executable(socnav_bench_replay bench_main.cc replay_bench.cc)
-target_link_libraries(socnav_bench_replay PRIVATE benchmark::benchmark socnav_replay)
+add_executable(socnav_bench_replay replay_bench.cc)
+target_link_libraries(socnav_bench_replay PRIVATE socnav_bench_main socnav_replay)
 # --- end replay ---
 
 # --- weights broadcast ---

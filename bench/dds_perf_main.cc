@@ -21,6 +21,7 @@
 #include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
+#include "common/malloc_tuning.h"
 
 namespace socnav::bench {
 namespace {
@@ -100,6 +101,7 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
 }  // namespace socnav::bench
 
 int main(int argc, char** argv) {
+  socnav::common::TuneMallocForLargeBuffers();
   namespace dds = socnav::common::dds;
   CLI::App app{"socnav_dds_perf: TransitionBatch throughput between processes"};
   app.require_subcommand(1);

@@ -3,9 +3,10 @@
 # sample size, reliable, over the same generated loopback Cyclone config, each pair on a domain of
 # its own (190-193). Two-process pairs (socnav_dds_perf pub/sub vs ddsperf pub/sub) give the
 # figure (medians); the in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed
-# beside it.
+# beside it. Our processes set glibc's malloc thresholds (common/malloc_tuning.h); ddsperf runs
+# both as shipped and with the same thresholds through GLIBC_TUNABLES, and both ratios are given.
 # usage: bench/dds_vs_ddsperf.sh [BUILD_DIR]   (default build/release)
-#   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (3); about 15 s per round.
+#   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (3); about 25 s per round.
 set -euo pipefail
 
 build=${1:-build/release}
@@ -38,6 +39,8 @@ ddsperf_rate() {
 median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); medians.
+# common/malloc_tuning.h's thresholds (32 MiB mmap, 256 MiB trim) as glibc tunables, for ddsperf.
+same_malloc=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=268435456
 export CYCLONEDDS_URI
 CYCLONEDDS_URI=$("$perf_tool" xml --domain 192)
 for round in $(seq "$rounds"); do
@@ -55,10 +58,21 @@ for round in $(seq "$rounds"); do
   timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub size "$bytes" > /dev/null 2>&1 || true
   wait "${pids[-1]}" || true
   ddsperf_rate "$tmp/ddsperf_sub.txt" >> "$tmp/ddsperf_two"
-  echo "round $round: socnav $(tail -1 "$tmp/socnav_two") ddsperf $(tail -1 "$tmp/ddsperf_two") samples/s"
+
+  GLIBC_TUNABLES=$same_malloc timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 3)) sub \
+    > "$tmp/ddsperf_sub.txt" 2>&1 &
+  pids+=($!)
+  sleep 0.5
+  GLIBC_TUNABLES=$same_malloc timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub \
+    size "$bytes" > /dev/null 2>&1 || true
+  wait "${pids[-1]}" || true
+  ddsperf_rate "$tmp/ddsperf_sub.txt" >> "$tmp/ddsperf_tuned"
+  echo "round $round: socnav $(tail -1 "$tmp/socnav_two") ddsperf $(tail -1 "$tmp/ddsperf_two")" \
+    "ddsperf (same malloc) $(tail -1 "$tmp/ddsperf_tuned") samples/s"
 done
 socnav_two=$(median < "$tmp/socnav_two")
 ddsperf_two=$(median < "$tmp/ddsperf_two")
+ddsperf_tuned=$(median < "$tmp/ddsperf_tuned")
 
 # 3. In-process: BM_TransitionThroughput and ddsperf -L (pub and sub in one process).
 "$bench" --benchmark_filter=BM_TransitionThroughput --benchmark_format=json \
@@ -72,8 +86,11 @@ steps=$((socnav_two * 32))
 printf '%-44s %12s %14s\n' "run (${bytes} B samples, reliable, loopback)" "samples/s" "agent-steps/s"
 printf '%-44s %12s %14s\n' "socnav_dds_perf pub | sub (two processes)" "$socnav_two" "$steps"
 printf '%-44s %12s %14s\n' "ddsperf pub | ddsperf sub (two processes)" "$ddsperf_two" "-"
+printf '%-44s %12s %14s\n' "ddsperf, same malloc thresholds" "$ddsperf_tuned" "-"
 printf '%-44s %12s %14s\n' "BM_TransitionThroughput (one process)" "$socnav_one" "$socnav_one_steps"
 printf '%-44s %12s %14s\n' "ddsperf -L pub sub (one process)" "$ddsperf_one" "-"
 awk -v a="$socnav_one" -v b="$ddsperf_one" 'BEGIN { printf "in-process ratio: %.2f x\n", (b > 0 ? a / b : 0) }'
 awk -v a="$socnav_two" -v b="$ddsperf_two" \
   'BEGIN { printf "figure: dds_transition_vs_ddsperf %.2f x\n", (b > 0 ? a / b : 0) }'
+awk -v a="$socnav_two" -v b="$ddsperf_tuned" \
+  'BEGIN { printf "figure: dds_transition_vs_ddsperf_same_malloc %.2f x\n", (b > 0 ? a / b : 0) }'

@@ -31,6 +31,7 @@
 #include "common/dds/cyclone_config.h"
 #include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
+#include "common/malloc_tuning.h"
 #include "common/policy_net.h"
 #include "common/policy_weights.h"
 
@@ -101,6 +102,7 @@ int RunPublisher(const socnav::config::Config& cfg, uint64_t count, double perio
 }  // namespace
 
 int main(int argc, char** argv) {
+  socnav::common::TuneMallocForLargeBuffers();
   CLI::App app{"socnav_weights_perf: PolicyWeights broadcast latency and robot deadlines"};
   app.require_subcommand(1);
   std::string config_path;

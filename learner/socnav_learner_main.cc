@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   using Clock = std::chrono::steady_clock;
   const std::string name = "socnav-learner";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav learner: TD3 on real + imagined replay samples, publishes policy weights"};
   process::CommonOptions common;

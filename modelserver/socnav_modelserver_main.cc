@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   namespace ms = socnav::modelserver;
   namespace process = socnav::common::process;
   const std::string name = "socnav-modelserver";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav modelserver: world-model ensemble training and imagined rollouts"};
   process::CommonOptions common;

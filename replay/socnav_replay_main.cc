@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   namespace replay = socnav::replay;
   const std::string name = "socnav-replay";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav replay: durable transition store and sampling service over DDS"};
   process::CommonOptions options;

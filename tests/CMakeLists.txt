@@ -12,6 +12,7 @@ function(socnav_add_test name)
 endfunction()
 
 socnav_add_test(socnav_test_config common/config_loader_test.cc LIBS socnav_common)
+socnav_add_test(socnav_test_malloc common/malloc_tuning_test.cc LIBS socnav_common)
 socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_test.cc
                 LIBS socnav_sim_core)
 

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   using dds::WallClockNs;
   const std::string name = "socnav-monitor";
+  process::TuneMalloc(name);
 
   CLI::App app{"socnav monitor: live table of every process's stats, CSV logs"};
   process::CommonOptions options;

@@ -8,6 +8,7 @@
 
 #include "common/config_loader.h"
 #include "common/dds/open_domain.h"
+#include "common/malloc_tuning.h"
 
 namespace socnav::common::process {
 namespace {
@@ -68,6 +69,11 @@ std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
     std::fprintf(stderr, "%s: %s\n", process.c_str(), e.what());
     return nullptr;
   }
+}
+
+void TuneMalloc(const std::string& process) {
+  const std::string what = DescribeMallocTuning(TuneMallocForLargeBuffers());
+  std::fprintf(stderr, "%s: %s\n", process.c_str(), what.c_str());
 }
 
 const std::atomic<bool>& InstallStopSignals() {

@@ -49,6 +49,10 @@ std::optional<config::Config> LoadProcessConfig(
 std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
                                                const config::Config& cfg);
 
+// Applies common/malloc_tuning.h's settings and prints "<process>: malloc: <what was done>" to
+// stderr; call it first in main.
+void TuneMalloc(const std::string& process);
+
 // Makes SIGINT and SIGTERM raise the returned flag (one flag per process).
 const std::atomic<bool>& InstallStopSignals();
 
