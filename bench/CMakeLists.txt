@@ -31,7 +31,7 @@ target_link_libraries(socnav_bench_sparse PRIVATE socnav_bench_main socnav_spars
 
 # --- model ---
 add_executable(socnav_bench_model model_bench.cc)
-target_link_libraries(socnav_bench_model PRIVATE socnav_bench_main socnav_world_model)
+target_link_libraries(socnav_bench_model PRIVATE socnav_bench_main socnav_world_model socnav_policy)
 # --- end model ---
 endif()
 

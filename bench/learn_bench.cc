@@ -3,10 +3,9 @@
 // OPENBLAS_NUM_THREADS=1 (DESIGN §7); SOCNAV_THREADS sets the intra-op thread count (default 1).
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <vector>
 
-#include "common/compute.h"
+#include "bench/bench_threads.h"
 #include "common/conv_leaky_pool3d.h"
 #include "common/policy_net.h"
 #include "learner/td3.h"
@@ -17,13 +16,6 @@ namespace {
 using common::PolicyInput;
 
 constexpr double kDensity = 0.03;  // share of set voxels in real obstacle-map stacks
-
-void SetThreads() {
-  config::ComputeConfig compute;
-  const char* env = std::getenv("SOCNAV_THREADS");
-  compute.set_intra_op_threads(env ? std::atoi(env) : 1);
-  common::ApplyComputeConfig(compute);
-}
 
 PolicyInput RandomState(const config::Config& cfg, int64_t b) {
   std::vector<int64_t> shape = common::LaserShape(cfg);
@@ -72,7 +64,7 @@ double Td3UpdateFlopsPerSample(const config::Config& cfg) {
 }
 
 void BM_PolicyInference(benchmark::State& state) {
-  SetThreads();
+  bench::ApplyBenchThreads();
   torch::manual_seed(1);
   const config::Config cfg;
   common::PolicyActor actor(cfg);
@@ -84,7 +76,7 @@ void BM_PolicyInference(benchmark::State& state) {
 BENCHMARK(BM_PolicyInference)->Arg(1)->Arg(4)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 void BM_TD3Update(benchmark::State& state) {
-  SetThreads();
+  bench::ApplyBenchThreads();
   torch::manual_seed(2);
   const config::Config cfg;
   const int64_t b = state.range(0);
@@ -108,7 +100,7 @@ BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0)->U
 // be the sparse one): arg0 = block 1..4 or 5 (flatten + FC 256 + FC 256), arg1 = 0 forward only,
 // 1 forward + backward (weight grads; input grads except for block 1).
 void BM_TrunkBlock(benchmark::State& state) {
-  SetThreads();
+  bench::ApplyBenchThreads();
   torch::manual_seed(3);
   const int64_t block = state.range(0);
   const bool backward = state.range(1) != 0;
@@ -145,7 +137,7 @@ BENCHMARK(BM_TrunkBlock)->ArgsProduct({{1, 2, 3, 4, 5}, {0, 1}})->Unit(benchmark
 // separate convs, 1 one grouped conv (groups 2), 2 ConvLeakyPool122 with groups 2 as in
 // LaserTrunk::ForwardTwin; arg2 = 0 forward only, 1 forward + backward (weight and input grads).
 void BM_TwinBlock(benchmark::State& state) {
-  SetThreads();
+  bench::ApplyBenchThreads();
   torch::manual_seed(3);
   const int64_t block = state.range(0);
   const int64_t mode = state.range(1);

@@ -1,11 +1,13 @@
 // World model benchmarks: BM_WorldModelTrain/16 (one item = one training sample of one ensemble
 // member) and BM_WorldModelRollout/256 (one item = one imagined transition), at the default
 // architecture (WorldModelOptions::FromConfig of a default config: 80 x 160 maps, 10 frames).
+// SOCNAV_THREADS sets the intra-op thread count (default 1), OPENBLAS_NUM_THREADS=1.
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
 #include <random>
 
+#include "bench/bench_threads.h"
 #include "idl/config.pb.h"
 #include "modelserver/ensemble.h"
 #include "modelserver/rollout.h"
@@ -39,6 +41,7 @@ config::Config BenchConfig(int64_t batch) {
 }
 
 void BM_WorldModelTrain(benchmark::State& state) {
+  bench::ApplyBenchThreads();
   torch::manual_seed(1);
   const int64_t batch = state.range(0);
   const config::Config cfg = BenchConfig(batch);
@@ -47,17 +50,20 @@ void BM_WorldModelTrain(benchmark::State& state) {
   torch::optim::Adam adam(model.parameters(), torch::optim::AdamOptions(cfg.world_model().lr()));
   const TransitionDataset data = Dataset(batch, cfg);
   const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
-  for (auto _ : state) {
+  const auto step = [&] {
     adam.zero_grad();
     model.Loss(model.forward(in), data.next_map, data.reward).total.backward();
     adam.step();
-  }
+  };
+  step();  // first-call allocations and oneDNN primitive creation outside the timing
+  for (auto _ : state) step();
   state.SetItemsProcessed(state.iterations() * batch);
   state.counters["gflop_fwd_per_sample"] = model.FlopsPerSample() / 1e9;
 }
-BENCHMARK(BM_WorldModelTrain)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WorldModelTrain)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(4.0);
 
 void BM_WorldModelRollout(benchmark::State& state) {
+  bench::ApplyBenchThreads();
   torch::manual_seed(2);
   const int64_t batch = state.range(0);
   const config::Config cfg = BenchConfig(batch);
@@ -70,11 +76,16 @@ void BM_WorldModelRollout(benchmark::State& state) {
     return torch::zeros({stack.size(0), 2});
   };
   std::mt19937_64 rng(3);
+  rollout.Run(start, 1, policy, rng);  // first-call costs outside the timing
   int64_t items = 0;
   for (auto _ : state) items += rollout.Run(start, 1, policy, rng).size();
   state.SetItemsProcessed(items);
 }
-BENCHMARK(BM_WorldModelRollout)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WorldModelRollout)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(8.0);
 
 }  // namespace
 }  // namespace socnav::modelserver

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -91,7 +92,7 @@ void DdsModelServer::Run(const std::function<bool()>& should_stop) {
       std::lock_guard<std::mutex> lock(mu_);
       counters_.env_inserts = std::max(counters_.env_inserts, batch->env_inserts);
     }
-    if (core_.Due(batch->env_inserts)) {
+    if (core_.Due(batch->env_inserts, RolloutSeconds())) {
       Train(batch->env_inserts, should_stop);
       continue;
     }
@@ -101,6 +102,15 @@ void DdsModelServer::Run(const std::function<bool()>& should_stop) {
     }
     Imagine(*batch, should_stop);
   }
+}
+
+double DdsModelServer::RolloutSeconds() const {
+  if (!core_.ready()) return std::numeric_limits<double>::infinity();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!policy_) return std::numeric_limits<double>::infinity();
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - training_ended_).count();
 }
 
 void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& should_stop) {
@@ -156,6 +166,7 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
         summary.model_version);
     return;
   }
+  training_ended_ = std::chrono::steady_clock::now();
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
   core_.Save(path);
   double mse = 0.0;

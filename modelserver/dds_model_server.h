@@ -75,6 +75,9 @@ class DdsModelServer {
   ModelServerCounters counters() const;
 
  private:
+  // Seconds since the last kept training in which rollouts could run; infinity while none can
+  // (no model or no policy yet), so a training is never held back for them.
+  double RolloutSeconds() const;
   void Train(uint64_t env_inserts, const std::function<bool()>& should_stop);
   void Imagine(const replay::SampleBatch& batch, const std::function<bool()>& should_stop);
   std::vector<std::pair<std::string, double>> StatValues();
@@ -94,6 +97,8 @@ class DdsModelServer {
   uint64_t last_imagined_ = 0;
   std::chrono::steady_clock::time_point last_time_;
   bool waiting_logged_ = false;
+
+  std::chrono::steady_clock::time_point training_ended_;  // the loop thread's own
 
   common::dds::StatsPublisher stats_;
   std::unique_ptr<common::WeightsReceiver> weights_;

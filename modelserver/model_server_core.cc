@@ -1,6 +1,7 @@
 #include "modelserver/model_server_core.h"
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -21,14 +22,16 @@ ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOpti
       shape_(StackShapeOf(cfg)),
       ensemble_(cfg, options, seed),
       rollout_(ensemble_, cfg),
-      rng_(seed ^ 0x6d6f64656c736576ULL) {
+      rng_(seed ^ 0x6d6f64656c736576ULL),
+      training_time_share_(cfg.modelserver().training_time_share()) {
   state_.holdout_loss.assign(ensemble_.size(), 0.0);
 }
 
-bool ModelServerCore::Due(uint64_t env_inserts) const {
+bool ModelServerCore::Due(uint64_t env_inserts, double rollout_s) const {
   if (env_inserts < mbpo_.warmup_steps()) return false;
   if (state_.model_version == 0) return true;
-  return env_inserts >= state_.trained_at_env_inserts + mbpo_.model_train_every();
+  if (env_inserts < state_.trained_at_env_inserts + mbpo_.model_train_every()) return false;
+  return rollout_s >= last_training_s_ * (1.0 - training_time_share_) / training_time_share_;
 }
 
 TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t env_inserts,
@@ -38,6 +41,7 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
   const std::optional<bundle::TensorBundle> before =
       stop ? std::optional<bundle::TensorBundle>(CheckpointBundle(ensemble_, state_))
            : std::nullopt;
+  const auto start = std::chrono::steady_clock::now();
   summary.report = ensemble_.Train(data, limits_, stop);
   if (summary.report.stopped) {
     state_ = RestoreCheckpoint(&ensemble_, *before, "the model before the stopped training");
@@ -45,6 +49,8 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
     summary.model_version = state_.model_version;
     return summary;
   }
+  last_training_s_ =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   state_.holdout_loss = summary.report.holdout_loss;
   state_.trained_at_env_inserts = env_inserts;
   ++state_.model_version;

@@ -4,6 +4,7 @@
 // prediction error on fresh samples, Fig. 5 samples, and imagined rollouts as replay items.
 
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -36,9 +37,11 @@ class ModelServerCore {
   // splits, resamples and elite draws.
   ModelServerCore(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed);
 
-  // Whether a training is due with the replay at `env_inserts`: at least mbpo.warmup_steps and,
-  // after a training, mbpo.model_train_every more than at that training.
-  bool Due(uint64_t env_inserts) const;
+  // Whether a training is due with the replay at `env_inserts` after `rollout_s` seconds in
+  // which rollouts could run since the last training ended (infinity: none can run): at least
+  // mbpo.warmup_steps and, after a training, mbpo.model_train_every more than at that training
+  // and at least the rollout time modelserver.training_time_share leaves after it.
+  bool Due(uint64_t env_inserts, double rollout_s = std::numeric_limits<double>::infinity()) const;
 
   // Trains every member on `data` within modelserver.train_max_epochs/steps, then the model
   // version goes up by one and the training is remembered as made at `env_inserts`. When `stop`
@@ -80,6 +83,8 @@ class ModelServerCore {
   Rollout rollout_;
   std::mt19937_64 rng_;
   EnsembleState state_;
+  double training_time_share_;
+  double last_training_s_ = 0.0;  // wall time of the last training that was kept
 };
 
 }  // namespace socnav::modelserver

@@ -179,6 +179,17 @@ TEST(ModelServerItems, ItemsDecodeToTheRolloutsTensors) {
   }
 }
 
+TEST(ModelServerCore, FullTrainingTimeShareTrainsWheneverDue) {
+  torch::manual_seed(4);
+  config::Config cfg = Tiny();
+  cfg.mutable_modelserver()->set_training_time_share(1.0);
+  ModelServerCore core(cfg, TinyOptions(cfg), 11);
+  const DatasetBuilder builder(cfg);
+  core.Train(builder.Build(HandMadeSamples(8, 4)), 120);
+  EXPECT_FALSE(core.Due(169, 0.0));
+  EXPECT_TRUE(core.Due(170, 0.0));
+}
+
 TEST(ModelServerCore, TrainsWhenDueThenImaginesWithItsVersions) {
   torch::manual_seed(4);
   const config::Config cfg = Tiny();
@@ -202,6 +213,9 @@ TEST(ModelServerCore, TrainsWhenDueThenImaginesWithItsVersions) {
   EXPECT_TRUE(core.ready());
   EXPECT_FALSE(core.Due(169));
   EXPECT_TRUE(core.Due(170));
+  // training_time_share 0.5: the next training waits for as long as this one took in rollouts.
+  EXPECT_FALSE(core.Due(170, 0.0));
+  EXPECT_TRUE(core.Due(170, 1e6));
 
   const Imagined imagined = core.Imagine(starts, policy, 6, 120);
   EXPECT_EQ(imagined.rollout_length, 2u);
