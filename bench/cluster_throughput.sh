@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Cluster throughput for 1, 2 and 4 actors (deploy/launch.sh --all, one machine): env steps/s
 # (all actors), learner updates/s, imagined transitions/s and policy lag in updates (learner
-# updates minus the update at which the slowest actor's policy version was published), each the
-# median over the second half of a DURATION-second run, from the run's monitor.csv.
+# updates minus the update at which the slowest actor's policy version was published) over the
+# second half of a DURATION-second run, from the run's monitor.csv: medians of the per-second
+# values, except imagined/s, which comes in bursts of one rollout batch (whole seconds with none)
+# and is the growth of imagined_total over that half divided by its length.
 # usage: bench/cluster_throughput.sh [BUILD_DIR]   (default build/release)
-#   CONFIG=config (deploy/configs/quickstart.textproto), DURATION=seconds per run (120),
+#   CONFIG=config (deploy/configs/quickstart.textproto), DURATION=seconds per run (120; the first
+#   ensemble training alone takes ~35 s of a shared 2-core machine),
 #   ACTOR_COUNTS="1 2 4"
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
@@ -15,8 +18,8 @@ counts=${ACTOR_COUNTS:-1 2 4}
 publish_every=$(sed -n 's/.*publish_every: *\([0-9]*\).*/\1/p' "$config" | head -1)
 publish_every=${publish_every:-50}
 
-# Medians over the second half of monitor.csv ($1) of per-second values: env steps/s summed over
-# actors, updates/s, imagined/s, and the lag (updates - (slowest actor version - 1) * K).
+# Over the second half of monitor.csv ($1): medians of env steps/s summed over actors, updates/s
+# and the lag (updates - (slowest actor version - 1) * K); imagined/s from imagined_total.
 summarize() {
   awk -F, -v k="$publish_every" '
     NR == 1 { next }
@@ -25,13 +28,14 @@ summarize() {
     $3 == "actor" && $4 == "policy_version" { ver[t, $2] = $5 }
     $3 == "learner" && $4 == "updates_per_s" { ups[t] = $5 }
     $3 == "learner" && $4 == "updates" { upd[t] = $5 }
-    $3 == "modelserver" && $4 == "imagined_per_s" { img[t] = $5 }
+    $3 == "modelserver" && $4 == "imagined_total" { img[t] = $5 }
     function median(a, n,    i, j, x) {
       for (i = 2; i <= n; i++) { x = a[i]; for (j = i - 1; j >= 1 && a[j] > x; j--) a[j + 1] = a[j]; a[j + 1] = x }
       return n ? a[int((n + 1) / 2)] : 0
     }
     END {
-      ns = nu = ni = nl = 0
+      ns = nu = nl = 0
+      ia = ib = -1
       for (t = t0 + int((t1 - t0) / 2); t <= t1; t++) {
         s = 0; have = 0; slow = -1
         for (p in actors) {
@@ -40,10 +44,11 @@ summarize() {
         }
         if (have) S[++ns] = s
         if (t in ups) U[++nu] = ups[t]
-        if (t in img) I[++ni] = img[t]
+        if (t in img) { if (ia < 0) ia = t; ib = t }
         if ((t in upd) && slow >= 1) L[++nl] = upd[t] - (slow - 1) * k
       }
-      printf "%.1f %.2f %.1f %.0f\n", median(S, ns), median(U, nu), median(I, ni), median(L, nl)
+      imagined = ib > ia ? (img[ib] - img[ia]) / (ib - ia) : 0
+      printf "%.1f %.2f %.1f %.0f\n", median(S, ns), median(U, nu), imagined, median(L, nl)
     }' "$1"
 }
 
