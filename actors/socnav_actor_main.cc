@@ -43,7 +43,7 @@ class StackDigestFile : public socnav::actors::StackObserver {
 int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   const std::string name = "socnav-actor";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav-actor: crowd worlds on the shared policy, streaming transitions"};
   process::CommonOptions common;
@@ -98,6 +98,7 @@ int main(int argc, char** argv) {
   const process::StopCondition stop(common.duration_s);
   return process::RunReportingFailure(name + " " + std::to_string(actor_id), [&] {
     socnav::actors::DdsActor actor(*cfg, options, *domain);
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("actor-{}: {} worlds, domain {}, {} agents published", actor_id, worlds,
                  domain->id(), all_agents ? "all" : "main");
     const auto start = std::chrono::steady_clock::now();

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   namespace dds = socnav::common::dds;
   namespace process = socnav::common::process;
   const std::string name = "socnav-robot";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav-robot: fixed-rate control loop that hot-swaps policy weights"};
   process::CommonOptions options;
@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
     auto driver = std::make_unique<actors::SimRobotDriver>(
         *cfg, actors::DeriveSeed(cfg->run().seed(), 0, kRobotWorldStream));
     actors::RobotNode node(*cfg, std::move(driver), *domain);
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("robot: {} Hz on DDS domain {}; standing still until weights arrive",
                  cfg->robot().rate_hz(), domain->id());
     node.Run(stop.signal_flag(), stop.duration());

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   using Clock = std::chrono::steady_clock;
   const std::string name = "socnav-learner";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav learner: TD3 on real + imagined replay samples, publishes policy weights"};
   process::CommonOptions common;
@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
 
     const dds::StatsPublisher stats(participant, client_id, "learner");
     core.Start();
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("training on DDS domain {}: batches of {} with {} imagined, run dir {}",
                  domain->id(), cfg->td3().batch_size(), sampler.model_request_size(),
                  common.run_dir);

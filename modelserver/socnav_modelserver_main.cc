@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   namespace ms = socnav::modelserver;
   namespace process = socnav::common::process;
   const std::string name = "socnav-modelserver";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav modelserver: world-model ensemble training and imagined rollouts"};
   process::CommonOptions common;
@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
     options.resume = resume;
     options.seed = cfg->run().seed();
     ms::DdsModelServer server(*cfg, participant, options);
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("modelserver on DDS domain {}, run dir {}", domain->id(), common.run_dir);
     server.Run([&] { return stop(); });
     const ms::ModelServerCounters c = server.counters();

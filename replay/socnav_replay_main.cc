@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   namespace replay = socnav::replay;
   const std::string name = "socnav-replay";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav replay: durable transition store and sampling service over DDS"};
   process::CommonOptions options;
@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     server_options.seed = cfg->run().seed();
     server_options.known_policy_version = versions.Predicate();
     replay::DdsReplayServer server(*cfg, &service, participant, server_options);
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("serving on DDS domain {}", domain->id());
 
     while (!stop()) std::this_thread::sleep_for(std::chrono::milliseconds(50));

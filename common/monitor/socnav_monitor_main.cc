@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   using dds::WallClockNs;
   const std::string name = "socnav-monitor";
-  process::TuneMalloc(name);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav monitor: live table of every process's stats, CSV logs"};
   process::CommonOptions options;
@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
                                                       dds::qos::EpisodeResults());
     monitor::MonitorState state(window);
     monitor::CsvSink csv(options.run_dir);
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("monitoring DDS domain {}; CSV in {}", domain->id(), options.run_dir);
 
     const auto interval = std::chrono::duration<double>(interval_s);

@@ -71,10 +71,7 @@ std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
   }
 }
 
-void TuneMalloc(const std::string& process) {
-  const std::string what = DescribeMallocTuning(TuneMallocForLargeBuffers());
-  std::fprintf(stderr, "%s: %s\n", process.c_str(), what.c_str());
-}
+std::string TuneMalloc() { return DescribeMallocTuning(TuneMallocForLargeBuffers()); }
 
 const std::atomic<bool>& InstallStopSignals() {
   std::signal(SIGINT, OnStopSignal);

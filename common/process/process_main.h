@@ -49,9 +49,9 @@ std::optional<config::Config> LoadProcessConfig(
 std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
                                                const config::Config& cfg);
 
-// Applies common/malloc_tuning.h's settings and prints "<process>: malloc: <what was done>" to
-// stderr; call it first in main.
-void TuneMalloc(const std::string& process);
+// Applies common/malloc_tuning.h's settings and returns the line saying what was done (for the
+// process log once it runs; a bad config must still print one line only); call it first in main.
+std::string TuneMalloc();
 
 // Makes SIGINT and SIGTERM raise the returned flag (one flag per process).
 const std::atomic<bool>& InstallStopSignals();

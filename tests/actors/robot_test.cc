@@ -267,6 +267,12 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   RobotNode node(cfg, std::make_unique<SimRobotDriver>(cfg, 3), domain);
   std::atomic<bool> stop{false};
   std::thread control([&] { node.Run(stop, std::chrono::nanoseconds(0)); });
+  // Stops and joins the loop however the test ends (a failed ASSERT returns early).
+  const auto stop_and_join = [&](std::thread* t) {
+    stop = true;
+    t->join();
+  };
+  std::unique_ptr<std::thread, decltype(stop_and_join)> joined(&control, stop_and_join);
 
   torch::manual_seed(1);
   publisher.Publish(common::PolicyActor(cfg), 1);
@@ -277,6 +283,8 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   const uint32_t crc = Crc(corrupted);
   corrupted[corrupted.size() / 3] ^= 0x21;
   PublishBytes(publisher, cfg, 2, corrupted, crc);
+  // The topic keeps the last sample only: a newer one would replace an untaken version 2.
+  ASSERT_TRUE(WaitUntil([&] { return node.counters().weights_rejected == 1; }));
   std::string truncated = GoodBytes(cfg, 3);
   truncated.resize(truncated.size() / 2);
   PublishBytes(publisher, cfg, 3, truncated, Crc(truncated));
@@ -300,8 +308,7 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   ASSERT_TRUE(WaitUntil([&] { return node.counters().control.policy_version == 5; }));
   const uint64_t ticks_at_swap = node.counters().control.ticks;
   ASSERT_TRUE(WaitUntil([&] { return node.counters().control.ticks > ticks_at_swap + 5; }));
-  stop = true;
-  control.join();
+  joined.reset();
   const RobotNodeCounters c = node.counters();
   EXPECT_EQ(c.control.swaps, 2u);
   EXPECT_EQ(c.weights_rejected, 3u);
