@@ -36,6 +36,19 @@ ddsperf_rate() {
           if (hi > lo) printf "%.0f\n", 1000 * s / (hi - lo); else print 0 }'
 }
 
+# One ddsperf pub | sub pair on domain 192 at $bytes per sample with GLIBC_TUNABLES=$1 (empty:
+# ddsperf as installed); prints the subscriber's rate (ddsperf_rate).
+ddsperf_pair() {
+  GLIBC_TUNABLES=$1 timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 3)) sub \
+    > "$tmp/ddsperf_sub.txt" 2>&1 &
+  pids+=($!)
+  sleep 0.5
+  GLIBC_TUNABLES=$1 timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub size "$bytes" \
+    > /dev/null 2>&1 || true
+  wait "${pids[-1]}" || true
+  ddsperf_rate "$tmp/ddsperf_sub.txt"
+}
+
 median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); medians.
@@ -52,21 +65,8 @@ for round in $(seq "$rounds"); do
   awk '/^rate_samples_per_s/ { printf "%.0f\n", $2 }' "$tmp/socnav_sub.txt" >> "$tmp/socnav_two"
   bytes=$(awk '/^sample_bytes/ { print $2 }' "$tmp/socnav_sub.txt")
 
-  timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 3)) sub > "$tmp/ddsperf_sub.txt" 2>&1 &
-  pids+=($!)
-  sleep 0.5
-  timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub size "$bytes" > /dev/null 2>&1 || true
-  wait "${pids[-1]}" || true
-  ddsperf_rate "$tmp/ddsperf_sub.txt" >> "$tmp/ddsperf_two"
-
-  GLIBC_TUNABLES=$same_malloc timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 3)) sub \
-    > "$tmp/ddsperf_sub.txt" 2>&1 &
-  pids+=($!)
-  sleep 0.5
-  GLIBC_TUNABLES=$same_malloc timeout $((dur + 20)) ddsperf -i 192 -D $((dur + 1)) pub \
-    size "$bytes" > /dev/null 2>&1 || true
-  wait "${pids[-1]}" || true
-  ddsperf_rate "$tmp/ddsperf_sub.txt" >> "$tmp/ddsperf_tuned"
+  ddsperf_pair "" >> "$tmp/ddsperf_two"
+  ddsperf_pair "$same_malloc" >> "$tmp/ddsperf_tuned"
   echo "round $round: socnav $(tail -1 "$tmp/socnav_two") ddsperf $(tail -1 "$tmp/ddsperf_two")" \
     "ddsperf (same malloc) $(tail -1 "$tmp/ddsperf_tuned") samples/s"
 done
