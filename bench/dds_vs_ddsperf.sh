@@ -52,8 +52,8 @@ ddsperf_pair() {
 median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); medians.
-# common/malloc_tuning.h's thresholds (32 MiB mmap, 256 MiB trim) as glibc tunables, for ddsperf.
-same_malloc=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=268435456
+# common/malloc_tuning.h's settings (mmap off, trim off: 1 TiB) as glibc tunables, for ddsperf.
+same_malloc=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=1099511627776
 export CYCLONEDDS_URI
 CYCLONEDDS_URI=$("$perf_tool" xml --domain 192)
 for round in $(seq "$rounds"); do

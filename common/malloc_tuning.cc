@@ -1,6 +1,5 @@
 #include "common/malloc_tuning.h"
 
-#include <fmt/format.h>
 #include <malloc.h>
 
 #include <cstring>
@@ -11,17 +10,15 @@ MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables) {
   if (glibc_tunables != nullptr && std::strstr(glibc_tunables, "glibc.malloc.") != nullptr) {
     return MallocTuning::kLeftToGlibcTunables;
   }
-  const bool mmap_set = mallopt(M_MMAP_THRESHOLD, static_cast<int>(kMallocMmapThresholdBytes)) == 1;
-  const bool trim_set = mallopt(M_TRIM_THRESHOLD, static_cast<int>(kMallocTrimThresholdBytes)) == 1;
+  const bool mmap_set = mallopt(M_MMAP_MAX, 0) == 1;
+  const bool trim_set = mallopt(M_TRIM_THRESHOLD, -1) == 1;  // -1: never trim (mallopt(3))
   return mmap_set && trim_set ? MallocTuning::kApplied : MallocTuning::kNotGlibcMalloc;
 }
 
 std::string DescribeMallocTuning(MallocTuning tuning) {
   switch (tuning) {
     case MallocTuning::kApplied:
-      return fmt::format(
-          "malloc: blocks below {} MiB from the heap, up to {} MiB of free heap kept",
-          kMallocMmapThresholdBytes >> 20, kMallocTrimThresholdBytes >> 20);
+      return "malloc: every block from the heap and free heap kept (no mmap, no trim)";
     case MallocTuning::kLeftToGlibcTunables:
       return "malloc: GLIBC_TUNABLES sets glibc.malloc.*; its settings are used";
     case MallocTuning::kNotGlibcMalloc:

@@ -1,4 +1,4 @@
-// The malloc settings: the user's GLIBC_TUNABLES win, and under glibc's allocator a 16 MiB block
+// The malloc settings: the user's GLIBC_TUNABLES win, and under glibc's allocator a 64 MiB block
 // comes from the heap and stays there after free (no mmap, no trim); under a sanitizer's
 // allocator, which does not take mallopt, the refusal is reported.
 #include "common/malloc_tuning.h"
@@ -20,7 +20,7 @@ TEST(MallocTuning, GlibcMallocTunablesAreLeftAlone) {
 }
 
 TEST(MallocTuning, EveryOutcomeIsDescribed) {
-  EXPECT_NE(DescribeMallocTuning(MallocTuning::kApplied).find("32 MiB"), std::string::npos);
+  EXPECT_NE(DescribeMallocTuning(MallocTuning::kApplied).find("no mmap"), std::string::npos);
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kLeftToGlibcTunables).find("GLIBC_TUNABLES"),
             std::string::npos);
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kNotGlibcMalloc).find("defaults"),
@@ -34,7 +34,8 @@ TEST(MallocTuning, SanitizerAllocatorRefusalIsReported) {
 #else
 TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
   ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kApplied);
-  constexpr std::size_t kBlock = std::size_t{16} << 20;  // an mmap of its own by default
+  // Above the largest mmap threshold glibc takes (32 MiB): only mmap off keeps it on the heap.
+  constexpr std::size_t kBlock = std::size_t{64} << 20;
   const struct mallinfo2 before = mallinfo2();
   auto* volatile block = static_cast<char*>(std::malloc(kBlock));
   ASSERT_NE(block, nullptr);
@@ -44,7 +45,7 @@ TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
   EXPECT_GE(held.arena, before.arena + kBlock);
   std::free(block);
   const struct mallinfo2 after = mallinfo2();
-  EXPECT_GE(after.arena, before.arena + kBlock);  // not trimmed: the next 16 MiB needs no faults
+  EXPECT_GE(after.arena, before.arena + kBlock);  // not trimmed: the next 64 MiB needs no faults
 }
 #endif
 
