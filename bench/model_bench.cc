@@ -1,7 +1,9 @@
 // World model benchmarks: BM_WorldModelTrain/16 (one item = one training sample of one ensemble
 // member) and BM_WorldModelRollout/256 (one item = one imagined transition), at the default
-// architecture (WorldModelOptions::FromConfig of a default config: 80 x 160 maps, 10 frames).
-// SOCNAV_THREADS sets the intra-op thread count (default 1), OPENBLAS_NUM_THREADS=1.
+// architecture (LEAN, WorldModelOptions::FromConfig of a default config: 80 x 160 maps, 10
+// frames); BM_SeedWorldModelTrain/16 and BM_SeedWorldModelRollout/256 the same at the seed's
+// architecture (SEED), the figures to set against the seed's own. SOCNAV_THREADS sets the
+// intra-op thread count (default 1), OPENBLAS_NUM_THREADS=1.
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
@@ -31,8 +33,9 @@ TransitionDataset Dataset(int64_t n, const config::Config& cfg) {
   return d;
 }
 
-config::Config BenchConfig(int64_t batch) {
+config::Config BenchConfig(int64_t batch, config::WorldModelArchitecture architecture) {
   config::Config cfg;
+  cfg.mutable_world_model()->set_architecture(architecture);
   cfg.mutable_world_model()->set_ensemble_size(1);
   cfg.mutable_world_model()->set_elites(1);
   cfg.mutable_world_model()->set_batch_size(static_cast<uint32_t>(batch));
@@ -40,11 +43,11 @@ config::Config BenchConfig(int64_t batch) {
   return cfg;
 }
 
-void BM_WorldModelTrain(benchmark::State& state) {
+void TrainBench(benchmark::State& state, config::WorldModelArchitecture architecture) {
   bench::ApplyBenchThreads();
   torch::manual_seed(1);
   const int64_t batch = state.range(0);
-  const config::Config cfg = BenchConfig(batch);
+  const config::Config cfg = BenchConfig(batch, architecture);
   Ensemble ensemble(cfg, 1);
   WorldModelImpl& model = *ensemble.member(0);
   torch::optim::Adam adam(model.parameters(), torch::optim::AdamOptions(cfg.world_model().lr()));
@@ -60,13 +63,20 @@ void BM_WorldModelTrain(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * batch);
   state.counters["gflop_fwd_per_sample"] = model.FlopsPerSample() / 1e9;
 }
+void BM_WorldModelTrain(benchmark::State& state) { TrainBench(state, config::LEAN); }
+void BM_SeedWorldModelTrain(benchmark::State& state) { TrainBench(state, config::SEED); }
 BENCHMARK(BM_WorldModelTrain)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(4.0);
+BENCHMARK(BM_SeedWorldModelTrain)
+    ->Arg(16)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(4.0);
 
-void BM_WorldModelRollout(benchmark::State& state) {
+void RolloutBench(benchmark::State& state, config::WorldModelArchitecture architecture) {
   bench::ApplyBenchThreads();
   torch::manual_seed(2);
   const int64_t batch = state.range(0);
-  const config::Config cfg = BenchConfig(batch);
+  const config::Config cfg = BenchConfig(batch, architecture);
   const Ensemble ensemble(cfg, 1);
   const Rollout rollout(ensemble, cfg);
   StartStates start{SparseStacks(batch, cfg.map()), torch::rand({batch, 2}),
@@ -80,8 +90,16 @@ void BM_WorldModelRollout(benchmark::State& state) {
   int64_t items = 0;
   for (auto _ : state) items += rollout.Run(start, 1, policy, rng).size();
   state.SetItemsProcessed(items);
+  state.counters["gflop_fwd_per_sample"] = ensemble.member(0)->FlopsPerSample() / 1e9;
 }
+void BM_WorldModelRollout(benchmark::State& state) { RolloutBench(state, config::LEAN); }
+void BM_SeedWorldModelRollout(benchmark::State& state) { RolloutBench(state, config::SEED); }
 BENCHMARK(BM_WorldModelRollout)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(8.0);
+BENCHMARK(BM_SeedWorldModelRollout)
     ->Arg(256)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

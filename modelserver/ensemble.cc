@@ -9,11 +9,6 @@
 namespace socnav::modelserver {
 namespace {
 
-constexpr int64_t kEvalBatch = 64;
-// Predictions run in chunks of this many samples: the motion branch holds frames-1 maps per
-// sample at half resolution, and whole rollout batches (256) would spill the caches.
-constexpr int64_t kPredictChunk = 32;
-
 torch::Tensor ToIndexTensor(const std::vector<int64_t>& indices) {
   return torch::tensor(indices, torch::kLong);
 }
@@ -155,8 +150,9 @@ double Ensemble::Evaluate(std::size_t m, const TransitionDataset& data) const {
   WorldModelImpl& model = *members_[m].ptr();
   double total = 0.0;
   const int64_t n = data.size();
-  for (int64_t start = 0; start < n; start += kEvalBatch) {
-    const int64_t len = std::min(kEvalBatch, n - start);
+  const int64_t chunk = model.PredictChunk();
+  for (int64_t start = 0; start < n; start += chunk) {
+    const int64_t len = std::min(chunk, n - start);
     const TransitionDataset batch = data.Select(torch::arange(start, start + len, torch::kLong));
     const WorldModelOutput out = model.forward(InputOf(batch));
     total += model.Loss(out, batch.next_map, batch.reward).total.item<double>() * len;
@@ -175,8 +171,9 @@ WorldModelOutput Ensemble::Predict(const WorldModelInput& in, const EgoBatch& eg
   WorldModelOutput out;
   for (std::size_t e = 0; e < elites_.size(); ++e) {
     WorldModelImpl& model = *members_[elites_[e]].ptr();
-    for (std::size_t start = 0; start < rows[e].size(); start += kPredictChunk) {
-      const std::size_t end = std::min(rows[e].size(), start + kPredictChunk);
+    const auto chunk = static_cast<std::size_t>(model.PredictChunk());
+    for (std::size_t start = 0; start < rows[e].size(); start += chunk) {
+      const std::size_t end = std::min(rows[e].size(), start + chunk);
       const torch::Tensor idx =
           ToIndexTensor(std::vector<int64_t>(rows[e].begin() + start, rows[e].begin() + end));
       const WorldModelOutput part = model.Predict(SelectInput(in, idx), SelectEgo(ego, idx));

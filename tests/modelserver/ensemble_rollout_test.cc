@@ -185,8 +185,8 @@ class WorldModelRollout : public ::testing::Test {
     torch::NoGradGuard no_grad;
     for (std::size_t m = 0; m < ensemble_->size(); ++m) {
       auto params = ensemble_->member(m)->named_parameters();
-      params["reward_head.2.weight"].zero_();
-      params["reward_head.2.bias"].fill_(value);
+      params["net.reward_head.2.weight"].zero_();
+      params["net.reward_head.2.bias"].fill_(value);
     }
   }
 

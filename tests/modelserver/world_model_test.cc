@@ -189,20 +189,34 @@ WorldModelOptions SmallOptions(const config::Config& cfg) {
   return o;
 }
 
+// A batch of b inputs at the smoke sizes (10 × 80 × 160) with 5 % of the pixels set.
+WorldModelInput RandomInput(int64_t b) {
+  return {torch::rand({b, 10, 80, 160}).lt(0.05).to(torch::kUInt8), torch::rand({b, 2}),
+          torch::rand({b, 2}), torch::rand({b, 2}) * 2 - 1};
+}
+
+// Runs `model` on `in` and checks the output shapes and that both maps lie in [0, 1].
+WorldModelOutput ForwardAndCheckShapes(WorldModel& model, const WorldModelInput& in) {
+  const int64_t b = in.action.size(0);
+  const WorldModelOutput out = model->forward(in);
+  EXPECT_EQ(out.next_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
+  EXPECT_EQ(out.current_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
+  EXPECT_EQ(out.reward.sizes(), (std::vector<int64_t>{b}));
+  for (const torch::Tensor& map : {out.next_map, out.current_map}) {
+    EXPECT_GE(map.min().item<float>(), 0.0f);
+    EXPECT_LE(map.max().item<float>(), 1.0f);
+  }
+  return out;
+}
+
 TEST(WorldModel, OutputShapesAndRanges) {
   torch::set_num_threads(1);
   torch::manual_seed(1);
   const config::Config cfg = Smoke();
   WorldModel model(SmallOptions(cfg), cfg);
   const int64_t b = 3;
-  const WorldModelInput in{torch::randint(0, 2, {b, 10, 80, 160}, torch::kUInt8),
-                           torch::rand({b, 2}), torch::rand({b, 2}), torch::rand({b, 2}) * 2 - 1};
-  const WorldModelOutput out = model->forward(in);
-  EXPECT_EQ(out.next_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
-  EXPECT_EQ(out.current_map.sizes(), (std::vector<int64_t>{b, 1, 80, 160}));
-  EXPECT_EQ(out.reward.sizes(), (std::vector<int64_t>{b}));
-  EXPECT_GE(out.next_map.min().item<float>(), 0.0f);
-  EXPECT_LE(out.next_map.max().item<float>(), 1.0f);
+  const WorldModelInput in = RandomInput(b);
+  const WorldModelOutput out = ForwardAndCheckShapes(model, in);
   const WorldModelLoss loss =
       model->Loss(out, torch::zeros({b, 80, 160}, torch::kUInt8), torch::zeros({b}));
   EXPECT_EQ(loss.total.dim(), 0);
@@ -213,10 +227,10 @@ TEST(WorldModel, OutputShapesAndRanges) {
 
   // Stable, registered parameter names for tensor bundles.
   const auto params = model->named_parameters();
-  for (const char* name : {"motion_encoder.convs.0.weight", "content_encoder.convs.2.bias",
-                           "convlstm.input_conv.weight", "convlstm.hidden_conv.weight",
-                           "embed.weight", "decoder.0.weight", "decoder.2.weight",
-                           "output_conv.weight", "copy_gain", "reward_head.2.bias"}) {
+  for (const char* name : {"net.motion_encoder.convs.0.weight", "net.content_encoder.convs.2.bias",
+                           "net.convlstm.input_conv.weight", "net.convlstm.hidden_conv.weight",
+                           "net.embed.weight", "net.decoder.0.weight", "net.decoder.2.weight",
+                           "net.output_conv.weight", "net.copy_gain", "net.reward_head.2.bias"}) {
     EXPECT_NE(params.find(name), nullptr) << name;
   }
 }
@@ -231,6 +245,55 @@ TEST(WorldModel, DefaultArchitectureFlops) {
     return n / 1e6;
   }());
   EXPECT_LT(gflop, 3.66 / 2);  // at least 2x leaner than the seed's model
+}
+
+// The seed's network at the seed's sizes (G 16, ConvLSTM 64) is the network DESIGN §7 measured:
+// 3.66 GFLOP per sample forward (the seed also runs the ConvLSTM's hidden conv on the zero first
+// state, which this one skips) and 0.97 M parameters in use.
+TEST(WorldModel, SeedArchitectureHasTheSeedsSize) {
+  config::Config cfg = Smoke();
+  cfg.mutable_world_model()->set_architecture(config::SEED);
+  WorldModel model(WorldModelOptions::FromConfig(cfg), cfg);
+  const double zero_state_conv = 2.0 * 64 * 256 * 9 * (10 * 20) / 1e9;
+  const double gflop = model->FlopsPerSample() / 1e9;
+  double params = 0;
+  for (const auto& p : model->parameters()) params += static_cast<double>(p.numel());
+  std::printf("seed world model forward: %.3f GFLOP per sample, %.4f M parameters\n", gflop,
+              params / 1e6);
+  EXPECT_NEAR(gflop + zero_state_conv, 3.66, 0.02);
+  EXPECT_NEAR(params / 1e6, 0.97, 0.01);
+}
+
+WorldModelOptions SmallSeedOptions(const config::Config& cfg) {
+  WorldModelOptions o = WorldModelOptions::FromConfig(cfg);
+  o.architecture = config::SEED;
+  o.encoder_channels = {4, 8, 16};
+  o.convlstm_channels = 16;
+  return o;
+}
+
+TEST(WorldModel, SeedNetworkShapesRangesAndGradientsReachEveryParameter) {
+  torch::set_num_threads(1);
+  torch::manual_seed(4);
+  const config::Config cfg = Smoke();
+  WorldModel model(SmallSeedOptions(cfg), cfg);
+  const int64_t b = 3;
+  const WorldModelOutput out = ForwardAndCheckShapes(model, RandomInput(b));
+  model->Loss(out, torch::ones({b, 80, 160}, torch::kUInt8), torch::ones({b})).total.backward();
+  for (const auto& p : model->named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+  }
+  for (const char* name :
+       {"net.motion_mask.4.weight", "net.lstm_hidden.weight", "net.content_levels.2.4.bias",
+        "net.combine.4.weight", "net.skips.0.2.weight", "net.decoder_levels.0.2.weight",
+        "net.reward_out.4.bias"}) {
+    EXPECT_NE(model->named_parameters().find(name), nullptr) << name;
+  }
+  config::Config odd = cfg;
+  odd.mutable_world_model()->set_architecture(config::SEED);
+  odd.mutable_map()->set_rows(84);  // not divisible by 2^3
+  EXPECT_THROW(WorldModel(WorldModelOptions::FromConfig(odd), odd), std::invalid_argument);
 }
 
 // Transitions of every agent recorded from the smoke sim with a noisy goal seeker, on a
@@ -288,18 +351,15 @@ TransitionDataset Record(const config::Config& cfg, int64_t count) {
   return d;
 }
 
-TEST(WorldModel, OverfitsASmallRecordedDataset) {
-  torch::set_num_threads(1);
-  torch::manual_seed(3);
-  config::Config cfg = Smoke();
-  cfg.mutable_map()->set_rows(40);
-  cfg.mutable_map()->set_cols(80);
-  cfg.mutable_map()->set_resolution_m(0.1);
-  const TransitionDataset data = Record(cfg, 48);
-  const torch::Tensor target = data.next_map.to(torch::kFloat).unsqueeze(1);
+// 1-step next-map MSE of `model` on `data` before and after `epochs` passes of Adam (batch 16).
+struct OverfitResult {
+  double initial = 0;
+  double trained = 0;
+};
 
-  WorldModel model(SmallOptions(cfg), cfg);
-  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-2));
+OverfitResult Overfit(WorldModel& model, const TransitionDataset& data, int epochs, double lr) {
+  const torch::Tensor target = data.next_map.to(torch::kFloat).unsqueeze(1);
+  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(lr));
   const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
   const auto mse = [&] {
     torch::NoGradGuard no_grad;
@@ -309,7 +369,7 @@ TEST(WorldModel, OverfitsASmallRecordedDataset) {
   std::mt19937_64 rng(9);
   std::vector<int64_t> order(data.size());
   std::iota(order.begin(), order.end(), 0);
-  for (int epoch = 0; epoch < 30; ++epoch) {
+  for (int epoch = 0; epoch < epochs; ++epoch) {
     std::shuffle(order.begin(), order.end(), rng);
     for (std::size_t s = 0; s + 16 <= order.size(); s += 16) {
       const TransitionDataset batch = data.Select(
@@ -321,7 +381,26 @@ TEST(WorldModel, OverfitsASmallRecordedDataset) {
       adam.step();
     }
   }
-  const double trained = mse();
+  return {initial, mse()};
+}
+
+// A 40 x 80 map at 0.1 m/px (the same 4 m x 8 m area, a quarter of the pixels: test speed).
+config::Config SmallMapSmoke() {
+  config::Config cfg = Smoke();
+  cfg.mutable_map()->set_rows(40);
+  cfg.mutable_map()->set_cols(80);
+  cfg.mutable_map()->set_resolution_m(0.1);
+  return cfg;
+}
+
+TEST(WorldModel, OverfitsASmallRecordedDataset) {
+  torch::set_num_threads(1);
+  torch::manual_seed(3);
+  const config::Config cfg = SmallMapSmoke();
+  const TransitionDataset data = Record(cfg, 48);
+  const torch::Tensor target = data.next_map.to(torch::kFloat).unsqueeze(1);
+  WorldModel model(SmallOptions(cfg), cfg);
+  const auto [initial, trained] = Overfit(model, data, 30, 1e-2);
   // Baselines: the newest map as it is, and the newest map moved by the computed ego motion.
   const torch::Tensor newest =
       data.stack.select(1, cfg.map().frames() - 1).to(torch::kFloat).unsqueeze(1);
@@ -337,6 +416,25 @@ TEST(WorldModel, OverfitsASmallRecordedDataset) {
   EXPECT_LT(trained, 0.9 * initial);
   EXPECT_LT(trained, 0.7 * copy);
   EXPECT_LT(trained, warped_copy);
+}
+
+// The seed's network has no copy path: it starts from grey maps and must learn the scene.
+TEST(WorldModel, SeedNetworkOverfitsASmallRecordedDataset) {
+  torch::set_num_threads(1);
+  torch::manual_seed(5);
+  const config::Config cfg = SmallMapSmoke();
+  const TransitionDataset data = Record(cfg, 48);
+  const torch::Tensor target = data.next_map.to(torch::kFloat).unsqueeze(1);
+  WorldModel model(SmallSeedOptions(cfg), cfg);
+  const auto [initial, trained] = Overfit(model, data, 12, 6e-3);
+  const double copy =
+      torch::mse_loss(data.stack.select(1, cfg.map().frames() - 1).to(torch::kFloat).unsqueeze(1),
+                      target)
+          .item<double>();
+  std::printf("seed network 1-step map MSE: initial %.4f, trained %.4f, copy %.4f\n", initial,
+              trained, copy);
+  EXPECT_LT(trained, 0.2 * initial);
+  EXPECT_LT(trained, copy);
 }
 
 }  // namespace
