@@ -3,8 +3,8 @@
 # sample size, reliable, over the same generated loopback Cyclone config, each pair on a domain of
 # its own (190-193). Two-process pairs (socnav_dds_perf pub/sub vs ddsperf pub/sub) give the
 # figure (medians); the in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed
-# beside it. Our processes set glibc's malloc thresholds (common/malloc_tuning.h); ddsperf runs
-# both as shipped and with the same thresholds through GLIBC_TUNABLES, and both ratios are given.
+# beside it. Our processes tune glibc malloc (common/malloc_tuning.h: mmap and trim off); ddsperf runs
+# both as shipped and with the same settings through GLIBC_TUNABLES, and both ratios are given.
 # usage: bench/dds_vs_ddsperf.sh [BUILD_DIR]   (default build/release)
 #   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (3); about 25 s per round.
 set -euo pipefail
