@@ -136,7 +136,10 @@ TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
                       << ", robot swaps " << MaxOf(seen, "robot", "swaps") << ", model items "
                       << MaxOf(seen, "replay", "model_items") << "\n"
                       << logs();
-  EXPECT_EQ(MaxOf(seen, "robot", "missed_deadlines"), 0.0) << logs();
+  // At most one late tick: here the robot is one of six sanitizer-built processes on two cores,
+  // so one tick's inference can overrun whatever the swaps do (a CI run saw 1); a swap that
+  // stalled the loop would cost a tick per swap, and there were at least three.
+  EXPECT_LE(MaxOf(seen, "robot", "missed_deadlines"), 1.0) << logs();
   EXPECT_GE(MaxOf(seen, "robot", "policy_version"), 3.0);
 
   // The model table holds imagined transitions made by a trained model and a published policy.
