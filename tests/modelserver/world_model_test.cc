@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
@@ -209,6 +210,19 @@ WorldModelOutput ForwardAndCheckShapes(WorldModel& model, const WorldModelInput&
   return out;
 }
 
+// Stable, registered parameter names for tensor bundles: each of `names` is one of model's.
+void ExpectParametersNamed(WorldModel& model, std::initializer_list<const char*> names) {
+  const auto params = model->named_parameters();
+  for (const char* name : names) EXPECT_NE(params.find(name), nullptr) << name;
+}
+
+// The number of scalars in model's parameters.
+double ParameterCount(WorldModel& model) {
+  double n = 0;
+  for (const auto& p : model->parameters()) n += static_cast<double>(p.numel());
+  return n;
+}
+
 TEST(WorldModel, OutputShapesAndRanges) {
   torch::set_num_threads(1);
   torch::manual_seed(1);
@@ -225,25 +239,19 @@ TEST(WorldModel, OutputShapesAndRanges) {
   EXPECT_THROW(model->forward({in.stack.narrow(1, 0, 9), in.velocity, in.goal, in.action}),
                std::invalid_argument);
 
-  // Stable, registered parameter names for tensor bundles.
-  const auto params = model->named_parameters();
-  for (const char* name : {"net.motion_encoder.convs.0.weight", "net.content_encoder.convs.2.bias",
-                           "net.convlstm.input_conv.weight", "net.convlstm.hidden_conv.weight",
-                           "net.embed.weight", "net.decoder.0.weight", "net.decoder.2.weight",
-                           "net.output_conv.weight", "net.copy_gain", "net.reward_head.2.bias"}) {
-    EXPECT_NE(params.find(name), nullptr) << name;
-  }
+  ExpectParametersNamed(model,
+                        {"net.motion_encoder.convs.0.weight", "net.content_encoder.convs.2.bias",
+                         "net.convlstm.input_conv.weight", "net.convlstm.hidden_conv.weight",
+                         "net.embed.weight", "net.decoder.0.weight", "net.decoder.2.weight",
+                         "net.output_conv.weight", "net.copy_gain", "net.reward_head.2.bias"});
 }
 
 TEST(WorldModel, DefaultArchitectureFlops) {
   const config::Config cfg = Smoke();
   WorldModel model(WorldModelOptions::FromConfig(cfg), cfg);
   const double gflop = model->FlopsPerSample() / 1e9;
-  std::printf("world model forward: %.3f GFLOP per sample, %.3f M parameters\n", gflop, [&] {
-    double n = 0;
-    for (const auto& p : model->parameters()) n += p.numel();
-    return n / 1e6;
-  }());
+  std::printf("world model forward: %.3f GFLOP per sample, %.3f M parameters\n", gflop,
+              ParameterCount(model) / 1e6);
   EXPECT_LT(gflop, 3.66 / 2);  // at least 2x leaner than the seed's model
 }
 
@@ -256,8 +264,7 @@ TEST(WorldModel, SeedArchitectureHasTheSeedsSize) {
   WorldModel model(WorldModelOptions::FromConfig(cfg), cfg);
   const double zero_state_conv = 2.0 * 64 * 256 * 9 * (10 * 20) / 1e9;
   const double gflop = model->FlopsPerSample() / 1e9;
-  double params = 0;
-  for (const auto& p : model->parameters()) params += static_cast<double>(p.numel());
+  const double params = ParameterCount(model);
   std::printf("seed world model forward: %.3f GFLOP per sample, %.4f M parameters\n", gflop,
               params / 1e6);
   EXPECT_NEAR(gflop + zero_state_conv, 3.66, 0.02);
@@ -284,12 +291,10 @@ TEST(WorldModel, SeedNetworkShapesRangesAndGradientsReachEveryParameter) {
     ASSERT_TRUE(p.value().grad().defined()) << p.key();
     EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
   }
-  for (const char* name :
-       {"net.motion_mask.4.weight", "net.lstm_hidden.weight", "net.content_levels.2.4.bias",
-        "net.combine.4.weight", "net.skips.0.2.weight", "net.decoder_levels.0.2.weight",
-        "net.reward_out.4.bias"}) {
-    EXPECT_NE(model->named_parameters().find(name), nullptr) << name;
-  }
+  ExpectParametersNamed(
+      model, {"net.motion_mask.4.weight", "net.lstm_hidden.weight", "net.content_levels.2.4.bias",
+              "net.combine.4.weight", "net.skips.0.2.weight", "net.decoder_levels.0.2.weight",
+              "net.reward_out.4.bias"});
   config::Config odd = cfg;
   odd.mutable_world_model()->set_architecture(config::SEED);
   odd.mutable_map()->set_rows(84);  // not divisible by 2^3
