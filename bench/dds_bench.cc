@@ -84,5 +84,19 @@ void BM_TransitionThroughput(benchmark::State& state) {
 }
 BENCHMARK(BM_TransitionThroughput)->Arg(kBatchSteps)->UseRealTime()->MinTime(2.0);
 
+// BM_BatchEncode: BatchEncoder::Encode of an actor-sized batch, the CPU an actor spends per
+// batch before dds_write. Items are agent-steps.
+void BM_BatchEncode(benchmark::State& state) {
+  const auto steps_per_batch = static_cast<uint32_t>(state.range(0));
+  const std::vector<replay::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
+  dds::BatchEncoder encoder;
+  uint64_t sequence = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(&encoder.Encode(1, ++sequence, steps));
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(sequence * steps_per_batch));
+}
+BENCHMARK(BM_BatchEncode)->Arg(kBatchSteps);
+
 }  // namespace
 }  // namespace socnav::bench
