@@ -45,10 +45,9 @@ void BM_TransitionThroughput(benchmark::State& state) {
 
   std::atomic<uint64_t> received_steps{0};
   std::atomic<bool> stop{false};
-  dds::Samples<wire::TransitionBatch> taken(256);
   std::thread consumer([&] {
     while (!stop.load(std::memory_order_relaxed)) {
-      if (reader.Pop(std::chrono::milliseconds(10), taken) == 0) continue;
+      const dds::Samples<wire::TransitionBatch>& taken = reader.Pop(std::chrono::milliseconds(10));
       uint64_t steps = 0;
       for (std::size_t i = 0; i < taken.size(); ++i) {
         if (taken.valid(i)) steps += dds::StepCount(taken[i]);

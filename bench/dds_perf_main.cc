@@ -70,7 +70,6 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
   }
   uint64_t samples = 0;
   uint64_t steps = 0;
-  dds::Samples<wire::TransitionBatch> taken(256);
   std::optional<Clock::time_point> start;
   const auto give_up = Clock::now() + std::chrono::seconds(10);
   while (!start || Clock::now() < *start + std::chrono::duration<double>(seconds)) {
@@ -78,7 +77,8 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
       std::cerr << "socnav_dds_perf sub: no data within 10 s\n";
       return 1;
     }
-    if (reader.Pop(std::chrono::milliseconds(10), taken) == 0) continue;
+    const dds::Samples<wire::TransitionBatch>& taken = reader.Pop(std::chrono::milliseconds(10));
+    if (taken.size() == 0) continue;
     if (!start) start = Clock::now();
     for (std::size_t i = 0; i < taken.size(); ++i) {
       if (!taken.valid(i)) continue;

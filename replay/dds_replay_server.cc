@@ -110,8 +110,7 @@ struct DdsReplayServer::Endpoints {
         requests_topic(p),
         replies_topic(p),
         imagined_topic(p),
-        batches(p, batches_topic, dds::qos::Transitions()),
-        batch_samples(kIngestTake),
+        batches(p, batches_topic, dds::qos::Transitions(), kIngestTake),
         watermarks(p, watermarks_topic, dds::qos::Watermarks()),
         requests(p, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition)),
         stats(p, process, "replay"),
@@ -123,7 +122,6 @@ struct DdsReplayServer::Endpoints {
   dds::Topic<wire::SampleReply> replies_topic;
   dds::Topic<wire::ImaginedBatch> imagined_topic;
   dds::BatchingReader<wire::TransitionBatch> batches;
-  dds::Samples<wire::TransitionBatch> batch_samples;  // the ingest thread's
   dds::Writer<wire::Watermark> watermarks;
   dds::Reader<wire::SampleRequest> requests;
   dds::StatsPublisher stats;
@@ -171,9 +169,9 @@ DdsReplayServerCounters DdsReplayServer::counters() const {
 }
 
 void DdsReplayServer::IngestLoop() {
-  dds::Samples<wire::TransitionBatch>& taken = endpoints_->batch_samples;
   while (!stop_) {
-    if (endpoints_->batches.Pop(kPoll, taken) == 0) continue;
+    const dds::Samples<wire::TransitionBatch>& taken = endpoints_->batches.Pop(kPoll);
+    if (taken.size() == 0) continue;
     for (std::size_t i = 0; i < taken.size() && !stop_; ++i) {
       if (taken.valid(i)) HandleBatch(taken[i]);
     }

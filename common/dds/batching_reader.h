@@ -1,16 +1,20 @@
 #pragma once
 // A reader for high-rate streams that a consumer thread takes from a pass at a time. A consumer
 // waiting on a waitset is woken once per arriving sample, which on a busy machine costs more
-// than receiving the sample. Here a DATA_AVAILABLE listener (on Cyclone's receive thread) only
-// rings a doorbell: a pass starts with the first sample and then lingers (1 ms by default) unless
-// a full take arrives sooner, so 40 k samples/s cost about 1 k wake-ups per second. Samples wait
-// in the reader itself, so its QoS (KEEP_ALL with resource limits) still holds writers back.
+// than receiving the sample. Here a DATA_AVAILABLE listener (on Cyclone's receive thread) takes
+// each sample as it arrives, while its bytes are still in the receiving core's cache, into a
+// pass buffer, and rings a doorbell; a pass starts with the first sample and then lingers (1 ms
+// by default) unless the buffer fills sooner, so 40 k samples/s cost about 1 k wake-ups per
+// second. The consumer gets the filled buffer by a swap. Once the buffer is full the listener
+// leaves samples in the reader, so its QoS (KEEP_ALL with resource limits) still holds writers
+// back.
 
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <stdexcept>
 
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
@@ -22,37 +26,44 @@ namespace socnav::common::dds {
 template <class T>
 class BatchingReader {
  public:
-  // Creates a reader on `topic` with `qos` and its doorbell listener; throws DdsError.
+  // Creates a reader on `topic` with `qos` and its listener; a pass holds at most
+  // `pass_capacity` samples. Throws DdsError, or std::invalid_argument for a zero capacity.
   BatchingReader(const Participant& participant, const Topic<T>& topic, const Qos& qos,
+                 std::size_t pass_capacity = 256,
                  std::chrono::nanoseconds linger = std::chrono::milliseconds(1))
-      : reader_(participant, topic, qos), linger_(linger) {
+      : reader_(participant, topic, qos),
+        linger_(linger),
+        filling_(CheckedCapacity(pass_capacity)),
+        pass_(pass_capacity) {
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &BatchingReader::OnDataAvailable);
     const dds_return_t rc = dds_set_listener(reader_.handle(), listener);
     dds_delete_listener(listener);
     Check(rc, "dds_set_listener");
   }
-  // Removes the listener (waiting for a call in progress) before the doorbell goes.
+  // Removes the listener (waiting for a call in progress) before the buffers go.
   ~BatchingReader() { dds_set_listener(reader_.handle(), nullptr); }
   BatchingReader(const BatchingReader&) = delete;
   BatchingReader& operator=(const BatchingReader&) = delete;
 
-  // Takes what the reader holds into `out` (at most out.capacity() samples, oldest first), or
-  // when it holds nothing waits up to `timeout` for a first sample, then up to the linger time
-  // for out.capacity() of them, and takes those; the count taken (0: nothing arrived). Taking
-  // into caller-owned samples reuses their sequences' storage. One consumer thread.
-  std::size_t Pop(std::chrono::nanoseconds timeout, Samples<T>& out) {
-    if (reader_.Take(out) > 0) return out.size();
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      full_pass_ = out.capacity();
-      if (ring_.wait_for(lock, timeout, [this] { return arrived_ > 0; })) {
-        ring_.wait_for(lock, linger_, [this] { return arrived_ >= full_pass_; });
-      }
-      arrived_ = 0;
+  // The next pass: what has arrived (oldest first), or when nothing has, what arrives within
+  // `timeout` of waiting for a first sample and then up to the linger time for a full pass;
+  // empty when nothing arrived. Valid until the next Pop, whose storage it reuses. One consumer
+  // thread.
+  const Samples<T>& Pop(std::chrono::nanoseconds timeout) {
+    std::unique_lock<std::mutex> lock(mu_);
+    // Samples stay in the reader only while the pass buffer is full, so these are the oldest.
+    if (filling_.size() == 0) reader_.TakeMore(filling_);
+    if (filling_.size() == 0 && ring_.wait_for(lock, timeout, [this] { return Arrived(); })) {
+      ring_.wait_for(lock, linger_, [this] { return Full(); });
     }
-    return reader_.Take(out);
+    pass_.Swap(filling_);
+    filling_.Clear();
+    return pass_;
   }
+
+  // The most samples one pass holds.
+  std::size_t pass_capacity() const { return pass_.capacity(); }
 
   // The number of writers matched now.
   uint32_t MatchedWriters() const { return reader_.MatchedWriters(); }
@@ -65,23 +76,31 @@ class BatchingReader {
   dds_entity_t handle() const { return reader_.handle(); }
 
  private:
+  static std::size_t CheckedCapacity(std::size_t capacity) {
+    if (capacity == 0) throw std::invalid_argument("BatchingReader: pass capacity must be >= 1");
+    return capacity;
+  }
+
   static void OnDataAvailable(dds_entity_t, void* arg) {
     auto* self = static_cast<BatchingReader*>(arg);
     bool ring = false;
     {
       std::lock_guard<std::mutex> lock(self->mu_);
-      ++self->arrived_;
-      ring = self->arrived_ == 1 || self->arrived_ == self->full_pass_;
+      const bool was_empty = !self->Arrived();
+      if (self->reader_.TakeMore(self->filling_) > 0) ring = was_empty || self->Full();
     }
     if (ring) self->ring_.notify_one();
   }
+
+  bool Arrived() const { return filling_.size() > 0; }                  // mu_
+  bool Full() const { return filling_.size() == filling_.capacity(); }  // mu_
 
   Reader<T> reader_;
   const std::chrono::nanoseconds linger_;
   std::mutex mu_;
   std::condition_variable ring_;
-  std::size_t arrived_ = 0;    // listener calls since the last pass began taking; mu_
-  std::size_t full_pass_ = 1;  // arrivals that end a pass's linger; mu_
+  Samples<T> filling_;  // taken by the listener (or by Pop), not yet handed out; mu_
+  Samples<T> pass_;     // the consumer's, returned by Pop
 };
 
 }  // namespace socnav::common::dds

@@ -76,6 +76,15 @@ class Samples {
   Samples& operator=(const Samples&) = delete;
 
   std::size_t capacity() const { return samples_.size(); }
+  // Exchanges the samples (and their storage) of this and `other`.
+  void Swap(Samples& other) noexcept {
+    samples_.swap(other.samples_);
+    buf_.swap(other.buf_);
+    infos_.swap(other.infos_);
+    std::swap(size_, other.size_);
+  }
+  // Forgets the samples taken; their storage stays for the next take.
+  void Clear() { size_ = 0; }
   // The number of samples the last take filled, valid or not.
   std::size_t size() const { return size_; }
   const T& operator[](std::size_t i) const { return samples_[i]; }
@@ -119,6 +128,17 @@ class Reader {
     const uint32_t n = static_cast<uint32_t>(out.capacity());
     out.set_size(core_.Take(out.buffers(), out.infos(), n));
     return out.size();
+  }
+
+  // Takes at most out.capacity() - out.size() more samples, after those `out` holds; the count
+  // taken.
+  std::size_t TakeMore(Samples<T>& out) const {
+    const std::size_t held = out.size();
+    const auto room = static_cast<uint32_t>(out.capacity() - held);
+    if (room == 0) return 0;
+    const uint32_t taken = core_.Take(out.buffers() + held, out.infos() + held, room);
+    out.set_size(held + taken);
+    return taken;
   }
 
   // The number of writers matched now.

@@ -75,7 +75,8 @@ TEST(DdsTransport, BatchedWriterAndBatchingReaderDeliverEveryBatchInOrder) {
   Domain domain(TestOptions(187));
   Participant participant(domain);
   Topic<wire::TransitionBatch> topic(participant);
-  BatchingReader<wire::TransitionBatch> reader(participant, topic, qos::Transitions());
+  // Passes of 8, fewer than are sent: several passes, some filled by the listener, some by Pop.
+  BatchingReader<wire::TransitionBatch> reader(participant, topic, qos::Transitions(), 8);
   Writer<wire::TransitionBatch> writer(participant, topic, qos::Transitions(), Sending::kBatched);
   ASSERT_TRUE(writer.WaitForMatch(1, seconds(5)));
 
@@ -89,13 +90,12 @@ TEST(DdsTransport, BatchedWriterAndBatchingReaderDeliverEveryBatchInOrder) {
   }
   writer.Flush();
 
-  Samples<wire::TransitionBatch> taken(8);  // fewer than were sent: several passes
   std::vector<uint64_t> got;
   const auto deadline = std::chrono::steady_clock::now() + seconds(10);
   while (got.size() < kBatches && std::chrono::steady_clock::now() < deadline) {
-    const std::size_t n = reader.Pop(milliseconds(100), taken);
-    EXPECT_LE(n, taken.capacity());
-    for (std::size_t i = 0; i < n; ++i) {
+    const Samples<wire::TransitionBatch>& taken = reader.Pop(milliseconds(100));
+    EXPECT_LE(taken.size(), reader.pass_capacity());
+    for (std::size_t i = 0; i < taken.size(); ++i) {
       ASSERT_TRUE(taken.valid(i));
       ASSERT_EQ(StepCount(taken[i]), 32u);
       got.push_back(taken[i].sequence_number);
@@ -104,7 +104,7 @@ TEST(DdsTransport, BatchedWriterAndBatchingReaderDeliverEveryBatchInOrder) {
   std::vector<uint64_t> expected(kBatches);
   std::iota(expected.begin(), expected.end(), 1);
   EXPECT_EQ(got, expected);
-  EXPECT_EQ(reader.Pop(milliseconds(50), taken), 0u);  // nothing more arrives
+  EXPECT_EQ(reader.Pop(milliseconds(50)).size(), 0u);  // nothing more arrives
 }
 
 // A PolicyWeights sample with a `bytes`-long bundle whose content depends on `version`.
