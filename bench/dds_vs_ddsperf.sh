@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # TransitionBatch throughput (32 agent-steps x 360 beams, ~25 KB) next to ddsperf at the same
 # sample size, reliable, over the same generated loopback Cyclone config, each pair on a domain of
-# its own (190-193). Two-process pairs (socnav_dds_perf pub/sub vs ddsperf pub/sub) give the
-# figure (medians); the in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed
+# its own (190-193). Two-process pairs (socnav_dds_perf pub/sub vs ddsperf pub/sub), run one
+# after the other in each round, give the figure: the median over rounds of each round's ratio,
+# so drift of the machine between rounds cancels (medians of each side are printed too); the
+# in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed
 # beside it. Our processes tune glibc malloc (common/malloc_tuning.h: mmap and trim off); ddsperf runs
 # both as shipped and with the same settings through GLIBC_TUNABLES, and both ratios are given.
 # usage: bench/dds_vs_ddsperf.sh [BUILD_DIR]   (default build/release)
-#   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (3); about 25 s per round.
+#   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (5); about 25 s per round.
 set -euo pipefail
 
 build=${1:-build/release}
 dur=${DUR:-3}
-rounds=${ROUNDS:-3}
+rounds=${ROUNDS:-5}
 perf_tool=$build/bench/socnav_dds_perf
 bench=$build/bench/socnav_bench_dds
 for exe in "$perf_tool" "$bench"; do
@@ -49,7 +51,8 @@ ddsperf_pair() {
   ddsperf_rate "$tmp/ddsperf_sub.txt"
 }
 
-median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
+median() { sort -g | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f\n", (b > 0 ? a / b : 0) }'; }
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); medians.
 # common/malloc_tuning.h's settings (mmap off, trim off: 1 TiB) as glibc tunables, for ddsperf.
@@ -69,6 +72,8 @@ for round in $(seq "$rounds"); do
   ddsperf_pair "$same_malloc" >> "$tmp/ddsperf_tuned"
   echo "round $round: socnav $(tail -1 "$tmp/socnav_two") ddsperf $(tail -1 "$tmp/ddsperf_two")" \
     "ddsperf (same malloc) $(tail -1 "$tmp/ddsperf_tuned") samples/s"
+  ratio "$(tail -1 "$tmp/socnav_two")" "$(tail -1 "$tmp/ddsperf_two")" >> "$tmp/ratio_two"
+  ratio "$(tail -1 "$tmp/socnav_two")" "$(tail -1 "$tmp/ddsperf_tuned")" >> "$tmp/ratio_tuned"
 done
 socnav_two=$(median < "$tmp/socnav_two")
 ddsperf_two=$(median < "$tmp/ddsperf_two")
@@ -83,14 +88,13 @@ timeout $((dur + 20)) ddsperf -L -i 193 -D $((dur + 1)) pub size "$bytes" sub > 
 ddsperf_one=$(ddsperf_rate "$tmp/ddsperf_local.txt")
 
 steps=$((socnav_two * 32))
-printf '%-44s %12s %14s\n' "run (${bytes} B samples, reliable, loopback)" "samples/s" "agent-steps/s"
+printf '%-44s %12s %14s\n' "run (${bytes} B, reliable, loopback; medians)" "samples/s" "agent-steps/s"
 printf '%-44s %12s %14s\n' "socnav_dds_perf pub | sub (two processes)" "$socnav_two" "$steps"
 printf '%-44s %12s %14s\n' "ddsperf pub | ddsperf sub (two processes)" "$ddsperf_two" "-"
 printf '%-44s %12s %14s\n' "ddsperf, same malloc thresholds" "$ddsperf_tuned" "-"
 printf '%-44s %12s %14s\n' "BM_TransitionThroughput (one process)" "$socnav_one" "$socnav_one_steps"
 printf '%-44s %12s %14s\n' "ddsperf -L pub sub (one process)" "$ddsperf_one" "-"
 awk -v a="$socnav_one" -v b="$ddsperf_one" 'BEGIN { printf "in-process ratio: %.2f x\n", (b > 0 ? a / b : 0) }'
-awk -v a="$socnav_two" -v b="$ddsperf_two" \
-  'BEGIN { printf "figure: dds_transition_vs_ddsperf %.2f x\n", (b > 0 ? a / b : 0) }'
-awk -v a="$socnav_two" -v b="$ddsperf_tuned" \
-  'BEGIN { printf "figure: dds_transition_vs_ddsperf_same_malloc %.2f x\n", (b > 0 ? a / b : 0) }'
+echo "per-round ratios, same malloc: $(sort -g "$tmp/ratio_tuned" | tr '\n' ' ')"
+printf 'figure: dds_transition_vs_ddsperf %.2f x\n' "$(median < "$tmp/ratio_two")"
+printf 'figure: dds_transition_vs_ddsperf_same_malloc %.2f x\n' "$(median < "$tmp/ratio_tuned")"
