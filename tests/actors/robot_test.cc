@@ -39,6 +39,7 @@
 #include "sim/encoders.h"
 #include "sim/state_normalization.h"
 #include "tests/actors/actor_test_util.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::actors {
@@ -355,9 +356,7 @@ class RobotProcess {
 };
 
 std::string WriteConfig(const config::Config& cfg, const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_robot_" + name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = test_support::FreshDir("robot", name);
   std::string text;
   google::protobuf::TextFormat::PrintToString(cfg, &text);
   const std::string path = dir + "/config.textproto";
@@ -410,8 +409,7 @@ TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
 }
 
 TEST(SocnavRobotProcess, ABadConfigExitsTwoNamingIt) {
-  const std::string dir = ::testing::TempDir() + "/socnav_robot_bad";
-  std::filesystem::create_directories(dir);
+  const std::string dir = test_support::FreshDir("robot", "bad");
   const std::string path = dir + "/bad.textproto";
   std::ofstream(path) << "robot { rate_hz: 0 }\n";
   const std::string command = std::string(SOCNAV_ROBOT_BIN) + " --config " + path + " 2>&1";

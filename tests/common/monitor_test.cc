@@ -12,6 +12,7 @@
 #include "common/monitor/from_wire.h"
 #include "common/monitor/monitor_render.h"
 #include "common/monitor/monitor_state.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::common::monitor {
 namespace {
@@ -113,8 +114,7 @@ TEST(MonitorCsv, StatsRowsAndEpisodeRowsWithQuoting) {
 }
 
 TEST(MonitorCsv, SinkWritesHeadersOnceAndAppends) {
-  const std::string dir = ::testing::TempDir() + "/socnav_monitor_csv";
-  std::filesystem::remove_all(dir);
+  const std::string dir = test_support::ClearedDir("monitor", "csv");
   for (int run = 0; run < 2; ++run) {
     CsvSink sink(dir);
     sink.Write({"replay", "replay", kSecond, {{"env_items", 5}}});

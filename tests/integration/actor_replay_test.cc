@@ -84,7 +84,7 @@ uint32_t Crc32(const std::vector<uint8_t>& bytes) {
 class ActorReplayTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = FreshDir("actor_replay");
+    dir_ = FreshDir("integration", "actor_replay");
     // Warm-up ends after 20 env steps (10 loop steps of 2 worlds): the policy acts after that.
     config_ = WriteSmokeConfig(dir_, "mbpo { warmup_steps: 20 }\n");
     const std::string domain = std::to_string(kDomain);

@@ -95,7 +95,7 @@ bool ClusterUp(const std::string& run_dir) {
 }
 
 TEST(Launch, TimedRunWritesTheRunDirectory) {
-  const std::string dir = FreshDir("launch_timed");
+  const std::string dir = FreshDir("integration", "launch_timed");
   const std::string run_dir = dir + "/run";
   Launch launch(dir, run_dir, 60, {"--duration-s", "3", "--no-monitor"});
   const std::optional<int> status = launch.child().Wait();
@@ -125,7 +125,7 @@ TEST(Launch, TimedRunWritesTheRunDirectory) {
 }
 
 TEST(Launch, KilledActorIsRestarted) {
-  const std::string dir = FreshDir("launch_restart");
+  const std::string dir = FreshDir("integration", "launch_restart");
   const std::string run_dir = dir + "/run";
   Launch launch(dir, run_dir, 61, {"--max-restarts", "2"});
   ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); })) << launch.output();
@@ -153,7 +153,7 @@ TEST(Launch, KilledActorIsRestarted) {
 }
 
 TEST(Launch, ReplayThatCannotStartFailsTheLaunchNamingIt) {
-  const std::string dir = FreshDir("launch_no_replay");
+  const std::string dir = FreshDir("integration", "launch_no_replay");
   const std::string run_dir = dir + "/run";
   std::filesystem::create_directories(run_dir);
   std::ofstream(run_dir + "/replay") << "a file where the replay's log directory should be\n";
@@ -171,7 +171,7 @@ TEST(Launch, ReplayThatCannotStartFailsTheLaunchNamingIt) {
 }
 
 TEST(Launch, SigtermStopsEveryChild) {
-  const std::string dir = FreshDir("launch_sigterm");
+  const std::string dir = FreshDir("integration", "launch_sigterm");
   const std::string run_dir = dir + "/run";
   Launch launch(dir, run_dir, 63, {"--no-monitor"});
   ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); })) << launch.output();

@@ -11,12 +11,14 @@
 #include <string>
 
 #include "tests/support/child_process.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::integration {
 
 using test_support::ChildProcess;
 using test_support::ExitCode;
+using test_support::FreshDir;
 using test_support::WaitUntil;
 
 // The whole of file `path` ("" when it cannot be read).
@@ -25,17 +27,6 @@ inline std::string ReadFile(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-// A fresh, empty directory under the test temp dir.
-inline std::string FreshDir(const std::string& name) {
-  const std::string dir =
-      (std::filesystem::path(::testing::TempDir()) / ("socnav_integration_" + name))
-          .lexically_normal()
-          .string();
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 // deploy/configs/smoke.textproto plus a 2 MB DDS receive buffer (what net.core.rmem_max allows

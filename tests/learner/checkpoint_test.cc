@@ -13,12 +13,13 @@
 #include "learner/batch_assembly.h"
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::FreshDir;
+using test_support::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
@@ -43,7 +44,7 @@ TEST(Checkpoint, RoundTripIsBitExactAndTrainsOnIdentically) {
   for (int i = 0; i < 3; ++i) a->Update(batch);  // Adam state of both optimizers is non-zero
   const CheckpointCounters counters{3, a->updates(), a->skipped(), 7, 1234};
 
-  CheckpointStore store(FreshDir("roundtrip").string());
+  CheckpointStore store(FreshDir("learner", "roundtrip").string());
   const std::string path = store.Save(cfg, *a, counters);
   EXPECT_EQ(fs::path(path).filename(), "ckpt-000000000003.bundle");
 
@@ -74,7 +75,7 @@ TEST(Checkpoint, RoundTripIsBitExactAndTrainsOnIdentically) {
 TEST(Checkpoint, KeepsTheNewestTwo) {
   const config::Config cfg = TinyConfig();
   const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
-  const fs::path dir = FreshDir("keep");
+  const fs::path dir = FreshDir("learner", "keep");
   CheckpointStore store(dir.string());
   for (uint64_t u : {5, 10, 15}) store.Save(cfg, *td3, {u, 0, 0, u, 0});
   std::ofstream(dir / "notes.txt") << "not a checkpoint";
@@ -88,7 +89,7 @@ TEST(Checkpoint, KeepsTheNewestTwo) {
 TEST(Checkpoint, CorruptNewestFallsBackToTheOlderOneWithAWarning) {
   const config::Config cfg = TinyConfig();
   const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
-  const fs::path dir = FreshDir("corrupt");
+  const fs::path dir = FreshDir("learner", "corrupt");
   CheckpointStore store(dir.string());
   store.Save(cfg, *td3, {10, 0, 0, 4, 0});
   const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
@@ -143,7 +144,7 @@ TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
   cfg.mutable_learner()->set_publish_every(2);
   cfg.mutable_learner()->set_checkpoint_every(3);
   cfg.mutable_learner()->set_eval_every(0);
-  const fs::path run = FreshDir("resume");
+  const fs::path run = FreshDir("learner", "resume");
   const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false),
                                                       MakeSample(cfg, 2, false, false)};
   const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),

@@ -13,12 +13,13 @@
 
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::FreshDir;
+using test_support::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
@@ -61,7 +62,7 @@ TEST(EvalReport, WritesTablesCurveAndPng) {
   EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
   result.updates = 40;
   result.policy_version = 5;
-  const fs::path dir = FreshDir("report");
+  const fs::path dir = FreshDir("learner", "report");
   const std::vector<std::string> files = WriteEvalReport(dir.string(), result, cfg.metrics());
   EXPECT_EQ(files.size(), 4u);
   const std::string csv = ReadText(dir / "eval-40.csv");
@@ -90,7 +91,7 @@ TEST(EvalReport, WritesTablesCurveAndPng) {
 }
 
 TEST(EvalReport, ABadCurveRowIsNamed) {
-  const fs::path dir = FreshDir("badcurve");
+  const fs::path dir = FreshDir("learner", "badcurve");
   fs::create_directories(dir);
   std::ofstream(dir / "curve.csv")
       << "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return\n"
@@ -108,7 +109,7 @@ TEST(LearnerEvaluation, EvaluatesEveryEvalEveryUpdatesAndAtTheEnd) {
   config::Config cfg = TinyConfig();
   cfg.mutable_learner()->set_eval_every(2);
   cfg.mutable_learner()->set_eval_rounds(1);
-  const fs::path run = FreshDir("learner_eval");
+  const fs::path run = FreshDir("learner", "learner_eval");
   Learner learner(cfg, {run.string(), false, true}, torch::kCPU,
                   [](const common::PolicyActor&, uint64_t) {});
   learner.Start();

@@ -1,11 +1,8 @@
 #pragma once
-// A tiny config (small map, small networks, short episodes), hand-made replay items and fresh
-// directories for the learner's tests.
-
-#include <unistd.h>
+// A tiny config (small map, small networks, short episodes) and hand-made replay items for the
+// learner's tests.
 
 #include <cstdint>
-#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -14,15 +11,6 @@
 #include "replay/sample.h"
 
 namespace socnav::learner::testing {
-
-// An empty directory socnav_learner_<name>_<pid> under the system temp dir.
-inline std::filesystem::path FreshDir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("socnav_learner_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 // 4 x 16 x 32 maps at 0.25 m/px, 30 beams, 2 conv blocks, 8-wide heads, 1.5 s episodes.
 inline config::Config TinyConfig() {

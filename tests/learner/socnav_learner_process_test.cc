@@ -13,6 +13,7 @@
 #include "learner/checkpoint.h"
 #include "tests/learner/learner_test_util.h"
 #include "tests/support/child_process.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::learner {
@@ -21,8 +22,8 @@ namespace {
 namespace fs = std::filesystem;
 using test_support::ChildProcess;
 using test_support::ExitCode;
+using test_support::FreshDir;
 using test_support::WaitUntil;
-using testing::FreshDir;
 
 // The tiny config on DDS domain `domain`, written into `dir`; returns its path.
 std::string WriteConfig(const fs::path& dir, uint32_t domain) {
@@ -37,7 +38,7 @@ std::string WriteConfig(const fs::path& dir, uint32_t domain) {
 }
 
 TEST(SocnavLearnerProcess, BadConfigExitsTwoWithOneLine) {
-  const fs::path dir = FreshDir("badcfg");
+  const fs::path dir = FreshDir("learner", "badcfg");
   std::ofstream(dir / "bad.textproto") << "learner { publish_every: 0 }\n";
   ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", (dir / "bad.textproto").string()},
                        (dir / "log.txt").string());
@@ -47,7 +48,7 @@ TEST(SocnavLearnerProcess, BadConfigExitsTwoWithOneLine) {
 }
 
 TEST(SocnavLearnerProcess, ResumeWithOnlyBadCheckpointsExitsOneNamingThem) {
-  const fs::path dir = FreshDir("badckpt");
+  const fs::path dir = FreshDir("learner", "badckpt");
   const std::string cfg = WriteConfig(dir, 161);
   fs::create_directories(dir / "run" / "checkpoints");
   std::ofstream(dir / "run" / "checkpoints" / "ckpt-000000000010.bundle") << "not a bundle";
@@ -60,7 +61,7 @@ TEST(SocnavLearnerProcess, ResumeWithOnlyBadCheckpointsExitsOneNamingThem) {
 }
 
 TEST(SocnavLearnerProcess, WaitsForTheReplayAndCheckpointsOnSigterm) {
-  const fs::path dir = FreshDir("sigterm");
+  const fs::path dir = FreshDir("learner", "sigterm");
   const std::string cfg = WriteConfig(dir, 160);
   const std::string run = (dir / "run").string();
   ChildProcess replay({SOCNAV_REPLAY_BIN, "--config", cfg, "--run-dir", run},

@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -23,6 +22,7 @@
 #include "replay/imagined_codec.h"
 #include "replay/sample.h"
 #include "sim/state_normalization.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::modelserver {
 namespace {
@@ -247,17 +247,10 @@ std::string ReadFile(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("socnav-modelserver-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
 TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
   torch::manual_seed(6);
   const config::Config cfg = Tiny();
-  const fs::path dir = TempDir("ckpt");
+  const fs::path dir = test_support::ClearedDir("modelserver", "ckpt");
   const std::string path = CheckpointPath(dir.string(), "checkpoints");
   EXPECT_EQ(path, (dir / "checkpoints" / "modelserver.bundle").string());
   ModelServerCore a(cfg, TinyOptions(cfg), 21);
@@ -302,7 +295,7 @@ TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
 TEST(ModelServerCore, AStopMidTrainingDiscardsTheRoundAndKeepsThePreviousModel) {
   torch::manual_seed(8);
   const config::Config cfg = Tiny();
-  const fs::path dir = TempDir("stop");
+  const fs::path dir = test_support::ClearedDir("modelserver", "stop");
   const std::string path = (dir / "before.bundle").string();
   const TransitionDataset d = DatasetBuilder(cfg).Build(HandMadeSamples(8, 9));
   ModelServerCore first(cfg, TinyOptions(cfg), 41);
@@ -352,7 +345,7 @@ TEST(ModelServerFigure, WritesOneRowOfThreePanelsPerSample) {
   ASSERT_EQ(samples.size(), 3u);
   EXPECT_EQ(samples[1].truth, std::vector<uint8_t>(d.next_map[1].data_ptr<uint8_t>(),
                                                    d.next_map[1].data_ptr<uint8_t>() + 16 * 32));
-  const fs::path dir = TempDir("figure");
+  const fs::path dir = test_support::ClearedDir("modelserver", "figure");
   const std::string path = (dir / "figures" / "model-1.png").string();
   WriteModelFigure(samples, core.shape(), path, 2);
   const std::string png = ReadFile(path);

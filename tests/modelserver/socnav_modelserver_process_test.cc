@@ -27,6 +27,7 @@
 #include "tests/replay/test_records.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/stats_watcher.h"
 #include "tests/support/wait_until.h"
 
@@ -43,13 +44,6 @@ using test_support::ExitCode;
 
 constexpr uint32_t kDomain = 171;
 constexpr uint32_t kTrainingDomain = 172;
-
-std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_modelserver_process_" + name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::string WriteConfig(const std::string& dir, const std::string& text) {
   const std::string path = dir + "/config.textproto";
@@ -78,7 +72,7 @@ config::Config ConfigOnDomain(const std::string& config, uint32_t domain) {
 }
 
 TEST(ModelServerProcess, BadConfigExits2NamingIt) {
-  const std::string dir = FreshDir("bad");
+  const std::string dir = test_support::FreshDir("modelserver_process", "bad");
   for (const std::string& text : {std::string("modelserver { dataset_size: 1 }\n"),
                                   std::string("encoder { kind: ANGLE_RANGE }\n")}) {
     ChildProcess child({SOCNAV_MODELSERVER_BIN, "--config", WriteConfig(dir, text)},
@@ -92,7 +86,7 @@ TEST(ModelServerProcess, BadConfigExits2NamingIt) {
 }
 
 TEST(ModelServerProcess, BesideAReplayPublishesStatsTakesWeightsAndStopsCleanly) {
-  const std::string dir = FreshDir("replay");
+  const std::string dir = test_support::FreshDir("modelserver_process", "replay");
   const std::string text = test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
   const std::string config = WriteConfig(dir, text);
   ReplayAndModelServer processes(dir, config, kDomain);
@@ -133,7 +127,7 @@ TEST(ModelServerProcess, BesideAReplayPublishesStatsTakesWeightsAndStopsCleanly)
 }
 
 TEST(ModelServerProcess, SigtermInTheMiddleOfATrainingStopsItAtOnceAndDiscardsIt) {
-  const std::string dir = FreshDir("sigterm_training");
+  const std::string dir = test_support::FreshDir("modelserver_process", "sigterm_training");
   // A training that would run for hours: only the stop check inside it can end it in time.
   std::string text = test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
   const std::pair<std::string, std::string> endless[] = {

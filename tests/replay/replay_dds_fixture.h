@@ -24,6 +24,7 @@
 #include "common/dds/writer.h"
 #include "replay/dds_replay_server.h"
 #include "replay/replay_service.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::replay::testing_dds {
@@ -39,13 +40,6 @@ inline dds::CycloneOptions TestOptions(uint32_t domain) {
   options.receive_buffer_bytes =
       std::min<uint64_t>(4ull << 20, dds::GrantableReceiveBuffer(dds::ReadRmemMax()));
   return options;
-}
-
-// An empty directory under the test temp dir.
-inline std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_replay_dds_" + name;
-  std::filesystem::remove_all(dir);
-  return dir;
 }
 
 // A replay service (fresh log in `name`) with its server on `domain`, plus an actor's writer
@@ -64,7 +58,7 @@ class ServerFixture {
         watermarks_topic_(participant_),
         batches_(participant_, batches_topic_, dds::qos::Transitions()),
         watermarks_(participant_, watermarks_topic_, dds::qos::Watermarks()) {
-    service_.Recover(FreshDir(name));
+    service_.Recover(test_support::ClearedDir("replay_dds", name));
     if (before_serving) before_serving(&service_);
     DdsReplayServerOptions options;
     options.process = "replay-test";

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "test_records.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::replay {
 namespace {
@@ -28,12 +29,6 @@ config::Config Cfg(uint64_t segment_bytes = 1 << 20) {
   return cfg;
 }
 
-std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_replay_service_" + name;
-  fs::remove_all(dir);
-  return dir;
-}
-
 // Batch `seq` of actor `actor`: steps [3 * (seq - 1), 3 * seq) of one long episode.
 std::vector<StepRecord> Batch(uint32_t actor, uint64_t seq) {
   std::vector<StepRecord> out;
@@ -44,7 +39,7 @@ std::vector<StepRecord> Batch(uint32_t actor, uint64_t seq) {
 TEST(ReplayService, InsertSampleAndWatermarks) {
   ReplayService service(Cfg());
   EXPECT_THROW(service.InsertBatch(1, 1, Batch(1, 1)), std::logic_error);
-  service.Recover(FreshDir("basic"));
+  service.Recover(test_support::ClearedDir("replay_service", "basic"));
   const InsertResult first = service.InsertBatch(1, 1, Batch(1, 1));
   EXPECT_TRUE(first.stored);
   EXPECT_EQ(first.transitions, 2u);
@@ -90,7 +85,7 @@ TEST(ReplayService, SamplingWaitsForMinSizeAndCancels) {
   config::Config cfg = Cfg();
   cfg.mutable_replay()->set_min_size_to_sample(4);
   ReplayService service(cfg);
-  service.Recover(FreshDir("wait"));
+  service.Recover(test_support::ClearedDir("replay_service", "wait"));
   std::mt19937_64 rng(1);
   service.InsertBatch(1, 1, Batch(1, 1));  // 2 transitions
   EXPECT_EQ(service.Sample(kEnvTable, 1, rng, milliseconds(20)).wait, WaitStatus::kTimeout);
@@ -109,7 +104,7 @@ TEST(ReplayService, SamplingWaitsForMinSizeAndCancels) {
 }
 
 TEST(ReplayService, RecoveryRestoresEveryAcknowledgedBatch) {
-  const std::string dir = FreshDir("recover");
+  const std::string dir = test_support::ClearedDir("replay_service", "recover");
   const config::Config cfg = Cfg(2048);  // several segments
   std::map<uint32_t, uint64_t> acked;
   {
@@ -142,7 +137,7 @@ TEST(ReplayService, RecoveryRestoresEveryAcknowledgedBatch) {
 }
 
 TEST(ReplayService, GroupCommitStoresEveryBatchWithOneFsync) {
-  const std::string dir = FreshDir("group");
+  const std::string dir = test_support::ClearedDir("replay_service", "group");
   config::Config cfg = Cfg();
   cfg.mutable_replay()->set_fsync(true);
   {
@@ -186,7 +181,7 @@ TEST(ReplayService, GroupCommitStoresEveryBatchWithOneFsync) {
 
 TEST(ReplayService, GroupCommitStopsAtACancelledWait) {
   ReplayService service(Cfg());
-  service.Recover(FreshDir("group_cancel"));
+  service.Recover(test_support::ClearedDir("replay_service", "group_cancel"));
   const std::vector<StepRecord> b1 = Batch(1, 1), b2 = Batch(1, 2);
   service.Cancel();
   const std::vector<InsertResult> r = service.InsertBatches({{1, 1, &b1}, {1, 2, &b2}});
@@ -200,7 +195,7 @@ TEST(ReplayService, GroupCommitStopsAtACancelledWait) {
 }
 
 TEST(ReplayService, TornLastBatchIsNotAcknowledgedAndResendIsStored) {
-  const std::string dir = FreshDir("torn");
+  const std::string dir = test_support::ClearedDir("replay_service", "torn");
   const config::Config cfg = Cfg();
   {
     ReplayService service(cfg);
@@ -218,7 +213,7 @@ TEST(ReplayService, TornLastBatchIsNotAcknowledgedAndResendIsStored) {
 }
 
 TEST(ReplayService, EvictedSegmentsAreDeletedAndWatermarksSurvive) {
-  const std::string dir = FreshDir("delete");
+  const std::string dir = test_support::ClearedDir("replay_service", "delete");
   config::Config cfg = Cfg(4096);
   cfg.mutable_replay()->set_env_max_items(20);
   {

@@ -7,16 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/scratch_dir.h"
+
 namespace socnav::replay {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_replay_log_" + name;
-  fs::remove_all(dir);
-  return dir;
-}
 
 SegmentLogOptions Options(const std::string& dir, uint64_t segment_bytes = 1 << 20) {
   SegmentLogOptions o;
@@ -43,7 +39,7 @@ std::vector<std::string> Expected(int from, int to) {
 }
 
 TEST(ReplaySegmentLog, ReopenRestoresEverythingAcrossSegments) {
-  const std::string dir = FreshDir("reopen");
+  const std::string dir = test_support::ClearedDir("replay_log", "reopen");
   SegmentLogOptions options = Options(dir, 200);
   options.fsync = true;
   std::vector<std::string> got;
@@ -68,7 +64,7 @@ TEST(ReplaySegmentLog, ReopenRestoresEverythingAcrossSegments) {
 }
 
 TEST(ReplaySegmentLog, UnsyncedAppendsShareOneFsyncAcrossSegments) {
-  const std::string dir = FreshDir("group");
+  const std::string dir = test_support::ClearedDir("replay_log", "group");
   SegmentLogOptions options = Options(dir, 200);
   options.fsync = true;
   std::vector<std::string> got;
@@ -95,7 +91,7 @@ TEST(ReplaySegmentLog, UnsyncedAppendsShareOneFsyncAcrossSegments) {
 }
 
 TEST(ReplaySegmentLog, TornTailIsCutAndAppendingGoesOn) {
-  const std::string dir = FreshDir("torn");
+  const std::string dir = test_support::ClearedDir("replay_log", "torn");
   const SegmentLogOptions options = Options(dir);
   std::vector<std::string> got;
   RecoveryReport report;
@@ -109,7 +105,7 @@ TEST(ReplaySegmentLog, TornTailIsCutAndAppendingGoesOn) {
   const uint64_t last_size = full - last_offset;
   // Cut inside the last record's magic, length, CRC and payload, and at its very end - 1.
   for (const uint64_t cut : {uint64_t{1}, uint64_t{5}, uint64_t{11}, uint64_t{12}, last_size - 1}) {
-    const std::string copy = FreshDir("torn_copy");
+    const std::string copy = test_support::ClearedDir("replay_log", "torn_copy");
     fs::create_directories(copy);
     fs::copy_file(path, SegmentLog::SegmentPath(copy, 0));
     fs::resize_file(SegmentLog::SegmentPath(copy, 0), last_offset + cut);
@@ -131,7 +127,7 @@ TEST(ReplaySegmentLog, TornTailIsCutAndAppendingGoesOn) {
 }
 
 TEST(ReplaySegmentLog, TornSegmentHeaderIsRewritten) {
-  const std::string dir = FreshDir("torn_header");
+  const std::string dir = test_support::ClearedDir("replay_log", "torn_header");
   std::vector<std::string> got;
   RecoveryReport report;
   { Reopen(Options(dir, 64), &got, &report)->Append(Payload(40)); }
@@ -144,7 +140,7 @@ TEST(ReplaySegmentLog, TornSegmentHeaderIsRewritten) {
 }
 
 TEST(ReplaySegmentLog, CorruptMiddleRecordIsSkippedAndCounted) {
-  const std::string dir = FreshDir("corrupt");
+  const std::string dir = test_support::ClearedDir("replay_log", "corrupt");
   std::vector<std::string> got;
   RecoveryReport report;
   std::vector<LogPosition> where;
@@ -177,7 +173,7 @@ TEST(ReplaySegmentLog, CorruptMiddleRecordIsSkippedAndCounted) {
 }
 
 TEST(ReplaySegmentLog, GarbageFileIsAClearErrorAndNothingIsLost) {
-  const std::string dir = FreshDir("garbage");
+  const std::string dir = test_support::ClearedDir("replay_log", "garbage");
   std::vector<std::string> got;
   RecoveryReport report;
   { Reopen(Options(dir), &got, &report)->Append(Payload(1)); }
@@ -203,7 +199,7 @@ TEST(ReplaySegmentLog, GarbageFileIsAClearErrorAndNothingIsLost) {
 }
 
 TEST(ReplaySegmentLog, PreambleStartsEverySegmentAndOldSegmentsCanGo) {
-  const std::string dir = FreshDir("preamble");
+  const std::string dir = test_support::ClearedDir("replay_log", "preamble");
   SegmentLogOptions options = Options(dir, 100);
   int segments_started = 0;
   options.segment_preamble = [&] { return "preamble-" + std::to_string(segments_started++); };

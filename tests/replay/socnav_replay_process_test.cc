@@ -29,6 +29,7 @@
 #include "replay/dds_replay_server.h"
 #include "tests/replay/test_records.h"
 #include "tests/support/child_process.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::replay {
@@ -44,13 +45,6 @@ using testing_records::MakeEpisode;
 constexpr uint32_t kBeams = 90;
 // The policy version every Peer publishes (the steps of MakeEpisode are at 100 + step).
 constexpr uint64_t kNewestPolicy = 1000;
-
-std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/socnav_replay_process_" + name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 std::string WriteConfig(const std::string& dir, const std::string& text) {
   const std::string path = dir + "/config.textproto";
@@ -181,7 +175,7 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
   constexpr uint32_t kActor = 4;
   constexpr uint64_t kBatches = 10;
   constexpr double kItemsPerBatch = 5;  // 6-step episodes
-  const std::string dir = FreshDir("kill9");
+  const std::string dir = test_support::FreshDir("replay_process", "kill9");
   const std::string config = WriteConfig(dir, GoodConfig());
   Peer peer(kDomain);
   {
@@ -231,7 +225,7 @@ TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRe
 
 TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
   constexpr uint32_t kDomain = 131;
-  const std::string dir = FreshDir("versions");
+  const std::string dir = test_support::FreshDir("replay_process", "versions");
   const std::string config = WriteConfig(dir, GoodConfig());
   Peer peer(kDomain);  // has published version kNewestPolicy
   const auto replay = StartReplay(config, dir, kDomain);
@@ -252,7 +246,7 @@ TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
 }
 
 TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {
-  const std::string dir = FreshDir("bad_config");
+  const std::string dir = test_support::FreshDir("replay_process", "bad_config");
   const std::string config = WriteConfig(dir, "laser { beams: 0 }\n");
   const auto [out, status] =
       RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config + " --run-dir " + dir);
@@ -266,7 +260,7 @@ TEST(SocnavReplayProcess, ReceiveBufferTheKernelRefusesExits3) {
   if (dds::GrantableReceiveBuffer(dds::ReadRmemMax()) >= (1024ull << 20)) {
     GTEST_SKIP() << "net.core.rmem_max allows a 1 GiB receive buffer here";
   }
-  const std::string dir = FreshDir("no_domain");
+  const std::string dir = test_support::FreshDir("replay_process", "no_domain");
   const std::string config = WriteConfig(dir, "dds { receive_buffer_mb: 1024 }\n");
   const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
                                         " --run-dir " + dir + " --domain 207");

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <string>
 
+#include "tests/support/scratch_dir.h"
+
 namespace {
 
 using ::testing::HasSubstr;
@@ -27,15 +29,8 @@ Result RunSim(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
 
-std::string TempDir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
-
 TEST(SocnavSimCli, BadConfigExits2NamingFileLineAndField) {
-  const std::string dir = TempDir("cli_bad");
+  const std::string dir = socnav::test_support::FreshDir("sim", "cli_bad");
   const std::string path = dir + "/bad.textproto";
   std::ofstream(path) << "sim {\n  step_s: 0.1\n}\nlaser {\n  beams: -3\n}\n";
   Result r = RunSim("--config " + path + " --out " + dir + "/out");
@@ -56,9 +51,10 @@ TEST(SocnavSimCli, UnknownOptionsAndMissingFilesExit2) {
 }
 
 TEST(SocnavSimCli, SmokeRunWritesTableCsvAndPngs) {
-  const std::string out = TempDir("cli_smoke") + "/run";
-  const Result r = RunSim("--config " + std::string(SOCNAV_SOURCE_DIR) +
-                       "/deploy/configs/smoke.textproto --scenario all --episodes 1 --out " + out);
+  const std::string out = (socnav::test_support::FreshDir("sim", "cli_smoke") / "run").string();
+  const Result r =
+      RunSim("--config " + std::string(SOCNAV_SOURCE_DIR) +
+             "/deploy/configs/smoke.textproto --scenario all --episodes 1 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* name : {"passing", "towards", "crossing", "random"}) {
     EXPECT_THAT(r.output, HasSubstr(name));
