@@ -20,11 +20,13 @@ class StateModule : public torch::nn::Module {
             register_buffer("elites", torch::zeros({static_cast<int64_t>(elites)}, torch::kLong))),
         holdout_loss(register_buffer(
             "holdout_loss", torch::zeros({static_cast<int64_t>(members)}, torch::kDouble))),
-        trained_at(register_buffer("trained_at_env_inserts", torch::zeros({1}, torch::kLong))) {}
+        trained_at(register_buffer("trained_at_env_inserts", torch::zeros({1}, torch::kLong))),
+        last_training_s(register_buffer("last_training_s", torch::zeros({1}, torch::kDouble))) {}
 
   torch::Tensor elites;
   torch::Tensor holdout_loss;
   torch::Tensor trained_at;
+  torch::Tensor last_training_s;
 };
 
 std::string MemberEntry(std::size_t m) { return "model." + std::to_string(m); }
@@ -55,6 +57,7 @@ bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& s
   module->elites.copy_(torch::tensor(ensemble.elites(), torch::kLong));
   module->holdout_loss.copy_(torch::tensor(state.holdout_loss, torch::kDouble));
   module->trained_at.fill_(static_cast<int64_t>(state.trained_at_env_inserts));
+  module->last_training_s.fill_(state.last_training_s);
   std::vector<bundle::Entry> entries;
   for (std::size_t m = 0; m < ensemble.size(); ++m) {
     entries.push_back(common::ModuleEntry(MemberEntry(m), *ensemble.member(m)));
@@ -111,6 +114,7 @@ EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& 
   EnsembleState state;
   state.model_version = bundle.version();
   state.trained_at_env_inserts = static_cast<uint64_t>(module->trained_at.item<int64_t>());
+  state.last_training_s = module->last_training_s.item<double>();
   const torch::Tensor h = module->holdout_loss.contiguous();
   state.holdout_loss.assign(h.data_ptr<double>(), h.data_ptr<double>() + h.numel());
   return state;

@@ -1,7 +1,8 @@
 #pragma once
 // The modelserver's checkpoint: one tensor bundle (common/tensor_bundle.h) holding every
 // ensemble member ("model.<m>") and its Adam state ("model.<m>.adam") as their own entries, and
-// a "state" entry with the elites, the members' held-out losses and the training counters; the
+// a "state" entry with the elites, the members' held-out losses, the training counters and the
+// last training's wall time; the
 // bundle's version is the model version. Written atomically; restored all or nothing.
 
 #include <cstdint>
@@ -21,6 +22,7 @@ struct EnsembleState {
   uint64_t model_version = 0;           // trainings that produced these weights
   uint64_t trained_at_env_inserts = 0;  // the replay's env inserts at the last training
   std::vector<double> holdout_loss;     // per member, from the last training
+  double last_training_s = 0.0;         // wall time the last training took (time-share pacing)
 };
 
 // <run_dir>/<checkpoint_dir>/modelserver.bundle (checkpoint_dir used as is when absolute).

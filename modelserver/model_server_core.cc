@@ -31,7 +31,7 @@ bool ModelServerCore::Due(uint64_t env_inserts, double rollout_s) const {
   if (env_inserts < mbpo_.warmup_steps()) return false;
   if (state_.model_version == 0) return true;
   if (env_inserts < state_.trained_at_env_inserts + mbpo_.model_train_every()) return false;
-  return rollout_s >= last_training_s_ * (1.0 - training_time_share_) / training_time_share_;
+  return rollout_s >= state_.last_training_s * (1.0 - training_time_share_) / training_time_share_;
 }
 
 TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t env_inserts,
@@ -49,7 +49,7 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
     summary.model_version = state_.model_version;
     return summary;
   }
-  last_training_s_ =
+  state_.last_training_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   state_.holdout_loss = summary.report.holdout_loss;
   state_.trained_at_env_inserts = env_inserts;

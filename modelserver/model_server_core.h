@@ -84,7 +84,6 @@ class ModelServerCore {
   std::mt19937_64 rng_;
   EnsembleState state_;
   double training_time_share_;
-  double last_training_s_ = 0.0;  // wall time of the last training that was kept
 };
 
 }  // namespace socnav::modelserver

@@ -266,6 +266,11 @@ TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
   EXPECT_EQ(b.model_version(), 2u);
   EXPECT_EQ(b.state().trained_at_env_inserts, 150u);
   EXPECT_EQ(b.state().holdout_loss, a.state().holdout_loss);
+  EXPECT_GT(a.state().last_training_s, 0.0);
+  EXPECT_EQ(b.state().last_training_s, a.state().last_training_s);
+  // The restored training time still paces the next training against rollout time.
+  EXPECT_FALSE(b.Due(220, 0.0));
+  EXPECT_TRUE(b.Due(220, 1e6));
   EXPECT_EQ(b.ensemble().elites(), a.ensemble().elites());
   for (std::size_t m = 0; m < 2; ++m) {
     const auto pa = a.ensemble().member(m)->named_parameters();
