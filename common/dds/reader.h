@@ -125,9 +125,8 @@ class Reader {
 
   // Takes at most out.capacity() samples into `out` (replacing what it held); the count taken.
   std::size_t Take(Samples<T>& out) const {
-    const uint32_t n = static_cast<uint32_t>(out.capacity());
-    out.set_size(core_.Take(out.buffers(), out.infos(), n));
-    return out.size();
+    out.Clear();
+    return TakeMore(out);
   }
 
   // Takes at most out.capacity() - out.size() more samples, after those `out` holds; the count
