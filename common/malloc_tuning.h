@@ -23,9 +23,8 @@ enum class MallocTuning {
 };
 
 // Turns glibc's mmap of large blocks off (every block from the heap) and its trimming of free
-// heap off (none given back), unless `glibc_tunables` (the
-// GLIBC_TUNABLES environment value, may be null) already tunes glibc.malloc; call it first in
-// main, before large allocations.
+// heap off (none given back), unless `glibc_tunables` (the GLIBC_TUNABLES environment value, may
+// be null) already tunes glibc.malloc; call it first in main, before large allocations.
 MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"));
 
 // One line for a process log saying what `tuning` means.

@@ -2,8 +2,8 @@
 // The modelserver's checkpoint: one tensor bundle (common/tensor_bundle.h) holding every
 // ensemble member ("model.<m>") and its Adam state ("model.<m>.adam") as their own entries, and
 // a "state" entry with the elites, the members' held-out losses, the training counters and the
-// last training's wall time; the
-// bundle's version is the model version. Written atomically; restored all or nothing.
+// last training's wall time; the bundle's version is the model version. Written atomically;
+// restored all or nothing.
 
 #include <cstdint>
 #include <string>
