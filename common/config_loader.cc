@@ -4,12 +4,14 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <vector>
 
+#include "common/schedule.h"
 #include "fmt/format.h"
 
 namespace socnav::common {
@@ -80,13 +82,20 @@ std::string Position(const std::string& source, const FieldSite& site,
 double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field) {
   const pb::Reflection* r = msg.GetReflection();
   switch (field->cpp_type()) {
-    case pb::FieldDescriptor::CPPTYPE_INT32: return r->GetInt32(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_INT64: return static_cast<double>(r->GetInt64(msg, field));
-    case pb::FieldDescriptor::CPPTYPE_UINT32: return r->GetUInt32(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_UINT64: return static_cast<double>(r->GetUInt64(msg, field));
-    case pb::FieldDescriptor::CPPTYPE_FLOAT: return r->GetFloat(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return r->GetDouble(msg, field);
-    default: return 0.0;
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+      return r->GetInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(r->GetInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+      return r->GetUInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(r->GetUInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+      return r->GetFloat(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return r->GetDouble(msg, field);
+    default:
+      return 0.0;
   }
 }
 
@@ -97,8 +106,10 @@ bool IsNumeric(const pb::FieldDescriptor* field) {
     case pb::FieldDescriptor::CPPTYPE_UINT32:
     case pb::FieldDescriptor::CPPTYPE_UINT64:
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
-    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return true;
-    default: return false;
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -159,6 +170,44 @@ FieldSite Nested(const FieldSite& root, const pb::Message& parent, const char* n
   return {sub, &parent.GetReflection()->GetMessage(parent, f), name};
 }
 
+// Throws "<position of site.field>: <site.path>.<field>: <what>".
+[[noreturn]] void FailAt(const std::string& source, const FieldSite& site, const char* field,
+                         const std::string& what) {
+  throw ConfigError(
+      fmt::format("{}: {}.{}: {}",
+                  Position(source, site, site.message->GetDescriptor()->FindFieldByName(field)),
+                  site.path, field, what));
+}
+
+// The rules of mbpo.schedule STRICT: a ratio the replay's rate limiter can hold, and a warm-up
+// that lets the world model train before the learner, which waits for imagined data, must start.
+void CheckSchedule(const std::string& source, const config::Config& cfg, const FieldSite& root) {
+  if (!StrictSchedule(cfg)) return;
+  const FieldSite mbpo = Nested(root, cfg, "mbpo");
+  const FieldSite replay = Nested(root, cfg, "replay");
+  if (RealItemsPerUpdate(cfg) == 0) {
+    FailAt(source, mbpo, "real_ratio",
+           fmt::format("{} x td3.batch_size {} rounds to no real item per update; the STRICT "
+                       "schedule counts updates by their real items",
+                       cfg.mbpo().real_ratio(), cfg.td3().batch_size()));
+  }
+  const double spi = EnvSamplesPerInsert(cfg);
+  if (cfg.replay().error_buffer() < std::max(1.0, spi)) {
+    FailAt(source, replay, "error_buffer",
+           fmt::format("{} is below the {} samples per insert of the STRICT schedule "
+                       "(updates_per_step x real items per batch); the rate limiter could stall",
+                       cfg.replay().error_buffer(), spi));
+  }
+  if (RealItemsPerUpdate(cfg) < cfg.td3().batch_size() &&
+      cfg.replay().min_size_to_sample() < cfg.mbpo().warmup_steps()) {
+    FailAt(source, replay, "min_size_to_sample",
+           fmt::format("{} is below mbpo.warmup_steps {}: under the STRICT schedule the learner "
+                       "waits for the world model, which trains once the warm-up is stored, so "
+                       "the warm-up must fit before the first update",
+                       cfg.replay().min_size_to_sample(), cfg.mbpo().warmup_steps()));
+  }
+}
+
 // Rules that span fields.
 void CheckConsistency(const std::string& source, const config::Config& cfg,
                       const pb::TextFormat::ParseInfoTree* tree) {
@@ -183,6 +232,7 @@ void CheckConsistency(const std::string& source, const config::Config& cfg,
         Position(source, sim, cfg.sim().GetDescriptor()->FindFieldByName("agent_radius_max_m")),
         cfg.sim().agent_radius_max_m(), min_side));
   }
+  CheckSchedule(source, cfg, root);
 }
 
 }  // namespace

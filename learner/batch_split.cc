@@ -1,14 +1,12 @@
 #include "learner/batch_split.h"
 
-#include <algorithm>
-#include <cmath>
+#include "common/schedule.h"
 
 namespace socnav::learner {
 
 MixCounts SplitBatch(double real_ratio, uint32_t batch_size, bool model_ready) {
   if (!model_ready) return {batch_size, 0};
-  const double clamped = std::clamp(real_ratio, 0.0, 1.0);
-  const auto real = static_cast<uint32_t>(std::lround(clamped * batch_size));
+  const uint32_t real = common::RealItemsPerUpdate(real_ratio, batch_size);
   return {real, batch_size - real};
 }
 

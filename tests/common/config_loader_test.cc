@@ -32,8 +32,8 @@ TEST(ConfigLoader, DefaultsAreTheSeedSettings) {
 
 TEST(ConfigLoader, PresetsLoad) {
   for (const char* name : {"smoke", "quickstart", "paper"}) {
-    const std::string path = std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name +
-                             ".textproto";
+    const std::string path =
+        std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name + ".textproto";
     EXPECT_NO_THROW(LoadConfig(path)) << path;
   }
   EXPECT_EQ(LoadConfig(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/paper.textproto")
@@ -70,6 +70,28 @@ TEST(ConfigLoader, CrossFieldRules) {
   EXPECT_THAT(ErrorOf("laser { fov_min_deg: 10 fov_max_deg: 10 }"), HasSubstr("laser.fov_max_deg"));
   EXPECT_THAT(ErrorOf("map { dilation_px: 4 }"), HasSubstr("map.dilation_px: 4 must be odd"));
   EXPECT_THAT(ErrorOf("sim { agent_radius_min_m: 0.5 }"), HasSubstr("sim.agent_radius_min_m"));
+}
+
+TEST(ConfigLoader, StrictScheduleRules) {
+  EXPECT_EQ(ErrorOf("mbpo { schedule: STRICT }"), "");
+  EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT\n real_ratio: 0.01 }"),
+              HasSubstr("test.textproto:2:2: mbpo.real_ratio: 0.01 x td3.batch_size 32 rounds to "
+                        "no real item per update"));
+  // G = 20 with 32 real items per update: 640 samples per insert need a buffer at least as wide.
+  EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT updates_per_step: 20 real_ratio: 1 }\n"
+                      "replay { error_buffer: 600 }"),
+              HasSubstr("test.textproto:2:10: replay.error_buffer: 600 is below the 640 samples "
+                        "per insert"));
+  EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT warmup_steps: 2000 }\n"
+                      "replay { min_size_to_sample: 500 }"),
+              HasSubstr("replay.min_size_to_sample: 500 is below mbpo.warmup_steps 2000"));
+  // Model-free (all real) needs no world model before the first update.
+  EXPECT_EQ(ErrorOf("mbpo { schedule: STRICT warmup_steps: 2000 real_ratio: 1 }\n"
+                    "replay { min_size_to_sample: 500 }"),
+            "");
+  // FREE_RUNNING keeps its old freedom.
+  EXPECT_EQ(
+      ErrorOf("mbpo { real_ratio: 0.01 warmup_steps: 2000 } replay { min_size_to_sample: 5 }"), "");
 }
 
 TEST(ConfigLoader, MissingFileIsAConfigError) {

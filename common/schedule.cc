@@ -1,0 +1,24 @@
+#include "common/schedule.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace socnav::common {
+
+uint32_t RealItemsPerUpdate(double real_ratio, uint32_t batch_size) {
+  const double clamped = std::clamp(real_ratio, 0.0, 1.0);
+  return static_cast<uint32_t>(std::lround(clamped * batch_size));
+}
+
+uint32_t RealItemsPerUpdate(const config::Config& cfg) {
+  return RealItemsPerUpdate(cfg.mbpo().real_ratio(), cfg.td3().batch_size());
+}
+
+bool StrictSchedule(const config::Config& cfg) { return cfg.mbpo().schedule() == config::STRICT; }
+
+double EnvSamplesPerInsert(const config::Config& cfg) {
+  if (!StrictSchedule(cfg)) return cfg.replay().samples_per_insert();
+  return static_cast<double>(cfg.mbpo().updates_per_step()) * RealItemsPerUpdate(cfg);
+}
+
+}  // namespace socnav::common
