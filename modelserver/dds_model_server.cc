@@ -40,6 +40,14 @@ constexpr milliseconds kPoll{100};
 // Pause after a reply that cannot be used (replay below min size, no model or policy yet).
 constexpr milliseconds kBackoff{200};
 
+// The model server's env samples are not policy updates: they stay out of the update-to-data
+// ratio that the replay's rate limiter holds under mbpo.schedule STRICT.
+replay::ReplayClientOptions UnpacedClient() {
+  replay::ReplayClientOptions options;
+  options.unpaced = true;
+  return options;
+}
+
 }  // namespace
 
 DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant& participant,
@@ -49,8 +57,8 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
       device_(common::ApplyComputeConfig(cfg.compute())),
       builder_(cfg),
       core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed),
-      train_client_(cfg, participant, options_.process + "-train"),
-      rollout_client_(cfg, participant, options_.process + "-rollout"),
+      train_client_(cfg, participant, options_.process + "-train", UnpacedClient()),
+      rollout_client_(cfg, participant, options_.process + "-rollout", UnpacedClient()),
       last_time_(std::chrono::steady_clock::now()),
       stats_(participant, options_.process, "modelserver") {
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/schedule.h"
 #include "modelserver/imagined_items.h"
 
 namespace socnav::modelserver {
@@ -23,7 +24,9 @@ ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOpti
       ensemble_(cfg, options, seed),
       rollout_(ensemble_, cfg),
       rng_(seed ^ 0x6d6f64656c736576ULL),
-      training_time_share_(cfg.modelserver().training_time_share()) {
+      // Under STRICT trainings follow env steps alone: the time share is a FREE_RUNNING knob.
+      training_time_share_(common::StrictSchedule(cfg) ? 1.0
+                                                       : cfg.modelserver().training_time_share()) {
   state_.holdout_loss.assign(ensemble_.size(), 0.0);
 }
 

@@ -40,7 +40,8 @@ class ModelServerCore {
   // Whether a training is due with the replay at `env_inserts` after `rollout_s` seconds in
   // which rollouts could run since the last training ended (infinity: none can run): at least
   // mbpo.warmup_steps and, after a training, mbpo.model_train_every more than at that training
-  // and at least the rollout time modelserver.training_time_share leaves after it.
+  // and at least the rollout time modelserver.training_time_share leaves after it (FREE_RUNNING
+  // only: under mbpo.schedule STRICT env steps alone decide).
   bool Due(uint64_t env_inserts, double rollout_s = std::numeric_limits<double>::infinity()) const;
 
   // Trains every member on `data` within modelserver.train_max_epochs/steps, then the model

@@ -27,6 +27,8 @@ using std::chrono::milliseconds;
 
 // How long a loop waits for data before it looks at the stop flag again.
 constexpr milliseconds kPoll{100};
+// How often parked sample requests (held back by a rate limiter) are tried again.
+constexpr milliseconds kParkedPoll{2};
 // The most transition batches one ingest pass takes (and stores with one fsync).
 constexpr std::size_t kIngestTake = 256;
 // The most transitions one reply may carry (a reply of 4096 is about 30 MB).
@@ -329,7 +331,9 @@ void DdsReplayServer::RequestLoop() {
   dds::Samples<wire::SampleRequest> taken(64);
   std::vector<std::size_t> order;
   while (!stop_) {
-    if (!endpoints_->requests.WaitForData(kPoll)) continue;
+    RetryParked();
+    const bool data = endpoints_->requests.WaitForData(parked_.empty() ? kPoll : kParkedPoll);
+    if (!data) continue;
     const std::size_t n = endpoints_->requests.Take(taken);
     // A take groups samples by instance (one per request); the writers' timestamps restore the
     // order each client sent them in.
@@ -341,32 +345,48 @@ void DdsReplayServer::RequestLoop() {
       if (ta != tb) return ta < tb;
       return taken[a].header.correlation_id < taken[b].header.correlation_id;
     });
+    const auto now = std::chrono::steady_clock::now();
     for (const std::size_t i : order) {
       if (stop_) break;
-      if (taken.valid(i)) HandleRequest(taken[i]);
+      if (!taken.valid(i)) continue;
+      const wire::SampleRequest& r = taken[i];
+      ParkedRequest request;
+      request.client = r.header.client_id ? r.header.client_id : "";
+      request.table = r.table ? r.table : "";
+      request.batch_size = r.batch_size;
+      request.correlation_id = r.header.correlation_id;
+      request.pacing = r.unpaced ? Pacing::kUnpaced : Pacing::kPaced;
+      request.deadline = now + options_.sample_timeout;
+      if (!TryServe(request)) parked_.push_back(std::move(request));
     }
   }
 }
 
-void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
-  const std::string client = request.header.client_id ? request.header.client_id : "";
-  const std::string table = request.table ? request.table : "";
-  const bool model = table == kModelTable;
+void DdsReplayServer::RetryParked() {
+  for (auto it = parked_.begin(); it != parked_.end() && !stop_;) {
+    it = TryServe(*it) ? parked_.erase(it) : std::next(it);
+  }
+}
+
+bool DdsReplayServer::TryServe(const ParkedRequest& request) {
+  const bool model = request.table == kModelTable;
   const uint32_t max_batch = model ? static_cast<uint32_t>(std::max<std::size_t>(
                                          1, kMaxImaginedReplyBytes / EncodedImaginedSize(shape_)))
                                    : kMaxBatchSize;
   std::string error;
   SampleResult result;
-  if (!model && table != kEnvTable) {
-    error = "unknown table '" + table + "'; the tables are 'env' and 'model'";
+  if (!model && request.table != kEnvTable) {
+    error = "unknown table '" + request.table + "'; the tables are 'env' and 'model'";
   } else if (request.batch_size > max_batch) {
     error = "batch_size " + std::to_string(request.batch_size) + " is above the limit " +
-            std::to_string(max_batch) + " of table '" + table + "'; send several requests";
+            std::to_string(max_batch) + " of table '" + request.table + "'; send several requests";
   } else {
     try {
-      result = service_->Sample(table, request.batch_size, rng_, options_.sample_timeout);
+      result = service_->Sample(request.table, request.batch_size, rng_,
+                                std::chrono::nanoseconds::zero(), request.pacing);
       if (result.wait == WaitStatus::kTimeout) {
-        error = "rate limiter timeout: table '" + table + "' could not give " +
+        if (std::chrono::steady_clock::now() < request.deadline && !stop_) return false;
+        error = "rate limiter timeout: table '" + request.table + "' could not give " +
                 std::to_string(request.batch_size) + " samples within " +
                 std::to_string(
                     std::chrono::duration_cast<milliseconds>(options_.sample_timeout).count()) +
@@ -378,7 +398,13 @@ void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
       error = e.what();
     }
   }
+  Reply(request, result, error);
+  return true;
+}
 
+void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& result,
+                            const std::string& error) {
+  const std::string& client = request.client;
   // Scans and imagined bytes are borrowed from `result`, which outlives the write.
   std::vector<std::vector<wire::ScanFrame>> frames;
   std::vector<wire::SampledTransition> items;
@@ -399,7 +425,7 @@ void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
   }
   wire::SampleReply reply{};
   reply.header.client_id = CString(client);
-  reply.header.correlation_id = request.header.correlation_id;
+  reply.header.correlation_id = request.correlation_id;
   Borrow(&reply.items, items.data(), items.size());
   reply.error = CString(error);
   Borrow(&reply.imagined, imagined.data(), imagined.size());
@@ -417,8 +443,7 @@ void DdsReplayServer::HandleRequest(const wire::SampleRequest& request) {
     }
     writer->Write(reply);
   } catch (const dds::DdsError& e) {
-    spdlog::warn("reply {} to client '{}' not sent: {}", request.header.correlation_id, client,
-                 e.what());
+    spdlog::warn("reply {} to client '{}' not sent: {}", request.correlation_id, client, e.what());
   }
   std::lock_guard<std::mutex> lock(mu_);
   ++counters_.requests;

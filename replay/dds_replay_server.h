@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -139,7 +140,22 @@ class DdsReplayServer {
   void CommitQueued();
   void HandleImagined(const wire::ImaginedBatch& batch);
   void PublishWatermark(uint32_t actor, uint64_t sequence);
-  void HandleRequest(const wire::SampleRequest& request);
+  // A sample request copied out of its DDS sample, kept while the rate limiter holds it back.
+  struct ParkedRequest {
+    std::string client;
+    std::string table;
+    uint32_t batch_size = 0;
+    uint64_t correlation_id = 0;
+    Pacing pacing = Pacing::kPaced;
+    std::chrono::steady_clock::time_point deadline;  // arrival + sample_timeout
+  };
+  // Serves `request` if its table can give the items now, or with the error reply of a refused
+  // or timed-out request once its deadline has passed; false while it should wait (parked).
+  bool TryServe(const ParkedRequest& request);
+  // Retries the parked requests, oldest first, and drops those that were answered.
+  void RetryParked();
+  // Writes the reply to `request` with `result`'s items, or `error`.
+  void Reply(const ParkedRequest& request, const SampleResult& result, const std::string& error);
   void PublishStats();
 
   ReplayService* service_;
@@ -155,6 +171,9 @@ class DdsReplayServer {
   std::size_t queued_ = 0;
   std::map<uint32_t, uint64_t> queued_marks_;
   std::mt19937_64 rng_;  // the request thread's
+  // Requests the rate limiter holds back, oldest first (the request thread's): a request waits
+  // here instead of blocking the requests of other clients behind it.
+  std::deque<ParkedRequest> parked_;
   std::atomic<bool> stop_{false};
   mutable std::mutex mu_;
   DdsReplayServerCounters counters_;  // mu_

@@ -178,6 +178,7 @@ uint64_t ReplayClient::Request(const std::string& table, uint32_t batch_size) {
   request.header.correlation_id = id;
   request.table = CString(table);
   request.batch_size = batch_size;
+  request.unpaced = e.options.unpaced;
   try {
     e.requests.Write(request);
   } catch (const dds::DdsError&) {

@@ -34,6 +34,10 @@ struct ReplayClientOptions {
   // How long InsertImagined keeps retrying one sample the replay holds back (back-pressure)
   // before it throws common::dds::DdsError with code() DDS_RETCODE_TIMEOUT.
   std::chrono::nanoseconds insert_timeout = std::chrono::seconds(60);
+  // Whether this client's "env" samples skip the rate limiter's samples-per-insert ratio and do
+  // not count in it (ReplayService Pacing::kUnpaced): true for the model server, whose training
+  // data and rollout starts are not policy updates; false for the learner.
+  bool unpaced = false;
 };
 
 class ReplayClient {

@@ -6,18 +6,21 @@
 #include <string>
 #include <utility>
 
+#include "common/schedule.h"
+
 namespace socnav::replay {
 namespace {
 
-TableOptions EnvOptions(const config::ReplayConfig& r) {
+TableOptions EnvOptions(const config::Config& cfg) {
+  const config::ReplayConfig& r = cfg.replay();
   TableOptions o;
   o.name = kEnvTable;
   o.max_items = r.env_max_items();
   o.max_bytes = r.env_max_bytes();
   const auto min_size = static_cast<int64_t>(r.min_size_to_sample());
-  o.limiter = r.samples_per_insert() > 0.0 ? RateLimiterOptions::SampleToInsertRatio(
-                                                 r.samples_per_insert(), min_size, r.error_buffer())
-                                           : RateLimiterOptions::MinSize(min_size);
+  const double spi = common::EnvSamplesPerInsert(cfg);
+  o.limiter = spi > 0.0 ? RateLimiterOptions::SampleToInsertRatio(spi, min_size, r.error_buffer())
+                        : RateLimiterOptions::MinSize(min_size);
   return o;
 }
 
@@ -32,18 +35,18 @@ TableOptions ModelOptions(const config::ReplayConfig& r) {
   return o;
 }
 
-bool HasTransition(const std::vector<StepRecord>& records) {
-  for (const StepRecord& r : records) {
-    if (r.step >= 1) return true;
-  }
-  return false;
+// Records with step >= 1: each completes one transition ("env" item).
+int64_t CountTransitions(const std::vector<StepRecord>& records) {
+  int64_t n = 0;
+  for (const StepRecord& r : records) n += r.step >= 1 ? 1 : 0;
+  return n;
 }
 
 }  // namespace
 
 ReplayService::ReplayService(const config::Config& cfg)
     : cfg_(cfg.replay()),
-      env_(EnvOptions(cfg.replay()), cfg.laser().beams(), cfg.map().frames()),
+      env_(EnvOptions(cfg), cfg.laser().beams(), cfg.map().frames()),
       model_(ModelOptions(cfg.replay())) {}
 
 ReplayService::~ReplayService() = default;
@@ -108,12 +111,14 @@ std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchTo
   }
   std::vector<InsertResult> results(batches.size());
   std::vector<LogPosition> where(batches.size());
-  Watermarks marks;         // the watermarks with this group's appended batches
-  int64_t appended = 0;     // batches of this group with transitions, not yet in "env"
-  std::size_t handled = 0;  // batches [0, handled) are appended or duplicates
+  Watermarks marks;           // the watermarks with this group's appended batches
+  int64_t pending = 0;        // transitions appended to the log and not yet in "env"
+  std::size_t committed = 0;  // batches [0, committed) are in "env" (or duplicates)
+  std::size_t handled = 0;    // batches [0, handled) are appended or duplicates
   for (; handled < batches.size(); ++handled) {
     const BatchToInsert& b = batches[handled];
     InsertResult& result = results[handled];
+    const int64_t transitions = CountTransitions(*b.records);
     {
       std::unique_lock<std::mutex> lock(mu_);
       auto mark = marks.find(b.actor);
@@ -127,10 +132,21 @@ std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchTo
         result.duplicate = true;
         continue;
       }
-      if (HasTransition(*b.records)) {
-        result.wait = env_.limiter().AwaitCanInsert(lock, appended + 1, timeout);
+      if (transitions > 0) {
+        // The rate limiter counts transitions. A batch goes in whole once its first transition
+        // may (so it may overshoot max_diff by its size - 1); when the transitions appended
+        // before it already use up the allowance, those are committed first, so that the
+        // samples they make possible can free the room this batch waits for.
+        if (pending > 0 && !env_.limiter().CanInsert(pending + 1)) {
+          lock.unlock();
+          CommitAppended(batches, where, committed, handled, &results);
+          committed = handled;
+          pending = 0;
+          lock.lock();
+        }
+        result.wait = env_.limiter().AwaitCanInsert(lock, pending + 1, timeout);
         if (result.wait != WaitStatus::kOk) break;
-        ++appended;
+        pending += transitions;
       }
       mark->second = b.sequence;
     }
@@ -139,20 +155,27 @@ std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchTo
   for (std::size_t i = handled + 1; i < batches.size(); ++i) {
     results[i].wait = results[handled].wait;
   }
+  CommitAppended(batches, where, committed, handled, &results);
+  return results;
+}
+
+void ReplayService::CommitAppended(const std::vector<BatchToInsert>& batches,
+                                   const std::vector<LogPosition>& where, std::size_t from,
+                                   std::size_t to, std::vector<InsertResult>* results) {
   log_->Sync();
   std::lock_guard<std::mutex> lock(mu_);
-  for (std::size_t i = 0; i < handled; ++i) {
-    if (results[i].duplicate) continue;
+  for (std::size_t i = from; i < to; ++i) {
+    InsertResult& result = (*results)[i];
+    if (result.duplicate) continue;
     const BatchToInsert& b = batches[i];
-    results[i].transitions = env_.Insert(*b.records, where[i].segment);
+    result.transitions = env_.Insert(*b.records, where[i].segment);
     watermarks_[b.actor] = b.sequence;
-    results[i].watermark = b.sequence;
-    results[i].stored = true;
+    result.watermark = b.sequence;
+    result.stored = true;
     ++batches_;
   }
   DeleteEvictedSegments();
   log_counters_ = log_->counters();
-  return results;
 }
 
 WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,
@@ -166,7 +189,7 @@ WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,
 }
 
 SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std::mt19937_64& rng,
-                                   std::chrono::nanoseconds timeout) {
+                                   std::chrono::nanoseconds timeout, Pacing pacing) {
   const bool env = table == kEnvTable;
   if (!env && table != kModelTable) {
     throw std::invalid_argument("ReplayService::Sample: no table '" + table +
@@ -176,10 +199,15 @@ SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std:
   SampleResult result;
   if (n == 0) return result;
   std::unique_lock<std::mutex> lock(mu_);
-  result.wait = t.limiter().AwaitCanSample(lock, static_cast<int64_t>(n), timeout);
+  const bool paced = pacing == Pacing::kPaced;
+  if (paced) {
+    result.wait = t.limiter().AwaitCanSample(lock, static_cast<int64_t>(n), timeout);
+  } else if (static_cast<int64_t>(t.size()) < t.limiter().options().min_size_to_sample) {
+    result.wait = WaitStatus::kTimeout;
+  }
   if (result.wait != WaitStatus::kOk) return result;
   result.items.reserve(n);
-  for (const uint64_t key : t.SampleKeys(n, rng)) {
+  for (const uint64_t key : t.SampleKeys(n, rng, paced)) {
     if (env) {
       result.items.emplace_back(env_.Get(key));
     } else {

@@ -53,6 +53,11 @@ struct BatchToInsert {
 
 using SampledItem = std::variant<TransitionSample, ImaginedItem>;
 
+// Whether a sample counts toward the "env" rate limiter's samples per insert. The learner's
+// samples are paced (they are the updates of mbpo.schedule); the model server's training data
+// and rollout start states are not, so its appetite does not change the update-to-data ratio.
+enum class Pacing { kPaced, kUnpaced };
+
 struct SampleResult {
   WaitStatus wait = WaitStatus::kOk;  // kTimeout / kCancelled: no items
   std::vector<SampledItem> items;     // TransitionSample from "env", ImaginedItem from "model"
@@ -73,8 +78,9 @@ struct ServiceCounters {
 
 class ReplayService {
  public:
-  // Tables and limits from cfg.replay(), scans of cfg.laser().beams(), stacks of
-  // cfg.map().frames(). Throws std::invalid_argument on an unusable rate limiter setting.
+  // Tables and limits from cfg.replay() with the "env" samples per insert of cfg.mbpo().schedule
+  // (common::EnvSamplesPerInsert), scans of cfg.laser().beams(), stacks of cfg.map().frames().
+  // Throws std::invalid_argument on an unusable rate limiter setting.
   explicit ReplayService(const config::Config& cfg);
   ~ReplayService();
 
@@ -92,9 +98,11 @@ class ReplayService {
 
   // InsertBatch for several batches with one log fsync (group commit): in order, each is checked
   // (a duplicate of the watermark or of an earlier batch of the group is dropped), waits for the
-  // rate limiter and is appended; then the log is synced once and every appended batch goes into
-  // "env" and moves its actor's watermark. A wait that ends without kOk ends the group there:
-  // that batch and the later ones carry its status and are not stored. One result per batch.
+  // rate limiter (which counts transitions) and is appended; then the log is synced once and
+  // every appended batch goes into "env" and moves its actor's watermark. When the rate limiter
+  // holds a batch back behind appended ones, those are synced and stored first (a second fsync).
+  // A wait that ends without kOk ends the group there: that batch and the later ones carry its
+  // status and are not stored. One result per batch.
   std::vector<InsertResult> InsertBatches(
       const std::vector<BatchToInsert>& batches,
       std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
@@ -105,9 +113,12 @@ class ReplayService {
                             std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
 
   // Draws n items from `table` ("env" or "model", else std::invalid_argument) once its rate
-  // limiter allows n samples, waiting up to `timeout`.
+  // limiter allows n samples, waiting up to `timeout`. Unpaced samples skip the ratio and do not
+  // count in it: they need only min_size_to_sample live items, and are refused (kTimeout) at once
+  // without them.
   SampleResult Sample(const std::string& table, std::size_t n, std::mt19937_64& rng,
-                      std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
+                      std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max(),
+                      Pacing pacing = Pacing::kPaced);
 
   // Transitions inserted into "env" since start, recovered ones included.
   uint64_t EnvInserts() const;
@@ -123,6 +134,11 @@ class ReplayService {
 
  private:
   void ReplayRecord(const LogPosition& where, std::string_view payload);
+  // Syncs the log, then puts the appended (not duplicate) batches [from, to) into "env" and
+  // moves their actors' watermarks. Call with log_mu_ held and mu_ not.
+  void CommitAppended(const std::vector<BatchToInsert>& batches,
+                      const std::vector<LogPosition>& where, std::size_t from, std::size_t to,
+                      std::vector<InsertResult>* results);
   void DeleteEvictedSegments();
 
   config::ReplayConfig cfg_;

@@ -12,11 +12,11 @@ TableCounters Table::counters() const {
   return c;
 }
 
-std::vector<uint64_t> Table::SampleKeys(std::size_t n, std::mt19937_64& rng) {
+std::vector<uint64_t> Table::SampleKeys(std::size_t n, std::mt19937_64& rng, bool paced) {
   std::vector<uint64_t> keys(n);
   for (uint64_t& key : keys) key = sampler_->Sample(rng);
   counters_.samples += n;
-  limiter_.Sample(static_cast<int64_t>(n));
+  if (paced) limiter_.Sample(static_cast<int64_t>(n));
   return keys;
 }
 

@@ -51,9 +51,9 @@ class Table {
   RateLimiter& limiter() { return limiter_; }
   const RateLimiter& limiter() const { return limiter_; }
 
-  // Draws n live keys (throws std::out_of_range when empty) and counts them as samples here and
-  // in the rate limiter; the caller consults the limiter first.
-  std::vector<uint64_t> SampleKeys(std::size_t n, std::mt19937_64& rng);
+  // Draws n live keys (throws std::out_of_range when empty) and counts them as samples here and,
+  // when `paced`, in the rate limiter; the caller consults the limiter first.
+  std::vector<uint64_t> SampleKeys(std::size_t n, std::mt19937_64& rng, bool paced = true);
 
  protected:
   // Registers the item a subclass has just stored as the newest key, then evicts oldest items

@@ -103,6 +103,42 @@ TEST(ReplayService, SamplingWaitsForMinSizeAndCancels) {
   canceller.join();
 }
 
+TEST(ReplayService, StrictScheduleHoldsGUpdatesPerInsertAndUnpacedSamplesDoNotCount) {
+  config::Config cfg = Cfg();
+  cfg.mutable_mbpo()->set_schedule(config::STRICT);
+  cfg.mutable_mbpo()->set_updates_per_step(2);
+  cfg.mutable_mbpo()->set_real_ratio(0.25);
+  cfg.mutable_td3()->set_batch_size(8);  // 2 real items per update: 4 samples per insert
+  cfg.mutable_replay()->set_samples_per_insert(100.0);  // ignored under STRICT
+  cfg.mutable_replay()->set_min_size_to_sample(2);
+  cfg.mutable_replay()->set_error_buffer(4.0);
+  ReplayService service(cfg);
+  service.Recover(test_support::ClearedDir("replay_service", "strict"));
+  ASSERT_TRUE(service.InsertBatch(1, 1, Batch(1, 1)).stored);  // 2 transitions: the minimum
+  std::mt19937_64 rng(3);
+  const auto now = std::chrono::nanoseconds::zero();
+  // The model server's unpaced samples neither wait for nor use up the learner's allowance.
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(service.Sample(kEnvTable, 64, rng, now, Pacing::kUnpaced).wait, WaitStatus::kOk);
+  }
+  // With 5 stored, updates of 2 real items may go on until G x (5 - 2) updates plus the buffer's
+  // 4 samples (2 updates) ahead: 8.
+  ASSERT_TRUE(service.InsertBatch(1, 2, Batch(1, 2)).stored);
+  int updates = 0;
+  while (service.Sample(kEnvTable, 2, rng, now).wait == WaitStatus::kOk) ++updates;
+  EXPECT_EQ(updates, 8);
+  // Inserts wait once the learner is behind by more than the buffer, and go on after it samples.
+  ASSERT_TRUE(service.InsertBatch(1, 3, Batch(1, 3)).stored);
+  EXPECT_EQ(service.InsertBatch(1, 4, Batch(1, 4), milliseconds(20)).wait, WaitStatus::kTimeout);
+  while (service.Sample(kEnvTable, 2, rng, now).wait == WaitStatus::kOk) ++updates;
+  EXPECT_TRUE(service.InsertBatch(1, 4, Batch(1, 4), milliseconds(20)).stored);
+  // An unpaced sample below the minimum size is refused at once.
+  ReplayService empty(cfg);
+  empty.Recover(test_support::ClearedDir("replay_service", "strict_empty"));
+  EXPECT_EQ(empty.Sample(kEnvTable, 1, rng, std::chrono::hours(1), Pacing::kUnpaced).wait,
+            WaitStatus::kTimeout);
+}
+
 TEST(ReplayService, RecoveryRestoresEveryAcknowledgedBatch) {
   const std::string dir = test_support::ClearedDir("replay_service", "recover");
   const config::Config cfg = Cfg(2048);  // several segments
