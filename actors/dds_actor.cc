@@ -19,6 +19,8 @@ namespace dds = common::dds;
 
 // The stream id of the untrained policy's initialization seed.
 constexpr uint32_t kPolicyInitStream = 0xfffffffeu;
+// How long a Step held back by actor.max_unacked_batches waits before it looks again.
+constexpr std::chrono::milliseconds kHoldPause{2};
 
 }  // namespace
 
@@ -66,7 +68,14 @@ DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
 DdsActor::~DdsActor() = default;
 
 void DdsActor::Step() {
-  loop_->Step();
+  // Back-pressure: with actor.max_unacked_batches unacknowledged the actor waits for the replay
+  // (a full log, a rate limiter holding inserts for the learner under STRICT) instead of stepping.
+  if (buffer_.size() < cfg_.actor().max_unacked_batches()) {
+    loop_->Step();
+  } else {
+    ++held_steps_;
+    std::this_thread::sleep_for(kHoldPause);
+  }
   PollWatermarks();
   DetectNewReaders();
   SendUnsent();
@@ -209,6 +218,7 @@ void DdsActor::PublishStats() {
       {"episodes", static_cast<double>(c.loop.episodes)},
       {"policy_version", static_cast<double>(c.loop.policy_version)},
       {"unacked_batches", static_cast<double>(c.unacked_batches)},
+      {"held_steps", static_cast<double>(c.held_steps)},
       {"resent_batches", static_cast<double>(c.resent_batches)},
       {"agent_steps", static_cast<double>(c.loop.agent_steps)},
       {"sent_batches", static_cast<double>(c.sent_batches)},
@@ -223,6 +233,7 @@ DdsActorCounters DdsActor::counters() const {
   c.sent_batches = sent_.load();
   c.resent_batches = resent_.load();
   c.unacked_batches = unacked_.load();
+  c.held_steps = held_steps_.load();
   c.watermark = watermark_.load();
   const common::WeightsReceiverCounters w = weights_->counters();
   c.weights_accepted = w.accepted;

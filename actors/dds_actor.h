@@ -37,6 +37,7 @@ struct DdsActorCounters {
   uint64_t sent_batches = 0;     // distinct batches written at least once
   uint64_t resent_batches = 0;   // writes of a batch written before
   uint64_t unacked_batches = 0;  // buffered above the watermark
+  uint64_t held_steps = 0;       // Step calls that waited (actor.max_unacked_batches reached)
   uint64_t watermark = 0;        // the replay's newest acknowledgement for this actor
   uint64_t weights_accepted = 0;
   uint64_t weights_rejected = 0;  // bad checksum, architecture or bundle; the old policy kept
@@ -56,9 +57,9 @@ class DdsActor {
   DdsActor(const DdsActor&) = delete;
   DdsActor& operator=(const DdsActor&) = delete;
 
-  // One loop step, then: watermarks applied, a resend after a new match, unsent batches
-  // written in sequence order (packed into datagrams, sent at once by one flush), Stats when a
-  // period has passed.
+  // One loop step (or, with actor.max_unacked_batches unacknowledged, a short wait), then:
+  // watermarks applied, a resend after a new match, unsent batches written in sequence order
+  // (packed into datagrams, sent at once by one flush), Stats when a period has passed.
   void Step();
 
   // Steps until `stop` is set, `max_steps` steps (0: no limit) or `duration` (0: no limit), then
@@ -114,7 +115,7 @@ class DdsActor {
   uint64_t last_stats_env_steps_ = 0;
 
   std::atomic<double> steps_per_s_{0.0};
-  std::atomic<uint64_t> sent_{0}, resent_{0}, unacked_{0}, watermark_{0};
+  std::atomic<uint64_t> sent_{0}, resent_{0}, unacked_{0}, watermark_{0}, held_steps_{0};
   std::atomic<uint64_t> episode_results_{0};
 };
 

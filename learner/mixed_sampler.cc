@@ -65,9 +65,15 @@ bool MixedSampler::FillImagined(std::size_t n, MixedDraw* draw) {
 std::optional<MixedDraw> MixedSampler::Draw(const std::function<bool()>& stop) {
   MixedDraw draw;
   MixCounts counts = SplitBatch(real_ratio_, batch_size_, true);
-  if (counts.imagined > 0 && !FillImagined(counts.imagined, &draw)) {
-    ++counters_.model_unavailable;
-    counts = SplitBatch(real_ratio_, batch_size_, false);
+  while (counts.imagined > 0 && !FillImagined(counts.imagined, &draw)) {
+    if (!options_.wait_for_model) {
+      ++counters_.model_unavailable;
+      counts = SplitBatch(real_ratio_, batch_size_, false);
+      break;
+    }
+    ++counters_.model_waits;
+    if (stop()) return std::nullopt;
+    std::this_thread::sleep_for(options_.env_poll);
   }
   while (real_pool_.size() < counts.real) {
     if (stop()) return std::nullopt;

@@ -1,7 +1,8 @@
 #pragma once
 // Draws one mixed batch's worth of items from sample replies (DESIGN §1, Algorithm 1's policy
 // step on [D_env, D_model]): round(real_ratio x B) real and the rest imagined; all real while the
-// "model" table has nothing to give (an error reply, no reply in time, or too few good items).
+// "model" table has nothing to give (an error reply, no reply in time, or too few good items),
+// unless told to wait for it (STRICT).
 // Items of a reply not used by one batch are kept for the next, so no sampled item is wasted.
 
 #include <chrono>
@@ -36,12 +37,16 @@ struct MixedSamplerCounters {
   uint64_t imagined_used = 0;
   uint64_t imagined_dropped = 0;   // items that did not decode
   uint64_t model_unavailable = 0;  // batches that fell back to real only
+  uint64_t model_waits = 0;        // tries that found no imagined data while waiting for it
   uint64_t env_errors = 0;         // error replies from "env"
 };
 
 struct MixedSamplerOptions {
   std::chrono::nanoseconds model_timeout = std::chrono::seconds(1);    // wait for a model reply
   std::chrono::nanoseconds env_poll = std::chrono::milliseconds(100);  // between stop checks
+  // Wait for imagined items instead of falling back to an all-real batch (mbpo.schedule STRICT:
+  // every update has the configured mix, and none runs before the world model's first rollouts).
+  bool wait_for_model = false;
 };
 
 class MixedSampler {
@@ -49,8 +54,9 @@ class MixedSampler {
   // For cfg.td3.batch_size, cfg.mbpo.real_ratio and cfg.map's stack shape.
   MixedSampler(const config::Config& cfg, ReplySource source, MixedSamplerOptions options = {});
 
-  // One batch's items, waiting for "env" replies as long as it takes (the replay's rate limiter
-  // paces this) unless `stop` returns true first: then nullopt.
+  // One batch's items, waiting for "env" replies (and with wait_for_model for "model" ones) as
+  // long as it takes (the replay's rate limiter paces this) unless `stop` returns true first:
+  // then nullopt. `stop` is called at least every env_poll while waiting.
   std::optional<MixedDraw> Draw(const std::function<bool()>& stop);
 
   // The batch size of requests to "env" and to "model" (0: the model table is never used).

@@ -18,6 +18,7 @@
 #include "common/dds/stats_publisher.h"
 #include "common/policy_weights.h"
 #include "common/process/process_main.h"
+#include "common/schedule.h"
 #include "learner/learner.h"
 #include "learner/mixed_sampler.h"
 #include "replay/replay_client.h"
@@ -64,10 +65,14 @@ int main(int argc, char** argv) {
 
     socnav::replay::ReplayClient client(*cfg, participant, client_id);
     std::unique_ptr<socnav::replay::SampleStream> env_stream, model_stream;
+    learner::MixedSamplerOptions sampler_options;
+    sampler_options.wait_for_model = socnav::common::StrictSchedule(*cfg);
     learner::MixedSampler sampler(
-        *cfg, [&](const std::string& table, std::chrono::nanoseconds timeout) {
+        *cfg,
+        [&](const std::string& table, std::chrono::nanoseconds timeout) {
           return table == "env" ? env_stream->Next(timeout) : model_stream->Next(timeout);
-        });
+        },
+        sampler_options);
     const uint32_t depth = cfg->learner().requests_in_flight();
     env_stream = std::make_unique<socnav::replay::SampleStream>(&client, "env",
                                                                 sampler.env_request_size(), depth);
@@ -79,45 +84,61 @@ int main(int argc, char** argv) {
     const dds::StatsPublisher stats(participant, client_id, "learner");
     core.Start();
     spdlog::info("{}", malloc_tuning);
-    spdlog::info("training on DDS domain {}: batches of {} with {} imagined, run dir {}",
-                 domain->id(), cfg->td3().batch_size(), sampler.model_request_size(),
-                 common.run_dir);
+    spdlog::info(
+        "training on DDS domain {}: batches of {} with {} imagined, {} schedule, run dir {}",
+        domain->id(), cfg->td3().batch_size(), sampler.model_request_size(),
+        socnav::config::Schedule_Name(cfg->mbpo().schedule()), common.run_dir);
 
     auto last_stats = Clock::now();
     uint64_t last_updates = core.counters().updates, period_updates = 0;
     double period_wait_ms = 0.0, actor_loss = 0.0;
+    const auto warmup = static_cast<double>(cfg->replay().min_size_to_sample());
     socnav::learner::Td3UpdateStats last{};
-    while (!stop() && !core.done()) {
-      std::optional<learner::MixedDraw> draw = sampler.Draw(stop);
-      if (!draw) break;
-      last = core.Train(draw->real, draw->imagined, draw->env_inserts);
-      if (last.actor_loss) actor_loss = *last.actor_loss;
-      period_wait_ms += draw->wait_ms;
-      ++period_updates;
+    // Stats once a second, also while the learner waits for samples (the schedule holds it).
+    const auto publish_stats = [&] {
       const auto now = Clock::now();
       const double elapsed = std::chrono::duration<double>(now - last_stats).count();
-      if (elapsed < 1.0) continue;
+      if (elapsed < 1.0) return;
       const learner::LearnerCounters c = core.counters();
       const learner::MixedSamplerCounters& s = sampler.counters();
+      const double env = static_cast<double>(c.env_inserts);
       stats.Publish({{"updates", static_cast<double>(c.updates)},
                      {"updates_per_s", (c.updates - last_updates) / elapsed},
+                     {"updates_per_env_step",
+                      env > warmup ? static_cast<double>(c.updates) / (env - warmup) : 0.0},
                      {"policy_version", static_cast<double>(c.policy_version)},
                      {"critic_loss", last.critic_loss},
                      {"actor_loss", actor_loss},
                      {"mean_q", last.mean_q},
                      {"skipped", static_cast<double>(c.skipped)},
-                     {"env_inserts", static_cast<double>(c.env_inserts)},
+                     {"env_inserts", env},
                      {"real_items", static_cast<double>(s.real_used)},
                      {"imagined_items", static_cast<double>(s.imagined_used)},
                      {"imagined_dropped", static_cast<double>(s.imagined_dropped)},
                      {"model_unavailable", static_cast<double>(s.model_unavailable)},
-                     {"sample_wait_ms", period_wait_ms / static_cast<double>(period_updates)},
+                     {"model_waits", static_cast<double>(s.model_waits)},
+                     {"sample_wait_ms", period_updates > 0
+                                            ? period_wait_ms / static_cast<double>(period_updates)
+                                            : elapsed * 1000.0},
                      {"checkpoints", static_cast<double>(c.checkpoints)},
                      {"evaluations", static_cast<double>(c.evaluations)}});
       last_stats = now;
       last_updates = c.updates;
       period_updates = 0;
       period_wait_ms = 0.0;
+    };
+    const auto stop_or_report = [&] {
+      publish_stats();
+      return stop();
+    };
+    while (!stop() && !core.done()) {
+      std::optional<learner::MixedDraw> draw = sampler.Draw(stop_or_report);
+      if (!draw) break;
+      last = core.Train(draw->real, draw->imagined, draw->env_inserts);
+      if (last.actor_loss) actor_loss = *last.actor_loss;
+      period_wait_ms += draw->wait_ms;
+      ++period_updates;
+      publish_stats();
     }
     core.Finish();
     const learner::LearnerCounters c = core.counters();

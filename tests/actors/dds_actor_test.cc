@@ -1,5 +1,6 @@
 // DdsActor on loopback, one domain per test (216-231): contiguous transition sequences, the
-// resend buffer against an in-test replay's watermarks, and weight hot-swap with bad blobs.
+// resend buffer against an in-test replay's watermarks, back-pressure at max_unacked_batches, and
+// weight hot-swap with bad blobs.
 
 #include "actors/dds_actor.h"
 
@@ -146,6 +147,31 @@ TEST(DdsActor, ResendsWhatIsAboveTheWatermarkWhenAReplayReappears) {
   marks.Write(wire::Watermark{6, last});
   ASSERT_TRUE(StepUntil(actor, [&] { return actor.counters().watermark == last; }));
   EXPECT_LE(actor.counters().unacked_batches, 1u);  // at most the batch of the last step
+}
+
+TEST(DdsActor, StopsSteppingAtMaxUnackedBatchesAndGoesOnOnceAcknowledged) {
+  dds::Domain domain(TestOptions(219));
+  dds::Participant replay(domain);
+  dds::Topic<wire::Watermark> marks_topic(replay);
+  dds::Writer<wire::Watermark> marks(replay, marks_topic, dds::qos::Watermarks());
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_actor()->set_max_unacked_batches(3);
+  DdsActor actor(cfg, ActorOptionsFor(7), domain);
+
+  // No replay acknowledges anything: three batches (one per step), then the actor waits.
+  for (int i = 0; i < 10; ++i) actor.Step();
+  DdsActorCounters c = actor.counters();
+  EXPECT_EQ(c.unacked_batches, 3u);
+  EXPECT_EQ(c.loop.loop_steps, 3u);
+  EXPECT_EQ(c.held_steps, 7u);
+
+  // Two acknowledged: two more steps, then it waits again.
+  marks.Write(wire::Watermark{7, 2});
+  ASSERT_TRUE(StepUntil(actor, [&] { return actor.counters().watermark == 2; }));
+  for (int i = 0; i < 10; ++i) actor.Step();
+  c = actor.counters();
+  EXPECT_EQ(c.unacked_batches, 3u);
+  EXPECT_EQ(c.loop.loop_steps, 5u);
 }
 
 // A serialized bundle of a fresh actor network for `cfg`, as the learner publishes it.

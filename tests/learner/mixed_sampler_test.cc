@@ -1,5 +1,6 @@
 // MixedSampler over a scripted reply source: the real/imagined split, real only while the model
-// table has nothing, leftovers kept for the next batch, bad imagined items dropped, stop honoured.
+// table has nothing (or waiting for it under STRICT), leftovers kept for the next batch, bad
+// imagined items dropped, stop honoured.
 #include "learner/mixed_sampler.h"
 
 #include <gtest/gtest.h>
@@ -109,6 +110,34 @@ TEST(MixedSampler, UsesRealOnlyWhileTheModelTableHasNothing) {
   ASSERT_TRUE(draw);
   EXPECT_EQ(draw->real.size(), 4u);
   EXPECT_EQ(sampler.counters().model_unavailable, 2u);
+}
+
+TEST(MixedSampler, WaitsForTheModelInsteadOfFallingBackWhenTold) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_td3()->set_batch_size(4);
+  cfg.mutable_mbpo()->set_real_ratio(0.25);
+  ScriptedSource src;
+  replay::SampleBatch not_ready;
+  not_ready.table = "model";
+  not_ready.error = "rate limiter timeout";
+  // Two refusals and a timeout (no reply) before the first imagined items come.
+  src.replies["model"] = {not_ready, not_ready};
+  src.replies["env"] = {EnvReply(cfg, 1, 5)};
+  MixedSamplerOptions options = Fast();
+  options.wait_for_model = true;
+  MixedSampler sampler(cfg, src.Source(), options);
+  int polls = 0;
+  const std::optional<MixedDraw> draw = sampler.Draw([&] {
+    if (++polls == 3) src.replies["model"].push_back(ModelReply(cfg, 3));
+    return polls > 50;
+  });
+  ASSERT_TRUE(draw);
+  EXPECT_EQ(draw->real.size(), 1u);
+  EXPECT_EQ(draw->imagined.size(), 3u);
+  EXPECT_EQ(sampler.counters().model_unavailable, 0u);
+  EXPECT_EQ(sampler.counters().model_waits, 3u);
+  // And it stops while waiting.
+  EXPECT_FALSE(sampler.Draw([] { return true; }));
 }
 
 TEST(MixedSampler, DropsItemsThatDoNotDecode) {
