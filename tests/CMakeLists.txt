@@ -176,3 +176,17 @@ add_dependencies(socnav_test_cluster_e2e socnav-replay socnav-actor socnav-model
                  socnav-learner socnav-robot)
 endif()
 # --- end cluster e2e ---
+
+# --- strict schedule ---
+# mbpo.schedule STRICT holds G updates per stored env step across processes (domains 83, 84).
+if(Torch_FOUND)
+socnav_add_test(socnav_test_strict_schedule e2e/strict_schedule_test.cc LIBS socnav_dds)
+target_compile_definitions(socnav_test_strict_schedule
+                           PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>"
+                                   SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
+                                   SOCNAV_LEARNER_BIN="$<TARGET_FILE:socnav-learner>")
+add_dependencies(socnav_test_strict_schedule socnav-replay socnav-actor socnav-modelserver
+                 socnav-learner)
+endif()
+# --- end strict schedule ---

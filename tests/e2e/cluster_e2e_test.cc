@@ -11,21 +11,19 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/config_loader.h"
-#include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "replay/replay_client.h"
 #include "replay/replay_service.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
 #include "tests/support/stats_watcher.h"
+#include "tests/support/test_cluster.h"
 
 namespace socnav {
 namespace {
@@ -33,81 +31,18 @@ namespace {
 using std::chrono::seconds;
 using test_support::ChildProcess;
 using test_support::ClusterStats;
-using test_support::ProcessStats;
+using test_support::Logs;
+using test_support::MaxOf;
+using test_support::MinOf;
 
 constexpr uint32_t kDomain = 80;
 
-// The newest value of `name` over the processes of `role` (max), or -1 when none reports it.
-double MaxOf(const ClusterStats& stats, const std::string& role, const std::string& name) {
-  double best = -1.0;
-  for (const auto& [process, p] : stats) {
-    if (p.role == role) best = std::max(best, p.Get(name));
-  }
-  return best;
-}
-
-// The smallest value of `name` over the processes of `role`, or -1 when one does not report it.
-double MinOf(const ClusterStats& stats, const std::string& role, const std::string& name,
-             std::size_t expected_processes) {
-  std::size_t seen = 0;
-  double least = 1e300;
-  for (const auto& [process, p] : stats) {
-    if (p.role != role) continue;
-    ++seen;
-    least = std::min(least, p.Get(name));
-  }
-  return seen >= expected_processes ? least : -1.0;
-}
-
-class Cluster {
- public:
-  explicit Cluster(const std::string& dir) : dir_(dir) {
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir + "/logs");
-    config_ = dir + "/config.textproto";
-    std::ofstream(config_) << test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
-  }
-
-  // Starts `binary` with the common flags and `extra`; its log is logs/<name>.log.
-  std::unique_ptr<ChildProcess> Start(const std::string& binary, const std::string& name,
-                                      std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {binary, "--config", config_, "--domain",
-                                     std::to_string(kDomain)};
-    args.insert(args.end(), extra.begin(), extra.end());
-    return std::make_unique<ChildProcess>(args, dir_ + "/logs/" + name + ".log");
-  }
-
-  const std::string& dir() const { return dir_; }
-  const std::string& config_path() const { return config_; }
-
- private:
-  std::string dir_;
-  std::string config_;
-};
-
-common::dds::CycloneOptions TestOptions() {
-  common::dds::CycloneOptions options;
-  options.domain_id = kDomain;
-  options.receive_buffer_bytes = std::min<uint64_t>(
-      2ull << 20, common::dds::GrantableReceiveBuffer(common::dds::ReadRmemMax()));
-  return options;
-}
-
-// The log of every process, for a failing assertion's message.
-std::string Logs(const std::vector<ChildProcess*>& processes) {
-  std::string text;
-  for (const ChildProcess* p : processes) {
-    const std::string log = p->Log();
-    text += "---- " + p->log_path() + " (last 3000 bytes)\n" +
-            log.substr(log.size() > 3000 ? log.size() - 3000 : 0);
-  }
-  return text;
-}
-
 TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
-  Cluster cluster(::testing::TempDir() + "/socnav_cluster_e2e");
+  const test_support::TestCluster cluster(::testing::TempDir() + "/socnav_cluster_e2e",
+                                          test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR),
+                                          kDomain);
   const std::string run_dir = cluster.dir();
-  common::dds::Domain domain(TestOptions());
+  common::dds::Domain domain(test_support::TestDomainOptions(kDomain));
   common::dds::Participant participant(domain);
   test_support::StatsWatcher watcher(participant);
 

@@ -1,0 +1,131 @@
+// mbpo.schedule STRICT across processes (socnav-replay, socnav-learner, N socnav-actor and, for
+// the model-based method, socnav-modelserver, on loopback): once the actors stop and the learner
+// has caught up, its updates divided by the stored main-agent env steps after the replay's
+// min_size_to_sample are within 5 % of G, whatever the number of actors.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/dds/participant.h"
+#include "tests/support/child_process.h"
+#include "tests/support/cluster_config.h"
+#include "tests/support/stats_watcher.h"
+#include "tests/support/test_cluster.h"
+
+namespace socnav {
+namespace {
+
+using std::chrono::seconds;
+using test_support::ChildProcess;
+using test_support::ClusterStats;
+using test_support::MaxOf;
+
+constexpr double kG = 2.0;
+constexpr double kWarmup = 40.0;        // replay.min_size_to_sample = mbpo.warmup_steps
+constexpr double kStoredAfter = 240.0;  // env steps after the warm-up before the actors stop
+
+struct ScheduleCase {
+  const char* name;
+  uint32_t domain;
+  int actors;
+  bool model_based;  // real_ratio 0.5 with the model server, else model-free (real_ratio 1)
+};
+
+class StrictSchedule : public ::testing::TestWithParam<ScheduleCase> {};
+
+std::string CaseConfig(const ScheduleCase& c) {
+  // Batches of 8: 4 or 8 real items per update, so 8 or 16 samples per insert at G = 2; the
+  // error buffer is two inserts' worth.
+  std::string text = test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
+  text += "mbpo { schedule: STRICT updates_per_step: 2 warmup_steps: 40 }\n";
+  text += c.model_based ? "mbpo { real_ratio: 0.5 }\nreplay { error_buffer: 16 }\n"
+                        : "mbpo { real_ratio: 1.0 }\nreplay { error_buffer: 32 }\n";
+  text += "replay { min_size_to_sample: 40 }\nactor { max_unacked_batches: 4 }\n";
+  return text;
+}
+
+TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
+  const ScheduleCase& c = GetParam();
+  const test_support::TestCluster cluster(::testing::TempDir() + "/socnav_strict_" + c.name,
+                                          CaseConfig(c), c.domain);
+  common::dds::Domain domain(test_support::TestDomainOptions(c.domain));
+  common::dds::Participant participant(domain);
+  test_support::StatsWatcher watcher(participant);
+
+  std::vector<std::unique_ptr<ChildProcess>> processes;
+  processes.push_back(cluster.Start(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()}));
+  if (c.model_based) {
+    processes.push_back(
+        cluster.Start(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()}));
+  }
+  processes.push_back(cluster.Start(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()}));
+  std::vector<ChildProcess*> actors;
+  for (int i = 1; i <= c.actors; ++i) {
+    processes.push_back(cluster.Start(SOCNAV_ACTOR_BIN, "actor-" + std::to_string(i),
+                                      {"--actor-id", std::to_string(i)}));
+    actors.push_back(processes.back().get());
+  }
+  const auto logs = [&] {
+    std::vector<ChildProcess*> all;
+    for (const auto& p : processes) all.push_back(p.get());
+    return test_support::Logs(all);
+  };
+
+  ASSERT_TRUE(watcher.WaitFor(
+      [](const ClusterStats& s) {
+        return MaxOf(s, "learner", "env_inserts") >= kWarmup + kStoredAfter;
+      },
+      seconds(240)))
+      << "learner saw " << MaxOf(watcher.Poll(), "learner", "env_inserts") << " env inserts\n"
+      << logs();
+  // While running, the learner is never far ahead of or behind the schedule.
+  const ClusterStats running = watcher.Poll();
+  const double running_ratio = MaxOf(running, "learner", "updates_per_env_step");
+  EXPECT_GT(running_ratio, 0.5 * kG) << logs();
+  EXPECT_LT(running_ratio, 1.5 * kG) << logs();
+
+  for (ChildProcess* actor : actors) {
+    EXPECT_EQ(test_support::ExitCode(actor->Stop(SIGTERM)), 0) << logs();
+  }
+  // The learner catches up with what was stored and then waits: its counts stop moving.
+  double updates = -1.0, inserts = -1.0;
+  auto last_change = std::chrono::steady_clock::now();
+  const bool settled = watcher.WaitFor(
+      [&](const ClusterStats& s) {
+        const double u = MaxOf(s, "learner", "updates");
+        const double e = MaxOf(s, "learner", "env_inserts");
+        const auto now = std::chrono::steady_clock::now();
+        if (u != updates || e != inserts) last_change = now;
+        updates = u;
+        inserts = e;
+        return now - last_change >= seconds(4);
+      },
+      seconds(90));
+  ASSERT_TRUE(settled) << "learner updates " << updates << ", env inserts " << inserts << "\n"
+                       << logs();
+  const double ratio = updates / (inserts - kWarmup);
+  EXPECT_NEAR(ratio, kG, 0.05 * kG) << updates << " updates for " << inserts
+                                    << " stored env steps (" << kWarmup << " of warm-up)\n"
+                                    << logs();
+
+  for (auto it = processes.rbegin(); it != processes.rend(); ++it) {
+    if (!(*it)->Running()) continue;
+    EXPECT_EQ(test_support::ExitCode((*it)->Stop(SIGTERM)), 0) << (*it)->log_path() << "\n"
+                                                               << (*it)->Log();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cluster, StrictSchedule,
+                         ::testing::Values(ScheduleCase{"one_actor_model_based", 83, 1, true},
+                                           ScheduleCase{"three_actors_model_free", 84, 3, false}),
+                         [](const ::testing::TestParamInfo<ScheduleCase>& info) {
+                           return std::string(info.param.name);
+                         });
+
+}  // namespace
+}  // namespace socnav
