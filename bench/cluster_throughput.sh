@@ -5,16 +5,19 @@
 # second half of a DURATION-second run, from the run's monitor.csv: medians of the per-second
 # values, except imagined/s, which comes in bursts of one rollout batch (whole seconds with none)
 # and is the growth of imagined_total over that half divided by its length.
+# Each actor count runs once per mbpo.schedule in SCHEDULES (the config with `mbpo { schedule: S }`
+# appended), so STRICT and FREE_RUNNING compare on the same machine in one run.
 # usage: bench/cluster_throughput.sh [BUILD_DIR]   (default build/release)
 #   CONFIG=config (deploy/configs/quickstart.textproto), DURATION=seconds per run (120; the first
 #   ensemble training alone takes ~35 s of a shared 2-core machine),
-#   ACTOR_COUNTS="1 2 4"
+#   ACTOR_COUNTS="1 2 4", SCHEDULES="STRICT FREE_RUNNING"
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
 build=${1:-build/release}
 config=${CONFIG:-deploy/configs/quickstart.textproto}
 duration=${DURATION:-120}
 counts=${ACTOR_COUNTS:-1 2 4}
+schedules=${SCHEDULES:-STRICT FREE_RUNNING}
 publish_every=$(sed -n 's/.*publish_every: *\([0-9]*\).*/\1/p' "$config" | head -1)
 publish_every=${publish_every:-50}
 
@@ -52,12 +55,18 @@ summarize() {
     }' "$1"
 }
 
-printf "%-7s %14s %12s %14s %12s\n" actors env_steps/s updates/s imagined/s lag_updates
-for n in $counts; do
-  out="runs/cluster-throughput-$n-$(date -u +%Y%m%dT%H%M%SZ)"
-  deploy/launch.sh --all --no-monitor --config "$config" --actors "$n" --duration-s "$duration" \
-    --build-dir "$build" --run-dir "$out" > /dev/null
-  read -r steps updates imagined lag < <(summarize "$out/monitor.csv")
-  printf "%-7s %14s %12s %14s %12s\n" "$n" "$steps" "$updates" "$imagined" "$lag"
-  echo "figure: cluster_${n}_actors env_steps_per_s=$steps updates_per_s=$updates imagined_per_s=$imagined policy_lag_updates=$lag"
+printf "%-13s %-7s %14s %12s %14s %12s\n" schedule actors env_steps/s updates/s imagined/s \
+  lag_updates
+for schedule in $schedules; do
+  for n in $counts; do
+    out="runs/cluster-throughput-$schedule-$n-$(date -u +%Y%m%dT%H%M%SZ)"
+    mkdir -p "$out"
+    { cat "$config"; echo "mbpo { schedule: $schedule }"; } > "$out/bench-config.textproto"
+    deploy/launch.sh --all --no-monitor --config "$out/bench-config.textproto" --actors "$n" \
+      --duration-s "$duration" --build-dir "$build" --run-dir "$out" > /dev/null
+    read -r steps updates imagined lag < <(summarize "$out/monitor.csv")
+    printf "%-13s %-7s %14s %12s %14s %12s\n" "$schedule" "$n" "$steps" "$updates" "$imagined" \
+      "$lag"
+    echo "figure: cluster_${schedule}_${n}_actors env_steps_per_s=$steps updates_per_s=$updates imagined_per_s=$imagined policy_lag_updates=$lag"
+  done
 done

@@ -9,6 +9,8 @@
 #   DURATION=seconds of training (1200), ACTORS=actor processes (2), MARGIN=points (20)
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
+# shellcheck source=deploy/lib.sh
+source deploy/lib.sh
 build=${1:-build/release}
 duration=${DURATION:-1200}
 actors=${ACTORS:-2}
@@ -21,11 +23,6 @@ deploy/launch.sh --all --no-monitor --config "$config" --actors "$actors" \
 "$build/sim/socnav-sim" --config "$config" --scenario all --policy random --out "$out/random" \
   > "$out/random.txt"
 
-# Mean success % over the scenario rows of a results CSV whose header names a `success` column.
-mean_success() {
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^success/) c = i; next }
-           c { s += $c; n++ } END { if (n) printf "%.1f\n", s / n; else print "nan" }' "$1"
-}
 learned_csv=$(ls -1t "$out"/eval/eval-*.csv | head -1)
 learned=$(mean_success "$learned_csv")
 random=$(mean_success "$out/random/results.csv")

@@ -4,13 +4,13 @@
 # and the live socnav-monitor (deploy/launch.sh --all), then prints a summary of the run.
 # Usage: deploy/run.sh [config.textproto] [duration_s]
 #   config: default deploy/configs/quickstart.textproto
-#   duration_s: default 300 for the quickstart, 0 (until Ctrl-C) for any other config
+#   duration_s: default 900 (15 min) for the quickstart, 0 (until Ctrl-C) for any other config
 # Results land in runs/<config name>-<UTC time>/ (see README "Where results land").
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
 config="${1:-deploy/configs/quickstart.textproto}"
 name="$(basename "$config" .textproto)"
-if [[ $name == quickstart ]]; then default_duration=300; else default_duration=0; fi
+if [[ $name == quickstart ]]; then default_duration=900; else default_duration=0; fi
 duration_s="${2:-$default_duration}"
 bash deploy/setup.sh --preset release
 

@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Prints what a finished socnav run did, from its run directory: the newest value of the key
 # counters of every process (from the monitor's monitor.csv), the newest evaluation table the
-# learner wrote, and the paths of every PNG under the run directory.
-# Usage: deploy/summarize_run.sh RUN_DIR
+# learner wrote, its success per scenario next to a random and a standing-still policy on the
+# run's config (socnav-sim, the same number of rounds), and the paths of every PNG.
+# Usage: deploy/summarize_run.sh RUN_DIR [BUILD_DIR]   (default build/release)
 set -euo pipefail
-run_dir=${1:?usage: deploy/summarize_run.sh RUN_DIR}
+here="$(dirname "$(readlink -f "$0")")"
+# shellcheck source=deploy/lib.sh
+source "$here/lib.sh"
+run_dir=${1:?usage: deploy/summarize_run.sh RUN_DIR [BUILD_DIR]}
+build_dir=${2:-$here/../build/release}
 csv="$run_dir/monitor.csv"
 [[ -f $csv ]] || { echo "summarize_run.sh: no $csv (did the monitor run?)" >&2; exit 1; }
 
@@ -29,6 +34,18 @@ newest_eval=$(ls -1t "$run_dir"/eval/eval-*.md 2> /dev/null | head -1 || true)
 if [[ -n $newest_eval ]]; then
   echo "== evaluation ($newest_eval)"
   cat "$newest_eval"
+  newest_csv=${newest_eval%.md}.csv
+  rounds=$(awk -F, 'NR == 2 { print $2; exit }' "$newest_csv")
+  agents=$(sed -n 's/.*num_agents: *\([0-9]*\).*/\1/p' "$run_dir/config.textproto" | head -1)
+  rounds=$(( rounds / ${agents:-4} ))
+  for policy in random still; do
+    "$build_dir/sim/socnav-sim" --config "$run_dir/config.textproto" --scenario all \
+      --policy "$policy" --episodes "${rounds:-5}" --png-episodes 0 \
+      --out "$run_dir/baselines/$policy" > /dev/null
+  done
+  echo "== learned vs baselines (success %; the baselines ran ${rounds:-5} rounds per scenario with socnav-sim)"
+  success_table "learned,random,standing still" "$newest_csv" \
+    "$run_dir/baselines/random/results.csv" "$run_dir/baselines/still/results.csv"
 else
   echo "== evaluation: none written yet (learner.eval_every updates not reached)"
 fi

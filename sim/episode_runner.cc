@@ -42,7 +42,8 @@ EpisodeRunReport RunEpisodes(const EpisodeRunOptions& options) {
   const fs::path out_dir(options.out_dir);
   std::error_code ec;
   fs::create_directories(out_dir / "png", ec);
-  if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", out_dir.string(), ec.message()));
+  if (ec)
+    throw std::runtime_error(fmt::format("{}: cannot create: {}", out_dir.string(), ec.message()));
 
   EpisodeRunReport report;
   WriteText(out_dir / "config.textproto", common::ConfigToText(cfg), &report.files);
@@ -65,13 +66,22 @@ EpisodeRunReport RunEpisodes(const EpisodeRunOptions& options) {
       for (std::size_t step = 0; !env.done(); ++step) {
         for (std::size_t i = 0; i < env.num_agents(); ++i) {
           trajectories[i].push_back(env.world().agents()[i].pose);
-          commands[i] = options.policy == ScriptedPolicy::kRandom
-                            ? RandomCommand(policy_rng, limits)
-                            : GoalSeekingCommand(env.observation(i), cfg.laser(), limits);
+          switch (options.policy) {
+            case ScriptedPolicy::kRandom:
+              commands[i] = RandomCommand(policy_rng, limits);
+              break;
+            case ScriptedPolicy::kGoalSeeking:
+              commands[i] = GoalSeekingCommand(env.observation(i), cfg.laser(), limits);
+              break;
+            case ScriptedPolicy::kStandStill:
+              commands[i] = Velocity{};
+              break;
+          }
         }
         if (pictures && step == snapshot_step) {
           std::vector<Scan> scans;
-          for (std::size_t i = 0; i < env.num_agents(); ++i) scans.push_back(env.observation(i).scan);
+          for (std::size_t i = 0; i < env.num_agents(); ++i)
+            scans.push_back(env.observation(i).scan);
           RenderWorldPng(stem + "_world.png", env.world().layout(), env.world().agents(), scans,
                          cfg.laser());
           map_encoder.EncodeBinary(env.Window(0), stack.data());

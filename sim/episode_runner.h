@@ -11,7 +11,9 @@
 
 namespace socnav::sim {
 
-enum class ScriptedPolicy { kRandom, kGoalSeeking };
+// Who drives in socnav-sim: uniform random commands, a goal seeker, or zero commands (the
+// standing-still baseline a learned policy must beat).
+enum class ScriptedPolicy { kRandom, kGoalSeeking, kStandStill };
 
 struct EpisodeRunOptions {
   config::Config cfg;
@@ -26,8 +28,8 @@ struct EpisodeRunOptions {
 struct EpisodeRunReport {
   std::vector<EpisodeMetrics> episodes;  // one per agent per episode
   std::vector<ScenarioSummary> summary;
-  std::string table;                     // FormatTable of summary
-  std::vector<std::string> files;        // everything written, paths under out_dir
+  std::string table;               // FormatTable of summary
+  std::vector<std::string> files;  // everything written, paths under out_dir
 };
 
 // Runs the episodes and writes into out_dir: config.textproto, results.txt, results.csv,

@@ -1,7 +1,6 @@
 // socnav-sim: runs scripted or random-policy episodes and writes the metrics table and PNGs.
 // Exit codes: 0 done, 2 bad command line or config, 1 any other failure.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <iostream>
 
@@ -29,8 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("-s,--scenario", scenario,
                  "config (the config's mix, each in turn), all, random, passing, towards, crossing")
       ->check(CLI::IsMember({"config", "all", "random", "passing", "towards", "crossing"}));
-  app.add_option("-p,--policy", policy, "scripted (goal seeking) or random")
-      ->check(CLI::IsMember({"scripted", "random"}));
+  app.add_option("-p,--policy", policy, "scripted (goal seeking), random or still (zero commands)")
+      ->check(CLI::IsMember({"scripted", "random", "still"}));
   app.add_option("-n,--episodes", episodes, "rounds per scenario (default: run.episodes)");
   app.add_option("--seed", seed, "seed (default: run.seed)");
   app.add_option("-o,--out", out_dir, "output folder (default: <run.output_dir>/<run.name>-sim)");
@@ -65,8 +64,9 @@ int main(int argc, char** argv) {
   }
   options.episodes = episodes > 0 ? episodes : run.episodes();
   options.seed = seed > 0 ? seed : run.seed();
-  options.policy = policy == "random" ? socnav::sim::ScriptedPolicy::kRandom
-                                      : socnav::sim::ScriptedPolicy::kGoalSeeking;
+  options.policy = policy == "random"  ? socnav::sim::ScriptedPolicy::kRandom
+                   : policy == "still" ? socnav::sim::ScriptedPolicy::kStandStill
+                                       : socnav::sim::ScriptedPolicy::kGoalSeeking;
   options.out_dir = !out_dir.empty() ? out_dir : run.output_dir() + "/" + run.name() + "-sim";
   options.png_episodes = png_episodes;
   try {

@@ -1,0 +1,33 @@
+# Shell helpers shared by deploy/ and bench/ scripts (source it; it defines functions only).
+
+# Mean of the success_rate column over the scenario rows of a results CSV (the metrics CSV of
+# socnav-sim and of the learner's evaluations); "nan" without rows.
+mean_success() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^success/) c = i; next }
+           c { s += $c; n++ } END { if (n) printf "%.1f\n", s / n; else print "nan" }' "$1"
+}
+
+# Success % per scenario of several results CSVs side by side: a markdown table with one column
+# per CSV (headed by the matching label) and a last row of the means. Usage:
+#   success_table "learned,random,still" a.csv b.csv c.csv
+success_table() {
+  local labels=$1
+  shift
+  awk -F, -v labels="$labels" '
+    FNR == 1 { file++; for (i = 1; i <= NF; i++) { if ($i == "scenario") sc = i; if ($i ~ /^success/) c = i }; next }
+    { rate[$sc, file] = $c; if (!($sc in seen)) { seen[$sc] = 1; order[++n] = $sc } }
+    END {
+      k = split(labels, name, ",")
+      line = "| scenario |"; rule = "|---|"
+      for (f = 1; f <= k; f++) { line = line " " name[f] " success % |"; rule = rule "---|" }
+      print line; print rule
+      for (r = 1; r <= n; r++) {
+        line = "| " order[r] " |"
+        for (f = 1; f <= k; f++) { line = line sprintf(" %.1f |", rate[order[r], f]); sum[f] += rate[order[r], f] }
+        print line
+      }
+      line = "| mean |"
+      for (f = 1; f <= k; f++) line = line sprintf(" %.1f |", n ? sum[f] / n : 0)
+      print line
+    }' "$@"
+}
