@@ -87,8 +87,7 @@ replay::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
   r.episode = world.episode;
   r.step = world.step[agent];
   r.scan_mm = sim::ScanToMm(obs.scan, cfg_.laser().range_max_m());
-  r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
-            static_cast<float>(obs.odom.yaw)};
+  r.pose = sim::PoseToWire(obs.odom);
   r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};
   r.goal_local = {static_cast<float>(obs.goal_local.x), static_cast<float>(obs.goal_local.y)};
   return r;
@@ -129,8 +128,8 @@ void ActorLoop::EncodeStates(const std::vector<std::pair<uint32_t, uint32_t>>& r
       const sim::Pose2& odom = window[k]->odom;
       const std::vector<uint16_t> mm = sim::ScanToMm(window[k]->ranges, range_max_m);
       sim::MmToScan(mm.data(), mm.size(), range_max_m, &wire_frames_[k].ranges);
-      wire_frames_[k].odom = {static_cast<float>(odom.x), static_cast<float>(odom.y),
-                              static_cast<float>(odom.yaw)};
+      // What the replay rebuilds from (see sim::PoseFromWire on why not an inline round trip).
+      wire_frames_[k].odom = sim::PoseFromWire(sim::PoseToWire(odom));
       wire_window[k] = &wire_frames_[k];
     }
     float* stack = batch_.laser.data() + j * laser_size;

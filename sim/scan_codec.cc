@@ -27,4 +27,10 @@ void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, Scan* out) 
   }
 }
 
+std::array<float, 3> PoseToWire(const Pose2& pose) {
+  return {static_cast<float>(pose.x), static_cast<float>(pose.y), static_cast<float>(pose.yaw)};
+}
+
+Pose2 PoseFromWire(const std::array<float, 3>& pose) { return {pose[0], pose[1], pose[2]}; }
+
 }  // namespace socnav::sim
