@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "fmt/format.h"
@@ -16,6 +17,9 @@ namespace socnav::common {
 namespace {
 
 namespace pb = google::protobuf;
+
+// A line starting with this begins an overlay layer.
+constexpr char kOverlayMarker[] = "# socnav-overlay";
 
 // The field name written before the last ':' on 1-based line `line` of `text`, if any.
 std::string FieldOnLine(const std::string& text, int line) {
@@ -80,13 +84,20 @@ std::string Position(const std::string& source, const FieldSite& site,
 double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field) {
   const pb::Reflection* r = msg.GetReflection();
   switch (field->cpp_type()) {
-    case pb::FieldDescriptor::CPPTYPE_INT32: return r->GetInt32(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_INT64: return static_cast<double>(r->GetInt64(msg, field));
-    case pb::FieldDescriptor::CPPTYPE_UINT32: return r->GetUInt32(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_UINT64: return static_cast<double>(r->GetUInt64(msg, field));
-    case pb::FieldDescriptor::CPPTYPE_FLOAT: return r->GetFloat(msg, field);
-    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return r->GetDouble(msg, field);
-    default: return 0.0;
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+      return r->GetInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(r->GetInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+      return r->GetUInt32(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(r->GetUInt64(msg, field));
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+      return r->GetFloat(msg, field);
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return r->GetDouble(msg, field);
+    default:
+      return 0.0;
   }
 }
 
@@ -97,8 +108,10 @@ bool IsNumeric(const pb::FieldDescriptor* field) {
     case pb::FieldDescriptor::CPPTYPE_UINT32:
     case pb::FieldDescriptor::CPPTYPE_UINT64:
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
-    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return true;
-    default: return false;
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -185,21 +198,68 @@ void CheckConsistency(const std::string& source, const config::Config& cfg,
   }
 }
 
+// The text's layers: the base, then one per overlay marker line, each the whole text with the
+// other layers' lines blanked so that parse errors and positions keep the file's line numbers.
+std::vector<std::string> SplitLayers(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::vector<std::size_t> starts{0};
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].rfind(kOverlayMarker, 0) == 0) starts.push_back(i);
+  }
+  std::vector<std::string> layers;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    const std::size_t end = k + 1 < starts.size() ? starts[k + 1] : lines.size();
+    std::string layer;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      if (i >= starts[k] && i < end) layer += lines[i];
+      layer += '\n';
+    }
+    layers.push_back(std::move(layer));
+  }
+  return layers;
+}
+
+// Clears every repeated field of `base` (recursively) that `overlay` gives, so that merging the
+// overlay replaces lists instead of appending to them.
+void ClearRepeatedGivenIn(const pb::Message& overlay, pb::Message* base) {
+  std::vector<const pb::FieldDescriptor*> fields;
+  overlay.GetReflection()->ListFields(overlay, &fields);
+  for (const pb::FieldDescriptor* field : fields) {
+    if (field->is_repeated()) {
+      base->GetReflection()->ClearField(base, field);
+    } else if (field->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      ClearRepeatedGivenIn(overlay.GetReflection()->GetMessage(overlay, field),
+                           base->GetReflection()->MutableMessage(base, field));
+    }
+  }
+}
+
 }  // namespace
 
 config::Config ParseConfig(const std::string& text, const std::string& source) {
+  const std::vector<std::string> layers = SplitLayers(text);
   config::Config cfg;
-  pb::TextFormat::Parser parser;
-  FirstErrorCollector errors;
-  pb::TextFormat::ParseInfoTree tree;
-  parser.RecordErrorsTo(&errors);
-  parser.WriteLocationsTo(&tree);
-  if (!parser.ParseFromString(text, &cfg)) {
-    throw ConfigError(errors.has_error() ? errors.Format(source, text)
-                                         : fmt::format("{}: cannot be parsed", source));
+  pb::TextFormat::ParseInfoTree base_tree;
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    config::Config layer;
+    pb::TextFormat::ParseInfoTree layer_tree;
+    pb::TextFormat::ParseInfoTree* tree = i == 0 ? &base_tree : &layer_tree;
+    pb::TextFormat::Parser parser;
+    FirstErrorCollector errors;
+    parser.RecordErrorsTo(&errors);
+    parser.WriteLocationsTo(tree);
+    if (!parser.ParseFromString(layers[i], &layer)) {
+      throw ConfigError(errors.has_error() ? errors.Format(source, text)
+                                           : fmt::format("{}: cannot be parsed", source));
+    }
+    CheckRanges(source, {tree, &layer, ""});
+    ClearRepeatedGivenIn(layer, &cfg);
+    cfg.MergeFrom(layer);
   }
-  CheckRanges(source, {&tree, &cfg, ""});
-  CheckConsistency(source, cfg, &tree);
+  // Positions name the base text's fields (an overlay's ones are checked above).
+  CheckConsistency(source, cfg, layers.size() == 1 ? &base_tree : nullptr);
   return cfg;
 }
 

@@ -2,9 +2,16 @@
 # Starts a local socnav cluster from one config on one DDS domain: socnav-replay, N socnav-actor
 # processes and socnav-monitor, plus socnav-learner, socnav-modelserver and socnav-robot when asked.
 #
-# Usage: deploy/launch.sh [--config F] [--actors N] [--learner] [--modelserver] [--robot] [--all]
-#          [--build-dir D] [--run-dir D] [--duration-s S] [--domain N] [--no-monitor]
-#          [--max-restarts K] [--grace-s S]
+# Usage: deploy/launch.sh [--config F] [--method NAME] [--actors N] [--learner] [--modelserver]
+#          [--robot] [--all] [--build-dir D] [--run-dir D] [--duration-s S] [--domain N]
+#          [--no-monitor] [--max-restarts K] [--grace-s S] [--dry-run]
+#
+# --method NAME picks one of the paper's methods on top of --config (the base preset): ours,
+# ours-wo-1, ours-wo-20, fdmca or mnds, from deploy/configs/methods/NAME.textproto. The run's
+# config.textproto is then the base text, a "# socnav-overlay" line and the method's text, which
+# common::LoadConfig merges (the method's fields override the base's). A model-free method (its
+# file says "# launch: no-modelserver") runs without socnav-modelserver, even with --all.
+# --dry-run writes the run directory's config.textproto, prints what would start and exits 0.
 #
 # The run directory gets config.textproto (the config every process reads), logs/<process>.log,
 # logs/launch.log, the monitor's monitor.csv and episodes.csv, the replay's segment log and `pids`
@@ -34,6 +41,8 @@ with_learner=0
 with_modelserver=0
 with_robot=0
 monitor_on_terminal=1
+method=""
+dry_run=0
 max_restarts=3
 grace_s=10
 ready_timeout_s=60
@@ -58,6 +67,7 @@ need_value() {
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --config) config="$(need_value "$@")"; shift 2 ;;
+    --method) method="$(need_value "$@")"; shift 2 ;;
     --actors) actors="$(need_value "$@")"; shift 2 ;;
     --build-dir) build_dir="$(need_value "$@")"; shift 2 ;;
     --run-dir) run_dir="$(need_value "$@")"; shift 2 ;;
@@ -70,6 +80,7 @@ while [[ $# -gt 0 ]]; do
     --robot) with_robot=1; shift ;;
     --all) with_learner=1; with_modelserver=1; with_robot=1; shift ;;
     --no-monitor) monitor_on_terminal=0; shift ;;
+    --dry-run) dry_run=1; shift ;;
     -h | --help) usage; exit 0 ;;
     *) bad_usage "unknown option '$1'" ;;
   esac
@@ -88,6 +99,19 @@ done
 [[ -t 1 ]] || monitor_on_terminal=0
 
 config="$(readlink -f "$config")"
+overlay=""
+if [[ -n "$method" ]]; then
+  overlay="$root/deploy/configs/methods/$method.textproto"
+  if [[ ! "$method" =~ ^[A-Za-z0-9_-]+$ || ! -f "$overlay" ]]; then
+    known="$(find "$root/deploy/configs/methods" -name '*.textproto' -printf '%f\n' |
+      sed 's/[.]textproto$//' | sort | tr '\n' ' ')"
+    bad_usage "unknown --method '$method' (one of: ${known% })"
+  fi
+  if grep -q '^# launch: no-modelserver' "$overlay" && [[ "$with_modelserver" == 1 ]]; then
+    echo "launch: --method $method is model-free: socnav-modelserver is left out"
+    with_modelserver=0
+  fi
+fi
 build_dir="$(readlink -m "$build_dir")"
 
 # The binary of each process kind.
@@ -105,7 +129,7 @@ kinds=(replay actor monitor)
 [[ "$with_robot" == 1 ]] && kinds+=(robot)
 for kind in "${kinds[@]}"; do
   bin="${binary[$kind]}"
-  if [[ ! -x "$bin" ]]; then
+  if [[ "$dry_run" == 0 && ! -x "$bin" ]]; then
     echo "launch.sh: socnav-$kind is not built: no executable $bin" >&2
     echo "launch.sh: build it with: cmake --build $build_dir --target socnav-$kind" >&2
     exit 1
@@ -115,13 +139,23 @@ done
 # run.name of the config (the first `name:` inside `run { ... }`), else the file's base name.
 run_name="$(tr '\n' ' ' <"$config" | sed -n 's/.*\brun *{[^}]*\bname: *"\([^"]*\)".*/\1/p')"
 [[ -n "$run_name" ]] || run_name="$(basename "$config" .textproto)"
+[[ -z "$method" ]] || run_name="$run_name-$method"
 run_name="${run_name//[^A-Za-z0-9._-]/_}"
 [[ -n "$run_dir" ]] || run_dir="$root/runs/$run_name-$(date -u +%Y%m%dT%H%M%SZ)"
 run_dir="$(readlink -m "$run_dir")"
 logs="$run_dir/logs"
 mkdir -p "$logs"
-cp "$config" "$run_dir/config.textproto"
 run_config="$run_dir/config.textproto"
+if [[ -z "$overlay" ]]; then
+  cp "$config" "$run_config"
+else
+  {
+    cat "$config"
+    printf '\n# socnav-overlay: deploy/configs/methods/%s.textproto (launch.sh --method %s)\n' \
+      "$method" "$method"
+    cat "$overlay"
+  } >"$run_config"
+fi
 echo "launch $$" >"$run_dir/pids"
 # launch.sh's own messages go to fd 3 (the original stderr) and logs/launch.log; what bash itself
 # reports (such as a child "Killed" by a signal) goes to logs/launch.log only.
@@ -266,7 +300,11 @@ names=(replay monitor)
 names+=("${actor_names[@]}")
 [[ "$with_robot" == 1 ]] && names+=(robot)
 
-echo "launch: config $config, DDS domain ${domain:-from the config}"
+echo "launch: config $config${method:+ + method $method}, DDS domain ${domain:-from the config}"
+if [[ "$dry_run" == 1 ]]; then
+  echo "launch: --dry-run: would start ${names[*]}; wrote $run_config"
+  exit 0
+fi
 echo "launch: starting ${names[*]} from $build_dir"
 if [[ "$duration_s" =~ ^0*([.]0*)?$ ]]; then
   echo "launch: running until Ctrl-C or SIGTERM (pid $$)"

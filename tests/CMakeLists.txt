@@ -149,7 +149,7 @@ endif()
 # streaming into a replay whose log is then checked offline.
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
-socnav_add_test(socnav_test_launch integration/launch_test.cc)
+socnav_add_test(socnav_test_launch integration/launch_test.cc LIBS socnav_common)
 target_include_directories(socnav_test_launch PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(socnav_test_launch PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(socnav_test_launch socnav-replay socnav-actor socnav-monitor)

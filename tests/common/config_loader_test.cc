@@ -32,8 +32,8 @@ TEST(ConfigLoader, DefaultsAreTheSeedSettings) {
 
 TEST(ConfigLoader, PresetsLoad) {
   for (const char* name : {"smoke", "quickstart", "paper"}) {
-    const std::string path = std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name +
-                             ".textproto";
+    const std::string path =
+        std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name + ".textproto";
     EXPECT_NO_THROW(LoadConfig(path)) << path;
   }
   EXPECT_EQ(LoadConfig(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/paper.textproto")
@@ -70,6 +70,42 @@ TEST(ConfigLoader, CrossFieldRules) {
   EXPECT_THAT(ErrorOf("laser { fov_min_deg: 10 fov_max_deg: 10 }"), HasSubstr("laser.fov_max_deg"));
   EXPECT_THAT(ErrorOf("map { dilation_px: 4 }"), HasSubstr("map.dilation_px: 4 must be odd"));
   EXPECT_THAT(ErrorOf("sim { agent_radius_min_m: 0.5 }"), HasSubstr("sim.agent_radius_min_m"));
+}
+
+TEST(ConfigLoader, AMessageGivenTwiceInOneLayerIsAnError) {
+  // Text format itself does not merge a singular message written twice.
+  const std::string err = ErrorOf("mbpo { real_ratio: 0.5 }\nmbpo { updates_per_step: 2 }\n");
+  EXPECT_THAT(err, HasSubstr("test.textproto:2:6: "));
+  EXPECT_THAT(err, HasSubstr("Non-repeated field \"mbpo\" is specified multiple times"));
+}
+
+TEST(ConfigLoader, AnOverlayOverridesScalarsMergesMessagesAndReplacesLists) {
+  const config::Config cfg = ParseConfig(
+      "mbpo { real_ratio: 0.1 warmup_steps: 7 }\n"
+      "scenario { kinds: [PASSING, TOWARDS] }\n"
+      "# socnav-overlay: a method\n"
+      "mbpo { real_ratio: 1 updates_per_step: 20 }\n"
+      "encoder { kind: RAW_SCANS }\n"
+      "scenario { kinds: [CROSSING] }\n",
+      "test.textproto");
+  EXPECT_DOUBLE_EQ(cfg.mbpo().real_ratio(), 1.0);
+  EXPECT_EQ(cfg.mbpo().warmup_steps(), 7u);  // kept from the base
+  EXPECT_EQ(cfg.mbpo().updates_per_step(), 20u);
+  EXPECT_EQ(cfg.encoder().kind(), config::RAW_SCANS);
+  ASSERT_EQ(cfg.scenario().kinds_size(), 1);
+  EXPECT_EQ(cfg.scenario().kinds(0), config::CROSSING);
+}
+
+TEST(ConfigLoader, OverlayErrorsNameTheFileLine) {
+  EXPECT_THAT(ErrorOf("sim { num_agents: 4 }\n# socnav-overlay\nmbpo { real_ratio: 2 }\n"),
+              HasSubstr("test.textproto:3:8: mbpo.real_ratio: 2 is above the maximum 1"));
+  EXPECT_THAT(ErrorOf("sim { num_agents: 4 }\n# socnav-overlay\nsim { bogus: 1 }\n"),
+              HasSubstr("test.textproto:3:"));
+  // Within one overlay a message written twice is an error, as in plain text format.
+  const std::string twice =
+      ErrorOf("# socnav-overlay\nmbpo { real_ratio: 1 }\nmbpo { real_ratio: 1 }\n");
+  EXPECT_THAT(twice, HasSubstr("test.textproto:3:6: "));
+  EXPECT_THAT(twice, HasSubstr("Non-repeated field \"mbpo\" is specified multiple times"));
 }
 
 TEST(ConfigLoader, MissingFileIsAConfigError) {

@@ -1,6 +1,7 @@
 // deploy/launch.sh over the built binaries (SOCNAV_BUILD_DIR), on domains 60-63 with the smoke
 // config: a timed run writes the run directory, a kill -9'd actor is restarted, a replay that
-// cannot start fails the launch naming it, and SIGTERM leaves none of its children running.
+// cannot start fails the launch naming it, SIGTERM leaves none of its children running, and
+// --method writes a config that merges each of the paper's methods over the base preset.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -12,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/config_loader.h"
 #include "tests/integration/process_util.h"
 
 namespace socnav::integration {
@@ -189,6 +191,78 @@ TEST(Launch, SigtermStopsEveryChild) {
         << log;
   }
   EXPECT_NE(log.find("cluster stopped (SIGTERM)"), std::string::npos) << log;
+}
+
+// What a method must set on top of its base preset.
+struct MethodExpectation {
+  std::string method;
+  config::EncoderKind kind;
+  double real_ratio;  // < 0: the base preset's
+  uint32_t updates_per_step;
+  bool modelserver;
+};
+
+TEST(Launch, MethodsMergeOverTheBasePresetAndModelFreeOnesRunNoModelServer) {
+  const std::vector<MethodExpectation> methods = {
+      {"ours", config::OBSTACLE_MAP, -1.0, 1, true},
+      {"ours-wo-1", config::OBSTACLE_MAP, 1.0, 1, false},
+      {"ours-wo-20", config::OBSTACLE_MAP, 1.0, 20, false},
+      {"fdmca", config::RAW_SCANS, 1.0, 1, false},
+      {"mnds", config::ANGLE_RANGE, 1.0, 1, false}};
+  const std::string dir = FreshDir("integration", "launch_methods");
+  // quickstart sets mbpo and paper sets encoder: the method's settings must win over both.
+  for (const char* base : {"quickstart", "paper"}) {
+    const std::string base_path =
+        std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + base + ".textproto";
+    const config::Config base_cfg = common::LoadConfig(base_path);
+    for (const MethodExpectation& m : methods) {
+      const std::string run_dir = dir + "/" + base + "-" + m.method;
+      const std::string out = dir + "/" + base + "-" + m.method + ".out";
+      ChildProcess launch(
+          {std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh", "--config", base_path, "--method",
+           m.method, "--all", "--dry-run", "--run-dir", run_dir, "--build-dir", SOCNAV_BUILD_DIR},
+          out);
+      ASSERT_EQ(ExitCode(launch.Wait()), 0) << ReadFile(out);
+      const std::string path = run_dir + "/config.textproto";
+      EXPECT_EQ(ReadFile(path).rfind(ReadFile(base_path), 0), 0u) << "the base text comes first";
+      config::Config cfg;
+      ASSERT_NO_THROW(cfg = common::LoadConfig(path)) << ReadFile(path);
+      const std::string what = std::string(base) + " + " + m.method;
+      EXPECT_EQ(cfg.encoder().kind(), m.kind) << what;
+      EXPECT_DOUBLE_EQ(cfg.mbpo().real_ratio(),
+                       m.real_ratio < 0 ? base_cfg.mbpo().real_ratio() : m.real_ratio)
+          << what;
+      if (m.modelserver) {
+        EXPECT_LT(cfg.mbpo().real_ratio(), 1.0) << what << ": model-based";
+      }
+      EXPECT_EQ(cfg.mbpo().updates_per_step(), m.updates_per_step) << what;
+      if (m.kind == config::RAW_SCANS) {
+        EXPECT_EQ(cfg.encoder().raw_frames(), 3u) << what;
+      }
+      // The base's other settings survive the merge.
+      EXPECT_EQ(cfg.run().name(), base_cfg.run().name()) << what;
+      EXPECT_EQ(cfg.mbpo().warmup_steps(), base_cfg.mbpo().warmup_steps()) << what;
+      EXPECT_EQ(cfg.map().frames(), base_cfg.map().frames()) << what;
+      const std::string printed = ReadFile(out);
+      const std::size_t line = printed.find("would start ");
+      ASSERT_NE(line, std::string::npos) << printed;
+      const std::string started = printed.substr(line, printed.find('\n', line) - line);
+      EXPECT_NE(started.find(" learner "), std::string::npos) << started;
+      EXPECT_EQ(started.find("modelserver") != std::string::npos, m.modelserver) << started;
+    }
+  }
+}
+
+TEST(Launch, AnUnknownMethodIsAUsageError) {
+  const std::string dir = FreshDir("integration", "launch_bad_method");
+  ChildProcess launch({std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh", "--method", "sac",
+                       "--dry-run", "--run-dir", dir + "/run"},
+                      dir + "/out");
+  EXPECT_EQ(ExitCode(launch.Wait()), 2);
+  EXPECT_NE(ReadFile(dir + "/out").find("unknown --method 'sac' (one of: fdmca mnds ours"),
+            std::string::npos)
+      << ReadFile(dir + "/out");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run"));
 }
 
 }  // namespace
