@@ -141,6 +141,24 @@ std::string FormatTable(const std::vector<ScenarioSummary>& rows,
   return out;
 }
 
+std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows) {
+  const auto cell = [](double v, int decimals) {
+    return std::isnan(v) || v >= kNone ? std::string("-") : fmt::format("{:.{}f}", v, decimals);
+  };
+  std::string out =
+      "| scenario | runs | success % | arriving time (s) | ego score | social score | "
+      "collision % | timeout % | path length (m) | min separation (m) | jerk (m/s³) |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const ScenarioSummary& r : rows) {
+    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.scenario,
+                       r.episodes, cell(r.success_rate, 1), cell(r.arriving_time_s, 2),
+                       cell(r.ego_score, 1), cell(r.social_score, 1), cell(r.collision_rate, 1),
+                       cell(r.timeout_rate, 1), cell(r.path_length_m, 2),
+                       cell(r.min_separation_m, 2), cell(r.jerk, 2));
+  }
+  return out;
+}
+
 std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
   std::string out =
       "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"

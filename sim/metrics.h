@@ -22,15 +22,15 @@ struct StepRecord {
 
 struct EpisodeMetrics {
   std::string scenario;
-  bool success = false;    // goal reached without collision within the time limit
+  bool success = false;  // goal reached without collision within the time limit
   bool collision = false;
   bool timeout = false;
-  double time_s = 0.0;     // episode duration for this agent
+  double time_s = 0.0;        // episode duration for this agent
   double ego_score = 0.0;     // % of steps with min laser range >= safety distance
   double social_score = 0.0;  // % of steps with no dynamic obstacle within comfort distance
   double path_length_m = 0.0;
   double min_separation_m = 1e9;
-  double jerk = 0.0;       // mean |d²v/dt²| over the episode, m/s³
+  double jerk = 0.0;  // mean |d²v/dt²| over the episode, m/s³
   std::size_t steps = 0;
 };
 
@@ -54,13 +54,13 @@ class EpisodeRecorder {
 struct ScenarioSummary {
   std::string scenario;
   std::size_t episodes = 0;
-  double success_rate = 0.0;    // %
-  double collision_rate = 0.0;  // %
-  double timeout_rate = 0.0;    // %
-  double arriving_time_s = 0.0; // mean over successful episodes (NaN when none)
+  double success_rate = 0.0;     // %
+  double collision_rate = 0.0;   // %
+  double timeout_rate = 0.0;     // %
+  double arriving_time_s = 0.0;  // mean over successful episodes (NaN when none)
   double ego_score = 0.0;
   double social_score = 0.0;
-  double path_length_m = 0.0;   // mean over successful episodes (NaN when none)
+  double path_length_m = 0.0;     // mean over successful episodes (NaN when none)
   double min_separation_m = 0.0;  // smallest over all episodes
   double jerk = 0.0;
 };
@@ -70,6 +70,11 @@ std::vector<ScenarioSummary> Summarize(const std::vector<EpisodeMetrics>& episod
 
 // A fixed-width results table, with the thresholds used printed above it.
 std::string FormatTable(const std::vector<ScenarioSummary>& rows, const config::MetricsConfig& cfg);
+
+// The same rows as a Markdown table in the paper's Table II order (success %, arriving time, ego
+// score, social score), then collision %, timeout %, path length, min separation and jerk; "-"
+// where there is no value.
+std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows);
 
 // The same rows as CSV with a header line.
 std::string FormatCsv(const std::vector<ScenarioSummary>& rows);

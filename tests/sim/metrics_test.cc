@@ -186,6 +186,18 @@ TEST(Metrics, CsvHasHeaderAndOneRowPerScenario) {
   EXPECT_THAT(lines[2], HasSubstr(",10,"));
 }
 
+TEST(Metrics, MarkdownIsTableIIOrderWithDashesForNoValue) {
+  const std::vector<std::string> lines = Lines(FormatMarkdown(Summarize(Mix())));
+  ASSERT_EQ(lines.size(), 4u);  // header, rule, crossing, towards
+  EXPECT_EQ(lines[0].rfind("| scenario | runs | success % | arriving time (s) | ego score | "
+                           "social score | collision % |",
+                           0),
+            0u);
+  // crossing: no success, so no arriving time or path length.
+  EXPECT_EQ(lines[2], "| crossing | 2 | 0.0 | - | 75.0 | 65.0 | 50.0 | 50.0 | - | 0.10 | 2.00 |");
+  EXPECT_EQ(lines[3].rfind("| towards | 3 | 33.3 | 10.00 |", 0), 0u);
+}
+
 TEST(Metrics, AloneInTheArenaHasNoSeparation) {
   // A lone agent never measures a separation: the table shows "-", the CSV an empty field.
   const std::vector<ScenarioSummary> rows =
