@@ -9,10 +9,11 @@ endif()
 
 # --- learner process ---
 # Batch assembly, checkpoints, evaluation and the training core (DDS-free, LibTorch); the mixed
-# sampler over replay replies; the socnav-learner executable.
+# sampler over replay replies; the socnav-learner executable; socnav-eval, which evaluates a
+# checkpoint with the same evaluation code.
 if(Torch_FOUND)
-add_library(socnav_learner STATIC batch_split.cc batch_assembly.cc checkpoint.cc evaluation.cc
-                                  eval_report.cc learner.cc)
+add_library(socnav_learner STATIC batch_split.cc batch_assembly.cc checkpoint.cc
+                                  checkpoint_eval.cc evaluation.cc eval_report.cc learner.cc)
 target_link_libraries(socnav_learner PUBLIC socnav_td3 socnav_bundle socnav_replay socnav_sim
                                      spdlog::spdlog PRIVATE fmt::fmt ${OpenCV_LIBS})
 target_include_directories(socnav_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -23,5 +24,8 @@ target_link_libraries(socnav_learner_sampler PUBLIC socnav_learner socnav_replay
 
 add_executable(socnav-learner socnav_learner_main.cc)
 target_link_libraries(socnav-learner PRIVATE socnav_learner_sampler socnav_weights socnav_process)
+
+add_executable(socnav-eval socnav_eval_main.cc)
+target_link_libraries(socnav-eval PRIVATE socnav_learner socnav_process)
 endif()
 # --- end learner process ---

@@ -1,6 +1,9 @@
 #include "learner/batch_assembly.h"
 
+#include <functional>
+#include <numeric>
 #include <stdexcept>
+#include <string>
 
 #include "sim/state_normalization.h"
 
@@ -22,12 +25,15 @@ void Put2(const std::array<float, 2>& v, float* out) {
 BatchAssembler::BatchAssembler(const config::Config& cfg)
     : laser_(cfg.laser()),
       limits_(sim::LimitsFromConfig(cfg.sim())),
-      encoder_(cfg.map(), cfg.laser()),
+      encoder_(sim::MakeEncoder(cfg)),
+      map_encoder_(dynamic_cast<const sim::ObstacleMapEncoder*>(encoder_.get())),
+      obs_shape_(encoder_->shape()),
       shape_{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()} {
-  if (cfg.encoder().kind() != config::OBSTACLE_MAP) {
+  if (encoder_->frames() > cfg.map().frames()) {
     throw std::invalid_argument(
-        "learner: encoder.kind must be OBSTACLE_MAP (replay samples and imagined items are "
-        "obstacle-map stacks)");
+        "learner: the encoder reads " + std::to_string(encoder_->frames()) +
+        " frames but a replay sample holds map.frames = " + std::to_string(cfg.map().frames()) +
+        " of history; set encoder.raw_frames <= map.frames");
   }
 }
 
@@ -36,8 +42,17 @@ Td3Batch BatchAssembler::Assemble(
     const std::vector<replay::ImaginedTransitionData>& imagined) const {
   const auto b = static_cast<int64_t>(real.size() + imagined.size());
   if (b == 0) throw std::invalid_argument("BatchAssembler: an empty batch");
-  const std::size_t voxels = shape_.voxels();
-  const std::vector<int64_t> laser_shape{b, shape_.frames, shape_.rows, shape_.cols};
+  const bool map = map_encoder_ != nullptr;
+  if (!map && !imagined.empty()) {
+    throw std::invalid_argument(
+        "BatchAssembler: " + std::to_string(imagined.size()) +
+        " imagined items with a non-map encoder (the world model imagines obstacle-map stacks "
+        "only; model-free baselines train with mbpo.real_ratio 1)");
+  }
+  const auto voxels = static_cast<std::size_t>(std::accumulate(
+      obs_shape_.begin(), obs_shape_.end(), int64_t{1}, std::multiplies<int64_t>()));
+  std::vector<int64_t> laser_shape{b};
+  laser_shape.insert(laser_shape.end(), obs_shape_.begin(), obs_shape_.end());
   Td3Batch batch;
   batch.state.laser = torch::empty(laser_shape, torch::kFloat);
   batch.next_state.laser = torch::empty(laser_shape, torch::kFloat);
@@ -59,12 +74,17 @@ Td3Batch BatchAssembler::Assemble(
   float* reward = batch.reward.data_ptr<float>();
   float* done = batch.done.data_ptr<float>();
 
-  std::vector<uint8_t> obs(voxels), next(voxels);
+  std::vector<uint8_t> obs(map ? voxels : 0), next(map ? voxels : 0);
   std::size_t i = 0;
   for (const replay::TransitionSample& s : real) {
-    replay::RebuildStacks(s, encoder_, laser_, obs.data(), next.data());
-    BytesToFloats(obs.data(), voxels, laser + i * voxels);
-    BytesToFloats(next.data(), voxels, next_laser + i * voxels);
+    if (map) {
+      replay::RebuildStacks(s, *map_encoder_, laser_, obs.data(), next.data());
+      BytesToFloats(obs.data(), voxels, laser + i * voxels);
+      BytesToFloats(next.data(), voxels, next_laser + i * voxels);
+    } else {
+      replay::RebuildObservations(s, *encoder_, laser_, laser + i * voxels,
+                                  next_laser + i * voxels);
+    }
     Put2(sim::NormalizeVelocity({s.obs_velocity[0], s.obs_velocity[1]}, limits_), velocity + 2 * i);
     Put2(sim::NormalizeGoal({s.obs_goal[0], s.obs_goal[1]}), goal + 2 * i);
     Put2(sim::NormalizeVelocity({s.next_velocity[0], s.next_velocity[1]}, limits_),

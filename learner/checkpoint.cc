@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
@@ -139,6 +140,22 @@ CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
   common::RestoreBundle(checkpoint, targets);
   td3->RestoreCounters(counters.td3_updates, counters.td3_skipped);
   return counters;
+}
+
+std::shared_ptr<common::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
+                                                         const std::string& path,
+                                                         CheckpointCounters* counters) {
+  Td3 td3(
+      cfg.td3(), [&cfg] { return std::make_shared<common::PolicyActor>(cfg); },
+      [&cfg] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+  const bundle::TensorBundle checkpoint = common::ReadBundleFile(path);  // errors name the path
+  try {
+    const CheckpointCounters c = RestoreCheckpoint(cfg, checkpoint, &td3);
+    if (counters != nullptr) *counters = c;
+  } catch (const common::BundleError& e) {
+    throw common::BundleError(fmt::format("\"{}\": {}", path, e.what()));
+  }
+  return std::dynamic_pointer_cast<common::PolicyActor>(td3.actor());
 }
 
 CheckpointStore::CheckpointStore(std::string dir, std::size_t keep)

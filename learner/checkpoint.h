@@ -4,10 +4,12 @@
 // files are kept. Loading validates everything before it changes anything.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "common/policy_net.h"
 #include "common/tensor_bundle.h"
 #include "idl/config.pb.h"
 #include "learner/td3.h"
@@ -31,6 +33,15 @@ bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
 // common::BundleError naming the first problem and then has changed nothing.
 CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
                                      const bundle::TensorBundle& checkpoint, Td3* td3);
+
+// The actor of the learner checkpoint file at `path`, built for cfg's networks on the CPU (the
+// whole checkpoint is validated as RestoreCheckpoint does); throws common::BundleError naming
+// the quoted path and what is wrong (as ReadBundleFile words it) when the file cannot be read,
+// is not a checkpoint, or was written for other networks. Sets *counters (when given) to the
+// checkpoint's counters.
+std::shared_ptr<common::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
+                                                         const std::string& path,
+                                                         CheckpointCounters* counters = nullptr);
 
 // The checkpoint files of one folder.
 class CheckpointStore {

@@ -9,8 +9,10 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "fmt/format.h"
+#include "sim/render.h"
 
 namespace socnav::learner {
 namespace {
@@ -18,6 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr char kCurveHeader[] =
+    "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return,env_steps";
+// The layout before env_steps; its rows still read.
+constexpr char kOldCurveHeader[] =
     "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return";
 
 void WriteFile(const fs::path& path, const std::string& text, std::ios::openmode mode) {
@@ -27,12 +32,20 @@ void WriteFile(const fs::path& path, const std::string& text, std::ios::openmode
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
 }
 
-// Per scenario: (updates, value) in file order.
+// Per scenario: (x, value) in file order.
 using Series = std::map<std::string, std::vector<cv::Point2d>>;
 
-// One panel: axes from (0, y_lo) to (x_hi, y_hi), a line per scenario in `colors` order.
+// The x axis: its label, its upper end and text to write at some x (the update counts).
+struct XAxis {
+  std::string label;
+  double hi = 1.0;
+  std::vector<std::pair<double, std::string>> notes;
+};
+
+// One panel: axes from (0, y_lo) to (x.hi, y_hi), a line per scenario in `colors` order.
 void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title, const Series& series,
-               double x_hi, double y_lo, double y_hi, const std::vector<cv::Scalar>& colors) {
+               const XAxis& x, double y_lo, double y_hi, const std::vector<cv::Scalar>& colors) {
+  const double x_hi = x.hi;
   const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
   const int left = area.x + 60, right = area.x + area.width - 20;
   const int top = area.y + 40, bottom = area.y + area.height - 50;
@@ -55,8 +68,17 @@ void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title, con
   cv::rectangle(*img, {left, top}, {right, bottom}, black, 1);
   cv::putText(*img, title, {left, area.y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1,
               cv::LINE_AA);
-  cv::putText(*img, "updates", {(left + right) / 2 - 30, bottom + 40}, cv::FONT_HERSHEY_SIMPLEX,
-              0.45, black, 1, cv::LINE_AA);
+  cv::putText(*img, x.label, {(left + right) / 2 - 60, bottom + 40}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              black, 1, cv::LINE_AA);
+  int last_note = -1000;
+  for (const auto& [at, text] : x.notes) {
+    const cv::Point p = to_px(at, y_lo);
+    if (p.x - last_note < 45) continue;  // no overlapping notes
+    cv::line(*img, {p.x, bottom}, {p.x, bottom - 4}, black, 1);
+    cv::putText(*img, text, {p.x - 12, bottom - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.33,
+                cv::Scalar(110, 110, 110), 1, cv::LINE_AA);
+    last_note = p.x;
+  }
   std::size_t c = 0;
   for (const auto& [scenario, points] : series) {
     const cv::Scalar& color = colors[c % colors.size()];
@@ -85,10 +107,32 @@ std::vector<CurvePoint> CurvePoints(const EvalResult& result) {
   std::vector<CurvePoint> points;
   for (const sim::ScenarioSummary& s : sim::Summarize(result.episodes)) {
     const auto& [sum, n] = returns[s.scenario];
-    points.push_back({result.updates, s.scenario, s.episodes, s.success_rate, s.collision_rate,
-                      s.timeout_rate, n > 0 ? sum / n : 0.0});
+    points.push_back({result.updates, result.env_steps, s.scenario, s.episodes, s.success_rate,
+                      s.collision_rate, s.timeout_rate, n > 0 ? sum / n : 0.0});
   }
   return points;
+}
+
+EvalTables FormatEvalTables(const EvalResult& result) {
+  EvalTables tables;
+  tables.summary = sim::Summarize(result.episodes);
+  tables.csv = sim::FormatCsv(tables.summary);
+  tables.markdown = sim::FormatMarkdown(tables.summary);
+  return tables;
+}
+
+std::vector<std::string> WriteTrajectoryPngs(const std::string& dir, const std::string& prefix,
+                                             const EvalResult& result) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", dir, ec.message()));
+  std::vector<std::string> files;
+  for (const EvalTrajectory& t : result.trajectories) {
+    const std::string path = (fs::path(dir) / (prefix + t.scenario + ".png")).string();
+    sim::RenderTrajectoriesPng(path, t.layout, t.paths);
+    files.push_back(path);
+  }
+  return files;
 }
 
 std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const EvalResult& result,
@@ -97,29 +141,32 @@ std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const Eval
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", eval_dir, ec.message()));
-  const std::vector<sim::ScenarioSummary> summary = sim::Summarize(result.episodes);
+  const EvalTables tables = FormatEvalTables(result);
   const std::vector<CurvePoint> points = CurvePoints(result);
   const std::string stem = fmt::format("eval-{}", result.updates);
   std::vector<std::string> files;
 
-  WriteFile(dir / (stem + ".csv"), sim::FormatCsv(summary), std::ios::trunc);
+  WriteFile(dir / (stem + ".csv"), tables.csv, std::ios::trunc);
   files.push_back((dir / (stem + ".csv")).string());
 
   std::string md = fmt::format(
-      "# Evaluation after {} updates (policy version {})\n\nDeterministic actor (no exploration "
-      "noise), {} episodes per scenario.\n\n| scenario | mean return |\n|---|---|\n",
-      result.updates, result.policy_version, points.empty() ? 0 : points.front().episodes);
+      "# Evaluation after {} updates, {} env steps (policy version {})\n\nDeterministic actor "
+      "(no exploration noise), {} runs per scenario.\n\n{}\n| scenario | mean return |\n"
+      "|---|---|\n",
+      result.updates, result.env_steps, result.policy_version,
+      points.empty() ? 0 : points.front().episodes, tables.markdown);
   for (const CurvePoint& p : points)
     md += fmt::format("| {} | {:.2f} |\n", p.scenario, p.mean_return);
-  md += "\n```\n" + sim::FormatTable(summary, metrics) + "```\n";
+  md += "\n```\n" + sim::FormatTable(tables.summary, metrics) + "```\n";
   WriteFile(dir / (stem + ".md"), md, std::ios::trunc);
   files.push_back((dir / (stem + ".md")).string());
 
   const fs::path curve = dir / "curve.csv";
   std::string rows = fs::exists(curve) ? "" : std::string(kCurveHeader) + "\n";
   for (const CurvePoint& p : points) {
-    rows += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.6g}\n", p.updates, p.scenario, p.episodes,
-                        p.success_rate, p.collision_rate, p.timeout_rate, p.mean_return);
+    rows += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.6g},{}\n", p.updates, p.scenario,
+                        p.episodes, p.success_rate, p.collision_rate, p.timeout_rate, p.mean_return,
+                        p.env_steps.value_or(0));
   }
   WriteFile(curve, rows, std::ios::app);
   files.push_back(curve.string());
@@ -136,13 +183,15 @@ std::vector<CurvePoint> ReadCurve(const std::string& path) {
   std::vector<CurvePoint> points;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
-    if (line.empty() || (number == 1 && line == kCurveHeader)) continue;
+    if (line.empty() || (number == 1 && (line == kCurveHeader || line == kOldCurveHeader))) {
+      continue;
+    }
     std::vector<std::string> fields;
     std::stringstream ss(line);
     for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
     CurvePoint p;
     try {
-      if (fields.size() != 7) throw std::invalid_argument("field count");
+      if (fields.size() != 7 && fields.size() != 8) throw std::invalid_argument("field count");
       std::size_t used = 0;
       p.updates = std::stoull(fields[0], &used);
       p.scenario = fields[1];
@@ -152,6 +201,10 @@ std::vector<CurvePoint> ReadCurve(const std::string& path) {
       p.timeout_rate = std::stod(fields[5]);
       p.mean_return = std::stod(fields[6]);
       if (used != fields[0].size() || p.scenario.empty()) throw std::invalid_argument("value");
+      if (fields.size() == 8) {
+        p.env_steps = std::stoull(fields[7], &used);
+        if (used != fields[7].size()) throw std::invalid_argument("value");
+      }
     } catch (const std::exception&) {
       throw std::runtime_error(
           fmt::format("{}:{}: not a curve row ({}): \"{}\"", path, number, kCurveHeader, line));
@@ -162,12 +215,19 @@ std::vector<CurvePoint> ReadCurve(const std::string& path) {
 }
 
 void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string& path) {
+  const bool by_env_steps =
+      std::all_of(points.begin(), points.end(), [](const CurvePoint& p) { return p.env_steps; });
+  XAxis x{by_env_steps ? "env steps (updates noted)" : "updates", 1.0, {}};
   Series success, returns;
-  double x_hi = 1.0, r_lo = 0.0, r_hi = 0.0;
+  double r_lo = 0.0, r_hi = 0.0;
   for (const CurvePoint& p : points) {
-    success[p.scenario].emplace_back(static_cast<double>(p.updates), p.success_rate);
-    returns[p.scenario].emplace_back(static_cast<double>(p.updates), p.mean_return);
-    x_hi = std::max(x_hi, static_cast<double>(p.updates));
+    const double at = static_cast<double>(by_env_steps ? *p.env_steps : p.updates);
+    success[p.scenario].emplace_back(at, p.success_rate);
+    returns[p.scenario].emplace_back(at, p.mean_return);
+    if (by_env_steps && (x.notes.empty() || x.notes.back().first != at)) {
+      x.notes.emplace_back(at, fmt::format("{}u", p.updates));
+    }
+    x.hi = std::max(x.hi, at);
     r_lo = std::min(r_lo, p.mean_return);
     r_hi = std::max(r_hi, p.mean_return);
   }
@@ -175,8 +235,8 @@ void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string&
   const std::vector<cv::Scalar> colors = {{200, 80, 30},  {40, 160, 40}, {30, 30, 220},
                                           {160, 40, 160}, {0, 160, 200}, {90, 90, 90}};
   cv::Mat img(400, 1000, CV_8UC3, cv::Scalar(255, 255, 255));
-  DrawPanel(&img, {0, 0, 500, 400}, "success rate (%)", success, x_hi, 0.0, 100.0, colors);
-  DrawPanel(&img, {500, 0, 500, 400}, "mean return", returns, x_hi, r_lo, r_hi, colors);
+  DrawPanel(&img, {0, 0, 500, 400}, "success rate (%)", success, x, 0.0, 100.0, colors);
+  DrawPanel(&img, {500, 0, 500, 400}, "mean return", returns, x, r_lo, r_hi, colors);
   bool written = false;
   try {
     written = cv::imwrite(path, img);

@@ -14,6 +14,22 @@
 #include "sim/state_normalization.h"
 
 namespace socnav::learner {
+namespace {
+
+uint64_t SplitMix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+uint64_t DefaultEvalSeed(const config::Config& cfg) { return cfg.run().seed() ^ 0x6576616c5eedULL; }
+
+uint64_t EpisodeSeed(uint64_t seed, config::ScenarioKind kind, uint32_t round) {
+  return SplitMix64(SplitMix64(SplitMix64(seed) ^ static_cast<uint64_t>(kind)) ^ round);
+}
 
 EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, torch::Device device,
                           uint32_t rounds, uint64_t seed) {
@@ -23,7 +39,6 @@ EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, to
   std::vector<int64_t> shape = encoder->shape();
   const auto laser_size = static_cast<std::size_t>(
       std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<int64_t>()));
-  sim::CrowdEnv env(cfg, seed);
   torch::NoGradGuard no_grad;
   const bool was_training = actor.is_training();
   actor.eval();
@@ -32,8 +47,18 @@ EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, to
   for (const config::ScenarioKind kind :
        {config::PASSING, config::TOWARDS, config::CROSSING, config::RANDOM}) {
     for (uint32_t round = 0; round < rounds; ++round) {
+      sim::CrowdEnv env(cfg, EpisodeSeed(seed, kind, round));
       env.Reset(kind);
       const std::size_t n = env.num_agents();
+      EvalTrajectory* trajectory = nullptr;
+      if (round == 0) {
+        result.trajectories.push_back({"", env.world().layout(), {}});
+        trajectory = &result.trajectories.back();
+        trajectory->paths.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          trajectory->paths[i].push_back(env.world().agents()[i].pose);
+        }
+      }
       std::vector<double> returns(n, 0.0);
       std::vector<sim::Velocity> commands(n);
       while (!env.done()) {
@@ -66,9 +91,12 @@ EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, to
         }
         const std::vector<sim::AgentStep>& steps = env.Step(commands);
         for (std::size_t i = 0; i < steps.size(); ++i) {
-          if (steps[i].active) returns[i] += steps[i].reward.total();
+          if (!steps[i].active) continue;
+          returns[i] += steps[i].reward.total();
+          if (trajectory != nullptr) trajectory->paths[i].push_back(env.world().agents()[i].pose);
         }
       }
+      if (trajectory != nullptr) trajectory->scenario = env.scenario();
       std::vector<sim::EpisodeMetrics> metrics = env.EpisodeResults();
       for (std::size_t i = 0; i < metrics.size(); ++i) {
         result.episodes.push_back(std::move(metrics[i]));

@@ -4,18 +4,25 @@
 
 #include <filesystem>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 
 #include "fmt/format.h"
 #include "learner/evaluation.h"
 
 namespace socnav::learner {
-namespace {
 
-// A fixed evaluation seed: every evaluation of a run sees the same episodes.
-uint64_t EvalSeed(const config::Config& cfg) { return cfg.run().seed() ^ 0x6576616c5eedULL; }
-
-}  // namespace
+const config::Config& CheckLearnerConfig(const config::Config& cfg) {
+  if (cfg.encoder().kind() != config::OBSTACLE_MAP && cfg.mbpo().real_ratio() < 1.0) {
+    throw std::invalid_argument(fmt::format(
+        "learner: encoder.kind {} with mbpo.real_ratio {} < 1: imagined items exist only for "
+        "OBSTACLE_MAP (the world model imagines obstacle maps); model-free baselines need "
+        "real_ratio 1",
+        config::EncoderKind_Name(cfg.encoder().kind()), cfg.mbpo().real_ratio()));
+  }
+  const BatchAssembler assembler(cfg);  // throws when it cannot rebuild the encoder's windows
+  return cfg;
+}
 
 std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir) {
   const std::filesystem::path dir(cfg.learner().checkpoint_dir());
@@ -24,7 +31,7 @@ std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir)
 
 Learner::Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
                  PublishFn publish)
-    : cfg_(cfg),
+    : cfg_(CheckLearnerConfig(cfg)),
       options_(std::move(options)),
       device_(device),
       publish_(std::move(publish)),
@@ -102,25 +109,27 @@ void Learner::Evaluate() {
   auto actor = std::make_shared<common::PolicyActor>(cfg_);
   actor->to(device_);
   HardUpdate(*actor, *td3_.actor());
-  const uint64_t updates = updates_, version = version_;
+  const uint64_t updates = updates_, version = version_, env_steps = env_inserts_;
   last_eval_updates_ = updates;
   if (!options_.background_eval) {
-    RunEvaluation(std::move(actor), updates, version);
+    RunEvaluation(std::move(actor), updates, version, env_steps);
     return;
   }
   eval_running_ = true;
-  eval_thread_ = std::thread([this, actor = std::move(actor), updates, version]() mutable {
-    RunEvaluation(std::move(actor), updates, version);
-    eval_running_ = false;
-  });
+  eval_thread_ =
+      std::thread([this, actor = std::move(actor), updates, version, env_steps]() mutable {
+        RunEvaluation(std::move(actor), updates, version, env_steps);
+        eval_running_ = false;
+      });
 }
 
 void Learner::RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates,
-                            uint64_t version) {
+                            uint64_t version, uint64_t env_steps) {
   try {
     EvalResult result =
-        EvaluatePolicy(cfg_, *actor, device_, cfg_.learner().eval_rounds(), EvalSeed(cfg_));
+        EvaluatePolicy(cfg_, *actor, device_, cfg_.learner().eval_rounds(), DefaultEvalSeed(cfg_));
     result.updates = updates;
+    result.env_steps = env_steps;
     result.policy_version = version;
     WriteEvalReport(eval_dir_, result, cfg_.metrics());
     ++evaluations_;
@@ -128,7 +137,8 @@ void Learner::RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t
     for (const CurvePoint& p : CurvePoints(result)) {
       line += fmt::format(" {} {:.0f}% ({:.1f})", p.scenario, p.success_rate, p.mean_return);
     }
-    spdlog::info("evaluation at {} updates: success (mean return):{}", updates, line);
+    spdlog::info("evaluation at {} updates, {} env steps: success (mean return):{}", updates,
+                 env_steps, line);
   } catch (const std::exception& e) {
     spdlog::error("evaluation at {} updates failed: {}", updates, e.what());
   }

@@ -43,8 +43,8 @@ class Learner {
   // Called with the actor to publish and its version (increasing).
   using PublishFn = std::function<void(const common::PolicyActor& actor, uint64_t version)>;
 
-  // TD3 with cfg's networks on `device`; throws std::invalid_argument when cfg.encoder is not
-  // OBSTACLE_MAP.
+  // TD3 with cfg's networks on `device`; throws std::invalid_argument when CheckLearnerConfig
+  // rejects cfg.
   Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
           PublishFn publish);
   // Waits for a running evaluation.
@@ -84,9 +84,9 @@ class Learner {
   void Publish();
   // Evaluates a copy of the actor now, in the background when configured and nothing runs.
   void Evaluate();
-  // Runs one evaluation of `actor` at `updates`/`version` and writes its report.
-  void RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates,
-                     uint64_t version);
+  // Runs one evaluation of `actor` at `updates`/`version`/`env_steps` and writes its report.
+  void RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates, uint64_t version,
+                     uint64_t env_steps);
   // Joins a finished or running evaluation thread.
   void JoinEvaluation();
 
@@ -103,6 +103,12 @@ class Learner {
   std::atomic<bool> eval_running_{false};
   std::thread eval_thread_;
 };
+
+// Returns cfg when the learner can train it; throws std::invalid_argument naming the cause when
+// it asks for imagined items (mbpo.real_ratio < 1) with a non-map encoder: the world model
+// imagines obstacle-map stacks only, so the model-free baselines train with real_ratio 1), or
+// when BatchAssembler cannot rebuild its encoder's observations from replay samples.
+const config::Config& CheckLearnerConfig(const config::Config& cfg);
 
 // Where checkpoints go: learner.checkpoint_dir, under `run_dir` unless it is absolute.
 std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir);

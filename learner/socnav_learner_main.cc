@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   torch::Device device(torch::kCPU);
   const std::optional<socnav::config::Config> cfg =
       process::LoadProcessConfig(name, &common, [&](const socnav::config::Config& c) {
+        learner::CheckLearnerConfig(c);
         device = socnav::common::ApplyComputeConfig(c.compute());
       });
   if (!cfg) return process::kExitBadConfig;

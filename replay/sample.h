@@ -47,4 +47,10 @@ struct TransitionSample {
 void RebuildStacks(const TransitionSample& sample, const sim::ObstacleMapEncoder& encoder,
                    const config::LaserConfig& laser, uint8_t* out_obs, uint8_t* out_next);
 
+// The same windows through any encoder (product(encoder.shape()) floats each), as the actors
+// feed their policy: encoder.Encode on the scans mm -> m and the poses as doubles. Throws
+// std::invalid_argument when the sample has no frames or a scan does not fit the laser.
+void RebuildObservations(const TransitionSample& sample, const sim::ObservationEncoder& encoder,
+                         const config::LaserConfig& laser, float* out_obs, float* out_next);
+
 }  // namespace socnav::replay

@@ -131,16 +131,18 @@ endif()
 
 # --- learner process ---
 if(Torch_FOUND)
-socnav_add_test(socnav_test_learner learner/batch_assembly_test.cc learner/checkpoint_test.cc
+socnav_add_test(socnav_test_learner learner/batch_assembly_test.cc learner/baseline_batches_test.cc
+                learner/checkpoint_test.cc learner/checkpoint_eval_test.cc
                 learner/evaluation_test.cc learner/mixed_sampler_test.cc
-                LIBS socnav_learner_sampler ${OpenCV_LIBS})
+                LIBS socnav_learner_sampler socnav_actor ${OpenCV_LIBS})
 target_include_directories(socnav_test_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 socnav_add_test(socnav_test_learner_process learner/socnav_learner_process_test.cc
-                LIBS socnav_learner)
+                learner/socnav_eval_process_test.cc LIBS socnav_learner)
 target_compile_definitions(socnav_test_learner_process
                            PRIVATE SOCNAV_LEARNER_BIN="$<TARGET_FILE:socnav-learner>"
-                                   SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>")
-add_dependencies(socnav_test_learner_process socnav-learner socnav-replay)
+                                   SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_EVAL_BIN="$<TARGET_FILE:socnav-eval>")
+add_dependencies(socnav_test_learner_process socnav-learner socnav-replay socnav-eval)
 endif()
 # --- end learner process ---
 

@@ -110,8 +110,6 @@ TEST(BatchAssembler, RejectsWhatItCannotUse) {
   replay::TransitionSample no_frames = MakeSample(cfg, 1, false, false);
   no_frames.frames.clear();
   EXPECT_THROW(assembler.Assemble({no_frames}, {}), std::invalid_argument);
-  cfg.mutable_encoder()->set_kind(config::RAW_SCANS);
-  EXPECT_THROW(BatchAssembler{cfg}, std::invalid_argument);
 }
 
 }  // namespace

@@ -1,11 +1,13 @@
 // Evaluation: the actor on the four scenarios in-process, the per-evaluation CSV and Markdown
-// tables, the appended curve and the learning-curve PNG; a bad curve row is named.
+// tables, the appended curve (indexed by env steps too) and the learning-curve PNG; curve files
+// from before the env_steps column still read; a bad curve row is named.
 #include "learner/evaluation.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
@@ -61,6 +63,7 @@ TEST(EvalReport, WritesTablesCurveAndPng) {
   common::PolicyActor actor(cfg);
   EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
   result.updates = 40;
+  result.env_steps = 1234;
   result.policy_version = 5;
   const fs::path dir = FreshDir("learner", "report");
   const std::vector<std::string> files = WriteEvalReport(dir.string(), result, cfg.metrics());
@@ -68,18 +71,27 @@ TEST(EvalReport, WritesTablesCurveAndPng) {
   const std::string csv = ReadText(dir / "eval-40.csv");
   EXPECT_EQ(Lines(csv), 5) << csv;  // header + 4 scenarios
   const std::string md = ReadText(dir / "eval-40.md");
-  EXPECT_NE(md.find("40 updates (policy version 5)"), std::string::npos) << md;
+  EXPECT_NE(md.find("40 updates, 1234 env steps (policy version 5)"), std::string::npos) << md;
   EXPECT_NE(md.find("| towards |"), std::string::npos) << md;
+  EXPECT_NE(md.find(sim::FormatMarkdown(sim::Summarize(result.episodes))), std::string::npos);
   EXPECT_NE(md.find(sim::FormatTable(sim::Summarize(result.episodes), cfg.metrics())),
             std::string::npos);
   EXPECT_EQ(Lines(ReadText(dir / "curve.csv")), 5);
+  EXPECT_EQ(ReadText(dir / "curve.csv")
+                .rfind("updates,scenario,episodes,success_rate,collision_rate,timeout_rate,"
+                       "mean_return,env_steps\n",
+                       0),
+            0u);
 
   result.updates = 80;
+  result.env_steps = 2500;
   WriteEvalReport(dir.string(), result, cfg.metrics());
   const std::vector<CurvePoint> curve = ReadCurve((dir / "curve.csv").string());
   ASSERT_EQ(curve.size(), 8u);
   EXPECT_EQ(curve[0].updates, 40u);
   EXPECT_EQ(curve[7].updates, 80u);
+  EXPECT_EQ(curve[0].env_steps, 1234u);
+  EXPECT_EQ(curve[7].env_steps, 2500u);
   const std::vector<CurvePoint> points = CurvePoints(result);
   EXPECT_NEAR(curve[4].mean_return, points[0].mean_return,
               1e-4 * (1 + std::abs(points[0].mean_return)));
@@ -88,6 +100,61 @@ TEST(EvalReport, WritesTablesCurveAndPng) {
   EXPECT_EQ(png.cols, 1000);
   EXPECT_EQ(png.rows, 400);
   EXPECT_LT(cv::mean(png)[0], 254.0);  // something drawn on the white background
+}
+
+TEST(EvalReport, ACurveWithoutEnvStepsStillReadsAndGrows) {
+  const fs::path dir = FreshDir("learner", "oldcurve");
+  fs::create_directories(dir);
+  std::ofstream(dir / "curve.csv")
+      << "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return\n"
+      << "10,towards,4,50,25,25,1.5\n";
+  std::vector<CurvePoint> curve = ReadCurve((dir / "curve.csv").string());
+  ASSERT_EQ(curve.size(), 1u);
+  EXPECT_EQ(curve[0].updates, 10u);
+  EXPECT_FALSE(curve[0].env_steps.has_value());
+  EXPECT_DOUBLE_EQ(curve[0].mean_return, 1.5);
+
+  // A resumed run appends rows with env steps; the PNG falls back to updates for the mix.
+  const config::Config cfg = TinyConfig();
+  torch::manual_seed(2);
+  common::PolicyActor actor(cfg);
+  EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
+  result.updates = 20;
+  result.env_steps = 300;
+  WriteEvalReport(dir.string(), result, cfg.metrics());
+  curve = ReadCurve((dir / "curve.csv").string());
+  ASSERT_EQ(curve.size(), 5u);
+  EXPECT_FALSE(curve[0].env_steps.has_value());
+  EXPECT_EQ(curve[4].env_steps, 300u);
+  EXPECT_FALSE(cv::imread((dir / "learning_curve.png").string()).empty());
+}
+
+TEST(EvalReport, TheCurveIsDrawnAgainstEnvSteps) {
+  // The same success rates at the same updates, with env steps growing unlike updates: the
+  // picture changes with the env steps, so they are the x axis.
+  std::vector<CurvePoint> points;
+  for (uint64_t u : {10, 20, 30}) {
+    CurvePoint p;
+    p.updates = u;
+    p.scenario = "towards";
+    p.episodes = 4;
+    p.success_rate = 3.0 * u;
+    p.mean_return = 0.1 * u;
+    points.push_back(p);
+  }
+  const fs::path dir = FreshDir("learner", "curve_x");
+  const auto draw = [&](const std::vector<uint64_t>& env_steps, const std::string& name) {
+    std::vector<CurvePoint> with = points;
+    for (std::size_t i = 0; i < with.size(); ++i) with[i].env_steps = env_steps[i];
+    DrawLearningCurve(with, (dir / name).string());
+    return cv::imread((dir / name).string());
+  };
+  const cv::Mat early = draw({100, 900, 1000}, "early.png");
+  const cv::Mat late = draw({100, 200, 1000}, "late.png");
+  const cv::Mat again = draw({100, 900, 1000}, "again.png");
+  ASSERT_FALSE(early.empty());
+  EXPECT_GT(cv::norm(early, late, cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(early, again, cv::NORM_L1), 0.0);
 }
 
 TEST(EvalReport, ABadCurveRowIsNamed) {
@@ -116,13 +183,18 @@ TEST(LearnerEvaluation, EvaluatesEveryEvalEveryUpdatesAndAtTheEnd) {
   const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
   const std::vector<replay::ImaginedTransitionData> imagined = {
       MakeImagined(cfg, 3, false), MakeImagined(cfg, 5, false), MakeImagined(cfg, 7, true)};
-  for (int i = 0; i < 3; ++i) learner.Train(real, imagined, 0);
+  for (int i = 0; i < 3; ++i) learner.Train(real, imagined, 100 * (i + 1));
   learner.Finish();  // waits for the background evaluation at 2, then evaluates at 3
   EXPECT_EQ(learner.counters().evaluations, 2u);
+  const std::vector<CurvePoint> curve = ReadCurve((run / "eval" / "curve.csv").string());
+  ASSERT_EQ(curve.size(), 8u);
+  EXPECT_EQ(curve[0].updates, 2u);
+  EXPECT_EQ(curve[0].env_steps, 200u);  // the env inserts seen by then
+  EXPECT_EQ(curve[7].updates, 3u);
+  EXPECT_EQ(curve[7].env_steps, 300u);
   EXPECT_TRUE(fs::exists(run / "eval" / "eval-2.csv"));
   EXPECT_TRUE(fs::exists(run / "eval" / "eval-3.md"));
   EXPECT_TRUE(fs::exists(run / "eval" / "learning_curve.png"));
-  EXPECT_EQ(ReadCurve((run / "eval" / "curve.csv").string()).size(), 8u);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
-// socnav-learner as a process: a bad config exits 2 with one line, a resume with only unusable
-// checkpoints exits 1 naming them, and against a real socnav-replay that has nothing to sample
-// yet it waits, then stops on SIGTERM with a checkpoint and a final evaluation written.
+// socnav-learner as a process: a bad config exits 2 with one line (a model-free encoder asking
+// for imagined items too), a resume with only unusable checkpoints exits 1 naming them, and
+// against a real socnav-replay that has nothing to sample yet it waits, then stops on SIGTERM
+// with a checkpoint and a final evaluation written.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -45,6 +46,19 @@ TEST(SocnavLearnerProcess, BadConfigExitsTwoWithOneLine) {
   EXPECT_EQ(ExitCode(learner.Wait(std::chrono::seconds(60))), 2) << learner.Log();
   EXPECT_NE(learner.Log().find("socnav-learner: bad config:"), std::string::npos) << learner.Log();
   EXPECT_NE(learner.Log().find("publish_every"), std::string::npos) << learner.Log();
+}
+
+TEST(SocnavLearnerProcess, AModelFreeEncoderWithImaginedItemsIsABadConfig) {
+  const fs::path dir = FreshDir("learner", "baseline_ratio");
+  std::ofstream(dir / "fdmca.textproto")
+      << "encoder { kind: RAW_SCANS raw_frames: 3 }\nmbpo { real_ratio: 0.5 }\n";
+  ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", (dir / "fdmca.textproto").string()},
+                       (dir / "log.txt").string());
+  EXPECT_EQ(ExitCode(learner.Wait(std::chrono::seconds(60))), 2) << learner.Log();
+  EXPECT_NE(learner.Log().find("socnav-learner: bad config: learner: encoder.kind RAW_SCANS with "
+                               "mbpo.real_ratio 0.5 < 1"),
+            std::string::npos)
+      << learner.Log();
 }
 
 TEST(SocnavLearnerProcess, ResumeWithOnlyBadCheckpointsExitsOneNamingThem) {
