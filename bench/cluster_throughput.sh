@@ -61,7 +61,8 @@ for schedule in $schedules; do
   for n in $counts; do
     out="runs/cluster-throughput-$schedule-$n-$(date -u +%Y%m%dT%H%M%SZ)"
     mkdir -p "$out"
-    { cat "$config"; echo "mbpo { schedule: $schedule }"; } > "$out/bench-config.textproto"
+    { cat "$config"; echo "# socnav-overlay: the schedule"; echo "mbpo { schedule: $schedule }"; } \
+      > "$out/bench-config.textproto"
     deploy/launch.sh --all --no-monitor --config "$out/bench-config.textproto" --actors "$n" \
       --duration-s "$duration" --build-dir "$build" --run-dir "$out" > /dev/null
     read -r steps updates imagined lag < <(summarize "$out/monitor.csv")

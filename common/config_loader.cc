@@ -183,8 +183,8 @@ FieldSite Nested(const FieldSite& root, const pb::Message& parent, const char* n
                   site.path, field, what));
 }
 
-// The rules of mbpo.schedule STRICT: a ratio the replay's rate limiter can hold, and a warm-up
-// that lets the world model train before the learner, which waits for imagined data, must start.
+// The rules of mbpo.schedule STRICT: real items to count updates by, and a warm-up that lets the
+// world model train before the learner, which waits for imagined data, must start.
 void CheckSchedule(const std::string& source, const config::Config& cfg, const FieldSite& root) {
   if (!StrictSchedule(cfg)) return;
   const FieldSite mbpo = Nested(root, cfg, "mbpo");
@@ -194,13 +194,6 @@ void CheckSchedule(const std::string& source, const config::Config& cfg, const F
            fmt::format("{} x td3.batch_size {} rounds to no real item per update; the STRICT "
                        "schedule counts updates by their real items",
                        cfg.mbpo().real_ratio(), cfg.td3().batch_size()));
-  }
-  const double spi = EnvSamplesPerInsert(cfg);
-  if (cfg.replay().error_buffer() < std::max(1.0, spi)) {
-    FailAt(source, replay, "error_buffer",
-           fmt::format("{} is below the {} samples per insert of the STRICT schedule "
-                       "(updates_per_step x real items per batch); the rate limiter could stall",
-                       cfg.replay().error_buffer(), spi));
   }
   if (RealItemsPerUpdate(cfg) < cfg.td3().batch_size() &&
       cfg.replay().min_size_to_sample() < cfg.mbpo().warmup_steps()) {

@@ -21,4 +21,9 @@ double EnvSamplesPerInsert(const config::Config& cfg) {
   return static_cast<double>(cfg.mbpo().updates_per_step()) * RealItemsPerUpdate(cfg);
 }
 
+double EnvErrorBuffer(const config::Config& cfg) {
+  const double buffer = cfg.replay().error_buffer();
+  return StrictSchedule(cfg) ? std::max(buffer, 2.0 * EnvSamplesPerInsert(cfg)) : buffer;
+}
+
 }  // namespace socnav::common

@@ -21,4 +21,8 @@ bool StrictSchedule(const config::Config& cfg);
 // replay.samples_per_insert (0: no ratio, minimum size only) under FREE_RUNNING.
 double EnvSamplesPerInsert(const config::Config& cfg);
 
+// The "env" rate limiter's error buffer in samples: replay.error_buffer, widened under STRICT to
+// at least two inserts' worth (2 x EnvSamplesPerInsert), so that a method's G never stalls it.
+double EnvErrorBuffer(const config::Config& cfg);
+
 }  // namespace socnav::common

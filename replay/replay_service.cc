@@ -19,7 +19,8 @@ TableOptions EnvOptions(const config::Config& cfg) {
   o.max_bytes = r.env_max_bytes();
   const auto min_size = static_cast<int64_t>(r.min_size_to_sample());
   const double spi = common::EnvSamplesPerInsert(cfg);
-  o.limiter = spi > 0.0 ? RateLimiterOptions::SampleToInsertRatio(spi, min_size, r.error_buffer())
+  o.limiter = spi > 0.0 ? RateLimiterOptions::SampleToInsertRatio(spi, min_size,
+                                                                  common::EnvErrorBuffer(cfg))
                         : RateLimiterOptions::MinSize(min_size);
   return o;
 }

@@ -77,11 +77,6 @@ TEST(ConfigLoader, StrictScheduleRules) {
   EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT\n real_ratio: 0.01 }"),
               HasSubstr("test.textproto:2:2: mbpo.real_ratio: 0.01 x td3.batch_size 32 rounds to "
                         "no real item per update"));
-  // G = 20 with 32 real items per update: 640 samples per insert need a buffer at least as wide.
-  EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT updates_per_step: 20 real_ratio: 1 }\n"
-                      "replay { error_buffer: 600 }"),
-              HasSubstr("test.textproto:2:10: replay.error_buffer: 600 is below the 640 samples "
-                        "per insert"));
   EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT warmup_steps: 2000 }\n"
                       "replay { min_size_to_sample: 500 }"),
               HasSubstr("replay.min_size_to_sample: 500 is below mbpo.warmup_steps 2000"));

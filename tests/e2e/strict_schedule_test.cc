@@ -42,10 +42,10 @@ std::string CaseConfig(const ScheduleCase& c) {
   // Batches of 8: 4 or 8 real items per update, so 8 or 16 samples per insert at G = 2; the
   // error buffer is two inserts' worth.
   std::string text = test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR);
-  text += "mbpo { schedule: STRICT updates_per_step: 2 warmup_steps: 40 }\n";
-  text += c.model_based ? "mbpo { real_ratio: 0.5 }\nreplay { error_buffer: 16 }\n"
-                        : "mbpo { real_ratio: 1.0 }\nreplay { error_buffer: 32 }\n";
-  text += "replay { min_size_to_sample: 40 }\nactor { max_unacked_batches: 4 }\n";
+  text += "\n# socnav-overlay: the STRICT schedule\n";
+  text += "mbpo { schedule: STRICT updates_per_step: 2 warmup_steps: 40 real_ratio: ";
+  text += c.model_based ? "0.5 }\nreplay { error_buffer: 16" : "1.0 }\nreplay { error_buffer: 32";
+  text += " min_size_to_sample: 40 }\nactor { max_unacked_batches: 4 }\n";
   return text;
 }
 
