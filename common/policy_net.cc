@@ -189,8 +189,12 @@ class AngleRangeTrunk : public LaserTrunk {
         "conv1", nn::Conv2d(nn::Conv2dOptions(1, 32, {3, 5}).stride(2).padding({1, 0})));
     h = ConvOut(h, 3, 2, 1, "ANGLE_RANGE conv1");
     w = ConvOut(w, 5, 2, 0, "ANGLE_RANGE conv1");
-    conv2_ = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(32, 32, 3).stride(2)));
-    h = ConvOut(h, 3, 2, 0, "ANGLE_RANGE conv2");
+    // Short histories (map.frames < 5 leave fewer than 3 rows here) get one row of padding, so
+    // that the small presets' 4 frames work; the default 10 frames keep the unpadded layer.
+    const int64_t pad_h = h < 3 ? 1 : 0;
+    conv2_ = register_module(
+        "conv2", nn::Conv2d(nn::Conv2dOptions(32, 32, 3).stride(2).padding({pad_h, 0})));
+    h = ConvOut(h, 3, 2, pad_h, "ANGLE_RANGE conv2");
     w = ConvOut(w, 3, 2, 0, "ANGLE_RANGE conv2");
     conv3_ = register_module("conv3", nn::Conv2d(nn::Conv2dOptions(32, 32, {h, 1})));
     head_ = std::make_unique<FcHead>(*this, 32 * w, cfg.policy().trunk_hidden(), slope_);

@@ -197,18 +197,18 @@ TEST(Launch, SigtermStopsEveryChild) {
 struct MethodExpectation {
   std::string method;
   config::EncoderKind kind;
-  double real_ratio;  // < 0: the base preset's
-  uint32_t updates_per_step;
+  double real_ratio;          // < 0: the base preset's
+  uint32_t updates_per_step;  // 0: the base preset's
   bool modelserver;
 };
 
 TEST(Launch, MethodsMergeOverTheBasePresetAndModelFreeOnesRunNoModelServer) {
   const std::vector<MethodExpectation> methods = {
-      {"ours", config::OBSTACLE_MAP, -1.0, 1, true},
+      {"ours", config::OBSTACLE_MAP, -1.0, 0, true},
       {"ours-wo-1", config::OBSTACLE_MAP, 1.0, 1, false},
       {"ours-wo-20", config::OBSTACLE_MAP, 1.0, 20, false},
-      {"fdmca", config::RAW_SCANS, 1.0, 1, false},
-      {"mnds", config::ANGLE_RANGE, 1.0, 1, false}};
+      {"fdmca", config::RAW_SCANS, 1.0, 0, false},
+      {"mnds", config::ANGLE_RANGE, 1.0, 0, false}};
   const std::string dir = FreshDir("integration", "launch_methods");
   // quickstart sets mbpo and paper sets encoder: the method's settings must win over both.
   for (const char* base : {"quickstart", "paper"}) {
@@ -235,7 +235,9 @@ TEST(Launch, MethodsMergeOverTheBasePresetAndModelFreeOnesRunNoModelServer) {
       if (m.modelserver) {
         EXPECT_LT(cfg.mbpo().real_ratio(), 1.0) << what << ": model-based";
       }
-      EXPECT_EQ(cfg.mbpo().updates_per_step(), m.updates_per_step) << what;
+      EXPECT_EQ(cfg.mbpo().updates_per_step(),
+                m.updates_per_step > 0 ? m.updates_per_step : base_cfg.mbpo().updates_per_step())
+          << what;
       if (m.kind == config::RAW_SCANS) {
         EXPECT_EQ(cfg.encoder().raw_frames(), 3u) << what;
       }
