@@ -34,14 +34,18 @@ std::string Queues(const ProcessStats& stats) {
 std::string RenderTable(const MonitorState& state, int64_t now_ns) {
   namespace n = stat_names;
   std::string out =
-      fmt::format("{:<16} {:<12} {:>10} {:>10} {:>10} {:>8} {:>6} {:>6}  {}\n", "PROCESS", "ROLE",
-                  "STEPS/S", "INSERTS/S", "SAMPLES/S", "POLICY", "LAG", "AGE_S", "QUEUES");
+      fmt::format("{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>6}  {}\n",
+                  "PROCESS", "ROLE", "STEPS/S", "INSERTS/S", "SAMPLES/S", "UPDATES/S", "UPD/STEP",
+                  "POLICY", "LAG", "AGE_S", "QUEUES");
   for (const auto& [name, s] : state.processes()) {
     const double age_s = static_cast<double>(now_ns - s.timestamp_ns) * 1e-9;
-    out += fmt::format("{:<16} {:<12} {:>10} {:>10} {:>10} {:>8} {:>6} {:>6.1f}  {}\n", name,
-                       s.role, Rate(s.Value(n::kStepsPerS)), Rate(s.Value(n::kInsertsPerS)),
-                       Rate(s.Value(n::kSamplesPerS)), Integer(s.Value(n::kPolicyVersion)),
-                       Integer(s.Value(n::kPolicyLag)), age_s, Queues(s));
+    const std::optional<double> g = s.Value(n::kUpdatesPerEnvStep);
+    out += fmt::format("{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>6.1f}  {}\n",
+                       name, s.role, Rate(s.Value(n::kStepsPerS)), Rate(s.Value(n::kInsertsPerS)),
+                       Rate(s.Value(n::kSamplesPerS)), Rate(s.Value(n::kUpdatesPerS)),
+                       g ? fmt::format("{:.2f}", *g) : std::string("-"),
+                       Integer(s.Value(n::kPolicyVersion)), Integer(s.Value(n::kPolicyLag)), age_s,
+                       Queues(s));
   }
   out += fmt::format("\n{:<16} {:>8} {:>9} {:>10} {:>9} {:>10}   (last {} episodes)\n", "SCENARIO",
                      "EPISODES", "SUCCESS%", "COLLISION%", "TIMEOUT%", "ARRIVE_S",

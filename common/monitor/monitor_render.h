@@ -14,6 +14,8 @@ namespace stat_names {
 inline constexpr char kStepsPerS[] = "steps_per_s";
 inline constexpr char kInsertsPerS[] = "inserts_per_s";
 inline constexpr char kSamplesPerS[] = "samples_per_s";
+inline constexpr char kUpdatesPerS[] = "updates_per_s";               // the learner's
+inline constexpr char kUpdatesPerEnvStep[] = "updates_per_env_step";  // G as held (learner)
 inline constexpr char kQueuePrefix[] = "queue_";  // each queue_<name> shows as <name>=<value>
 inline constexpr char kPolicyVersion[] = "policy_version";
 inline constexpr char kPolicyLag[] = "policy_lag";

@@ -84,21 +84,28 @@ TEST(MonitorRender, OneRowPerProcessAndPerScenario) {
   state.Update(Actor("actor-1", 1234.4, 9 * kSecond));
   state.Update(
       {"replay", "replay", 10 * kSecond, {{"inserts_per_s", 80.25}, {"samples_per_s", 32}}});
+  state.Update({"learner",
+                "learner",
+                10 * kSecond,
+                {{"updates_per_s", 24.5}, {"updates_per_env_step", 0.987}, {"policy_version", 7}}});
   state.AddEpisode(Episode("towards", true, 5.5));
   state.AddEpisode(Episode("towards", false, 2.0));
   const std::vector<std::string> lines = Lines(RenderTable(state, 10 * kSecond));
-  ASSERT_EQ(lines.size(), 6u);
+  ASSERT_EQ(lines.size(), 7u);
   EXPECT_EQ(lines[0].find("PROCESS"), 0u);
   EXPECT_EQ(lines[1],
-            "actor-1          actor              1234          -          -       12      2    "
-            "1.0  pending=3");
+            "actor-1          actor              1234          -          -          -        -  "
+            "     12      2    1.0  pending=3");
   EXPECT_EQ(lines[2],
-            "replay           replay                -       80.2       32.0        -      -    "
-            "0.0  -");
-  EXPECT_TRUE(lines[3].empty());
-  EXPECT_EQ(lines[4].find("SCENARIO"), 0u);
-  EXPECT_NE(lines[4].find("(last 10 episodes)"), std::string::npos);
-  EXPECT_EQ(lines[5], "towards                 2      50.0       50.0       0.0       5.50");
+            "learner          learner               -          -          -       24.5     0.99  "
+            "      7      -    0.0  -");
+  EXPECT_EQ(lines[3],
+            "replay           replay                -       80.2       32.0          -        -  "
+            "      -      -    0.0  -");
+  EXPECT_TRUE(lines[4].empty());
+  EXPECT_EQ(lines[5].find("SCENARIO"), 0u);
+  EXPECT_NE(lines[5].find("(last 10 episodes)"), std::string::npos);
+  EXPECT_EQ(lines[6], "towards                 2      50.0       50.0       0.0       5.50");
 }
 
 TEST(MonitorCsv, StatsRowsAndEpisodeRowsWithQuoting) {
