@@ -192,3 +192,19 @@ add_dependencies(socnav_test_strict_schedule socnav-replay socnav-actor socnav-m
                  socnav-learner)
 endif()
 # --- end strict schedule ---
+
+# --- methods e2e ---
+# The paper's five methods each train end to end and their checkpoints load in socnav-eval
+# (domains 85-89).
+if(Torch_FOUND)
+socnav_add_test(socnav_test_methods e2e/methods_e2e_test.cc LIBS socnav_dds)
+target_compile_definitions(socnav_test_methods
+                           PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>"
+                                   SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
+                                   SOCNAV_LEARNER_BIN="$<TARGET_FILE:socnav-learner>"
+                                   SOCNAV_EVAL_BIN="$<TARGET_FILE:socnav-eval>")
+add_dependencies(socnav_test_methods socnav-replay socnav-actor socnav-modelserver socnav-learner
+                 socnav-eval)
+endif()
+# --- end methods e2e ---
