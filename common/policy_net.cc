@@ -73,7 +73,8 @@ nn::AnyModule MakeFirstBlock(int64_t in, int64_t out, double slope, std::vector<
 }
 
 // The paper's 3D-CNN over [B, frames, rows, cols] obstacle maps: Conv3d blocks with pooling
-// (2,2,2) then (1,2,2), flatten, FC trunk_hidden, FC trunk_hidden.
+// (2,2,2) for the first policy.depth_pooled_blocks and (1,2,2) after, flatten, FC trunk_hidden,
+// FC trunk_hidden.
 class ObstacleMapTrunk : public LaserTrunk {
  public:
   explicit ObstacleMapTrunk(const config::Config& cfg)
@@ -83,8 +84,8 @@ class ObstacleMapTrunk : public LaserTrunk {
     int64_t d = cfg.map().frames(), h = cfg.map().rows(), w = cfg.map().cols();
     int64_t in = 1;
     for (std::size_t i = 0; i < channels.size(); ++i) {
-      std::vector<int64_t> pool =
-          i == 0 ? std::vector<int64_t>{2, 2, 2} : std::vector<int64_t>{1, 2, 2};
+      std::vector<int64_t> pool = i < p.depth_pooled_blocks() ? std::vector<int64_t>{2, 2, 2}
+                                                              : std::vector<int64_t>{1, 2, 2};
       d /= pool[0];
       h /= pool[1];
       w /= pool[2];
@@ -273,6 +274,7 @@ std::string ArchitectureId(const config::Config& cfg) {
   if (cfg.encoder().kind() == config::OBSTACLE_MAP) {
     id << ":conv3d";
     for (int64_t c : ConvChannels(p)) id << '-' << c;
+    if (p.depth_pooled_blocks() != 1) id << ":depthpool-" << p.depth_pooled_blocks();
   }
   id << ":trunk-" << p.trunk_hidden() << ":embed-" << p.embed() << ":head-" << p.head_hidden()
      << ":slope-" << p.leaky_slope() << ":act-" << kActionDim;

@@ -83,6 +83,20 @@ TEST(PolicyNetTest, ParameterCountsOfTheDefaultConfig) {
   EXPECT_EQ(ParameterCount(PolicyCritic(WithKind(config::ANGLE_RANGE))), kAngleTrunk + kCriticHead);
 }
 
+TEST(PolicyNetTest, ThreeDepthPooledBlocksFlattenTheSeedsSixteenHundredFeatures) {
+  // The seed's policy.py: depth 10 -> 5 -> 2 -> 1 -> 1, flattening 32 x 1 x 5 x 10 = 1600.
+  config::Config cfg;
+  cfg.mutable_policy()->set_depth_pooled_blocks(3);
+  const int64_t trunk = Conv(1, 4, 27) + Conv(4, 8, 27) + Conv(8, 16, 27) + Conv(16, 32, 27) +
+                        Lin(1600, 256) + Lin(256, 256);
+  EXPECT_EQ(ParameterCount(*MakeLaserTrunk(cfg)), trunk);
+  PolicyActor actor(cfg);
+  EXPECT_EQ(ParameterCount(actor), trunk + kActorHead);
+  EXPECT_NE(ArchitectureId(cfg).find(":depthpool-3"), std::string::npos);
+  PolicyInput input{torch::zeros({2, 10, 80, 160}), torch::zeros({2, 2}), torch::zeros({2, 2})};
+  EXPECT_EQ(actor.forward(input).sizes(), (std::vector<int64_t>{2, 2}));
+}
+
 TEST(PolicyNetTest, FirstBlockIsANamedConv3dForTheSparseDropIn) {
   const auto trunk = MakeLaserTrunk(config::Config());
   const auto params = trunk->named_parameters();
