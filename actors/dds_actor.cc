@@ -92,8 +92,9 @@ void DdsActor::Flush() {
 void DdsActor::Run(const std::atomic<bool>& stop, uint64_t max_steps,
                    std::chrono::nanoseconds duration) {
   const auto start = std::chrono::steady_clock::now();
-  for (uint64_t steps = 0; !stop.load(); ++steps) {
-    if (max_steps > 0 && steps >= max_steps) break;
+  while (!stop.load()) {
+    // Loop steps, not Step calls: a call held back by max_unacked_batches does not count.
+    if (max_steps > 0 && loop_->counters().loop_steps >= max_steps) break;
     if (duration.count() > 0 && std::chrono::steady_clock::now() - start >= duration) break;
     Step();
   }

@@ -62,8 +62,9 @@ class DdsActor {
   // (packed into datagrams, sent at once by one flush), Stats when a period has passed.
   void Step();
 
-  // Steps until `stop` is set, `max_steps` steps (0: no limit) or `duration` (0: no limit), then
-  // flushes and waits up to final_ack_wait for the replay to acknowledge what was sent.
+  // Steps until `stop` is set, `max_steps` loop steps (0: no limit; held steps do not count) or
+  // `duration` (0: no limit), then flushes and waits up to final_ack_wait for the replay to
+  // acknowledge what was sent.
   void Run(const std::atomic<bool>& stop, uint64_t max_steps, std::chrono::nanoseconds duration);
 
   // Emits the loop's pending records and writes every unsent batch.
