@@ -11,17 +11,13 @@
 #include "learner/td3.h"
 #include "sim/agent_state.h"
 #include "sim/scan_codec.h"
+#include "sim/split_mix.h"
 #include "sim/state_normalization.h"
 
 namespace socnav::actors {
 namespace {
 
-uint64_t SplitMix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+using sim::SplitMix64;
 
 // The stream id of the loop's own generator (noise, warm-up actions), above any world index.
 constexpr uint32_t kLoopStream = 0xffffffffu;

@@ -11,19 +11,12 @@
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
 #include "sim/kinematics.h"
+#include "sim/split_mix.h"
 #include "sim/state_normalization.h"
 
 namespace socnav::learner {
-namespace {
 
-uint64_t SplitMix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-}  // namespace
+using sim::SplitMix64;
 
 uint64_t DefaultEvalSeed(const config::Config& cfg) { return cfg.run().seed() ^ 0x6576616c5eedULL; }
 
