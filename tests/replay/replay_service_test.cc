@@ -111,7 +111,7 @@ TEST(ReplayService, StrictScheduleHoldsGUpdatesPerInsertAndUnpacedSamplesDoNotCo
   cfg.mutable_td3()->set_batch_size(8);  // 2 real items per update: 4 samples per insert
   cfg.mutable_replay()->set_samples_per_insert(100.0);  // ignored under STRICT
   cfg.mutable_replay()->set_min_size_to_sample(2);
-  cfg.mutable_replay()->set_error_buffer(4.0);
+  cfg.mutable_replay()->set_error_buffer(8.0);  // two inserts' worth, the narrowest STRICT takes
   ReplayService service(cfg);
   service.Recover(test_support::ClearedDir("replay_service", "strict"));
   ASSERT_TRUE(service.InsertBatch(1, 1, Batch(1, 1)).stored);  // 2 transitions: the minimum
@@ -121,17 +121,20 @@ TEST(ReplayService, StrictScheduleHoldsGUpdatesPerInsertAndUnpacedSamplesDoNotCo
   for (int i = 0; i < 10; ++i) {
     EXPECT_EQ(service.Sample(kEnvTable, 64, rng, now, Pacing::kUnpaced).wait, WaitStatus::kOk);
   }
-  // With 5 stored, updates of 2 real items may go on until G x (5 - 2) updates plus the buffer's
-  // 4 samples (2 updates) ahead: 8.
+  // With 5 stored, updates of 2 real items may go on until G x (5 - 2) = 6 updates plus the
+  // buffer's 8 samples (4 updates) ahead: 10.
   ASSERT_TRUE(service.InsertBatch(1, 2, Batch(1, 2)).stored);
   int updates = 0;
   while (service.Sample(kEnvTable, 2, rng, now).wait == WaitStatus::kOk) ++updates;
-  EXPECT_EQ(updates, 8);
-  // Inserts wait once the learner is behind by more than the buffer, and go on after it samples.
+  EXPECT_EQ(updates, 10);
+  // Inserts go on while the learner is at most the buffer behind (diff <= 4 x 2 + 8 = 16 samples
+  // owed), then wait, and go on after it samples.
   ASSERT_TRUE(service.InsertBatch(1, 3, Batch(1, 3)).stored);
-  EXPECT_EQ(service.InsertBatch(1, 4, Batch(1, 4), milliseconds(20)).wait, WaitStatus::kTimeout);
+  ASSERT_TRUE(service.InsertBatch(1, 4, Batch(1, 4)).stored);
+  EXPECT_EQ(service.InsertBatch(1, 5, Batch(1, 5), milliseconds(20)).wait, WaitStatus::kTimeout);
   while (service.Sample(kEnvTable, 2, rng, now).wait == WaitStatus::kOk) ++updates;
-  EXPECT_TRUE(service.InsertBatch(1, 4, Batch(1, 4), milliseconds(20)).stored);
+  EXPECT_EQ(updates, 2 * (11 - 2) + 4);
+  EXPECT_TRUE(service.InsertBatch(1, 5, Batch(1, 5), milliseconds(20)).stored);
   // An unpaced sample below the minimum size is refused at once.
   ReplayService empty(cfg);
   empty.Recover(test_support::ClearedDir("replay_service", "strict_empty"));
