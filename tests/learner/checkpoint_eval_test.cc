@@ -61,7 +61,9 @@ TEST_P(CheckpointEval, GivesTheLearnersOwnNumbersEveryTime) {
   if (GetParam() != config::OBSTACLE_MAP) cfg.mutable_mbpo()->set_real_ratio(1.0);
   cfg.mutable_learner()->set_eval_every(3);
   cfg.mutable_learner()->set_eval_rounds(2);
-  const fs::path run = FreshDir("learner", "checkpoint_eval");
+  // One directory per encoder: ctest runs the three cases as parallel processes.
+  const fs::path run =
+      FreshDir("learner", "checkpoint_eval_" + std::to_string(static_cast<int>(GetParam())));
   const std::string checkpoint = TrainEvaluateAndCheckpoint(cfg, run);
   const std::string learners_table = ReadText(run / "eval" / "eval-3.csv");
   ASSERT_FALSE(learners_table.empty());
