@@ -44,7 +44,7 @@ done
 # Mean ± std over the seeds of success % per scenario, for each policy, as one markdown table.
 awk -F, '
   FNR == 1 {
-    split(FILENAME, parts, "/"); policy = parts[length(parts)]; sub(/\.csv$/, "", policy)
+    np = split(FILENAME, parts, "/"); policy = parts[np]; sub(/\.csv$/, "", policy)
     for (i = 1; i <= NF; i++) { if ($i == "scenario") sc = i; if ($i ~ /^success/) c = i }
     next
   }
