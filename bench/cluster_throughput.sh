@@ -3,8 +3,9 @@
 # (all actors), learner updates/s, imagined transitions/s and policy lag in updates (learner
 # updates minus the update at which the slowest actor's policy version was published) over the
 # second half of a DURATION-second run, from the run's monitor.csv: medians of the per-second
-# values, except imagined/s, which comes in bursts of one rollout batch (whole seconds with none)
-# and is the growth of imagined_total over that half divided by its length.
+# values, except env steps/s and imagined/s, which come in bursts (actors held back by STRICT
+# step a window of batches at a time; rollouts a batch at a time) and are the growth of each
+# actor's env_steps (summed) and of imagined_total over that half divided by its length.
 # Each actor count runs once per mbpo.schedule in SCHEDULES (the config with `mbpo { schedule: S }`
 # appended), so STRICT and FREE_RUNNING compare on the same machine in one run.
 # usage: bench/cluster_throughput.sh [BUILD_DIR]   (default build/release)
@@ -27,7 +28,7 @@ summarize() {
   awk -F, -v k="$publish_every" '
     NR == 1 { next }
     { t = int($1); if (!t0 || t < t0) t0 = t; if (t > t1) t1 = t }
-    $3 == "actor" && $4 == "steps_per_s" { steps[t, $2] = $5; actors[$2] = 1 }
+    $3 == "actor" && $4 == "env_steps" { steps[t, $2] = $5; actors[$2] = 1 }
     $3 == "actor" && $4 == "policy_version" { ver[t, $2] = $5 }
     $3 == "learner" && $4 == "updates_per_s" { ups[t] = $5 }
     $3 == "learner" && $4 == "updates" { upd[t] = $5 }
@@ -40,18 +41,19 @@ summarize() {
       ns = nu = nl = 0
       ia = ib = -1
       for (t = t0 + int((t1 - t0) / 2); t <= t1; t++) {
-        s = 0; have = 0; slow = -1
+        slow = -1
         for (p in actors) {
-          if ((t, p) in steps) { s += steps[t, p]; have = 1 }
+          if ((t, p) in steps) { if (!(p in sa)) { sa[p] = steps[t, p]; ta[p] = t }; sb[p] = steps[t, p]; tb[p] = t }
           if ((t, p) in ver && (slow < 0 || ver[t, p] < slow)) slow = ver[t, p]
         }
-        if (have) S[++ns] = s
         if (t in ups) U[++nu] = ups[t]
         if (t in img) { if (ia < 0) ia = t; ib = t }
         if ((t in upd) && slow >= 1) L[++nl] = upd[t] - (slow - 1) * k
       }
       imagined = ib > ia ? (img[ib] - img[ia]) / (ib - ia) : 0
-      printf "%.1f %.2f %.1f %.0f\n", median(S, ns), median(U, nu), imagined, median(L, nl)
+      env = 0
+      for (p in sa) if (tb[p] > ta[p]) env += (sb[p] - sa[p]) / (tb[p] - ta[p])
+      printf "%.1f %.2f %.1f %.0f\n", env, median(U, nu), imagined, median(L, nl)
     }' "$1"
 }
 
