@@ -65,25 +65,20 @@ TEST_P(Method, TrainsEndToEndAndItsCheckpointLoadsInSocnavEval) {
       std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/methods/" + c.method + ".textproto";
   const std::string text = test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR) +
                            "\n# socnav-overlay: " + c.method + "\n" + ReadText(overlay);
-  const test_support::TestCluster cluster(::testing::TempDir() + "/socnav_method_" + c.name, text,
-                                          c.domain);
+  test_support::TestCluster cluster(::testing::TempDir() + "/socnav_method_" + c.name, text,
+                                    c.domain);
   common::dds::Domain domain(test_support::TestDomainOptions(c.domain));
   common::dds::Participant participant(domain);
   test_support::StatsWatcher watcher(participant);
 
-  std::vector<std::unique_ptr<ChildProcess>> processes;
-  processes.push_back(cluster.Start(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()}));
+  cluster.Launch(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()});
   if (c.model_based) {
-    processes.push_back(
-        cluster.Start(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()}));
+    cluster.Launch(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()});
   }
-  processes.push_back(cluster.Start(SOCNAV_ACTOR_BIN, "actor", {"--actor-id", "1"}));
-  auto learner = cluster.Start(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()});
-  const auto logs = [&] {
-    std::vector<ChildProcess*> all{learner.get()};
-    for (const auto& p : processes) all.push_back(p.get());
-    return test_support::Logs(all);
-  };
+  cluster.Launch(SOCNAV_ACTOR_BIN, "actor", {"--actor-id", "1"});
+  ChildProcess* learner =
+      cluster.Launch(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()});
+  const auto logs = [&] { return cluster.Logs(); };
 
   ASSERT_TRUE(watcher.WaitFor(
       [](const ClusterStats& s) {
@@ -115,10 +110,7 @@ TEST_P(Method, TrainsEndToEndAndItsCheckpointLoadsInSocnavEval) {
         << table;
   }
 
-  for (auto it = processes.rbegin(); it != processes.rend(); ++it) {
-    EXPECT_EQ(test_support::ExitCode((*it)->Stop(SIGTERM)), 0) << (*it)->log_path() << "\n"
-                                                               << (*it)->Log();
-  }
+  EXPECT_EQ(cluster.StopAll(), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Paper, Method,

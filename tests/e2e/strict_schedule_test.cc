@@ -51,30 +51,23 @@ std::string CaseConfig(const ScheduleCase& c) {
 
 TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
   const ScheduleCase& c = GetParam();
-  const test_support::TestCluster cluster(::testing::TempDir() + "/socnav_strict_" + c.name,
-                                          CaseConfig(c), c.domain);
+  test_support::TestCluster cluster(::testing::TempDir() + "/socnav_strict_" + c.name,
+                                    CaseConfig(c), c.domain);
   common::dds::Domain domain(test_support::TestDomainOptions(c.domain));
   common::dds::Participant participant(domain);
   test_support::StatsWatcher watcher(participant);
 
-  std::vector<std::unique_ptr<ChildProcess>> processes;
-  processes.push_back(cluster.Start(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()}));
+  cluster.Launch(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()});
   if (c.model_based) {
-    processes.push_back(
-        cluster.Start(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()}));
+    cluster.Launch(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()});
   }
-  processes.push_back(cluster.Start(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()}));
+  cluster.Launch(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()});
   std::vector<ChildProcess*> actors;
   for (int i = 1; i <= c.actors; ++i) {
-    processes.push_back(cluster.Start(SOCNAV_ACTOR_BIN, "actor-" + std::to_string(i),
-                                      {"--actor-id", std::to_string(i)}));
-    actors.push_back(processes.back().get());
+    actors.push_back(cluster.Launch(SOCNAV_ACTOR_BIN, "actor-" + std::to_string(i),
+                                    {"--actor-id", std::to_string(i)}));
   }
-  const auto logs = [&] {
-    std::vector<ChildProcess*> all;
-    for (const auto& p : processes) all.push_back(p.get());
-    return test_support::Logs(all);
-  };
+  const auto logs = [&] { return cluster.Logs(); };
 
   ASSERT_TRUE(watcher.WaitFor(
       [](const ClusterStats& s) {
@@ -113,11 +106,7 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
                                     << " stored env steps (" << kWarmup << " of warm-up)\n"
                                     << logs();
 
-  for (auto it = processes.rbegin(); it != processes.rend(); ++it) {
-    if (!(*it)->Running()) continue;
-    EXPECT_EQ(test_support::ExitCode((*it)->Stop(SIGTERM)), 0) << (*it)->log_path() << "\n"
-                                                               << (*it)->Log();
-  }
+  EXPECT_EQ(cluster.StopAll(), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Cluster, StrictSchedule,

@@ -1,7 +1,10 @@
 #pragma once
 // A cluster of socnav processes for multi-process tests: a scratch run directory with one config
 // that every process reads, processes started with the common flags on one loopback domain,
-// their logs for failure messages, and the cluster-wide maxima and minima of their Stats.
+// their logs for failure messages, stopping them all with their exit statuses checked, and the
+// cluster-wide maxima and minima of their Stats.
+
+#include <signal.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -80,6 +83,34 @@ class TestCluster {
     return std::make_unique<ChildProcess>(args, dir_ + "/logs/" + name + ".log");
   }
 
+  // Starts like Start and keeps the process, so that Logs and StopAll cover it.
+  ChildProcess* Launch(const std::string& binary, const std::string& name,
+                       std::vector<std::string> extra = {}) {
+    launched_.push_back(Start(binary, name, std::move(extra)));
+    return launched_.back().get();
+  }
+
+  // The logs of every launched process (as test_support::Logs).
+  std::string Logs() const {
+    std::vector<ChildProcess*> all;
+    for (const auto& p : launched_) all.push_back(p.get());
+    return test_support::Logs(all);
+  }
+
+  // SIGTERMs every launched process that still runs, newest first, and checks every one's exit
+  // status (also of those that exited before): "" when all exited with 0, else for each that did
+  // not its log path, wait status and log.
+  std::string StopAll() {
+    std::string failures;
+    for (auto it = launched_.rbegin(); it != launched_.rend(); ++it) {
+      ChildProcess& p = **it;
+      const int status = p.Running() ? p.Stop(SIGTERM) : p.status();
+      if (ExitCode(status) == 0) continue;
+      failures += p.log_path() + " status " + std::to_string(status) + "\n" + p.Log();
+    }
+    return failures;
+  }
+
   const std::string& dir() const { return dir_; }
   const std::string& config_path() const { return config_; }
 
@@ -87,6 +118,7 @@ class TestCluster {
   std::string dir_;
   std::string config_;
   uint32_t domain_;
+  std::vector<std::unique_ptr<ChildProcess>> launched_;
 };
 
 }  // namespace socnav::test_support
