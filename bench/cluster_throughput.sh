@@ -14,6 +14,8 @@
 #   ACTOR_COUNTS="1 2 4", SCHEDULES="STRICT FREE_RUNNING"
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
+# shellcheck source=deploy/lib.sh
+source deploy/lib.sh
 build=${1:-build/release}
 config=${CONFIG:-deploy/configs/quickstart.textproto}
 duration=${DURATION:-120}
@@ -63,7 +65,7 @@ for schedule in $schedules; do
   for n in $counts; do
     out="runs/cluster-throughput-$schedule-$n-$(date -u +%Y%m%dT%H%M%SZ)"
     mkdir -p "$out"
-    { cat "$config"; echo "# socnav-overlay: the schedule"; echo "mbpo { schedule: $schedule }"; } \
+    with_overlay "$config" "the schedule" "mbpo { schedule: $schedule }" \
       > "$out/bench-config.textproto"
     deploy/launch.sh --all --no-monitor --config "$out/bench-config.textproto" --actors "$n" \
       --duration-s "$duration" --build-dir "$build" --run-dir "$out" > /dev/null

@@ -23,8 +23,7 @@ mkdir -p "$out"
 for seed in $seeds; do
   run="$out/seed-$seed"
   mkdir -p "$run"
-  { cat "$config"; echo "# socnav-overlay: the seed"; echo "run { seed: $seed }"; } \
-    > "$run/preset.textproto"
+  with_overlay "$config" "the seed" "run { seed: $seed }" > "$run/preset.textproto"
   deploy/launch.sh --all --no-monitor --config "$run/preset.textproto" --actors "$actors" \
     --duration-s "$duration" --build-dir "$build" --run-dir "$run" --grace-s 60 > /dev/null
   learned=$(ls -1t "$run"/eval/eval-*.csv | head -1)

@@ -30,6 +30,8 @@ export LC_NUMERIC=C  # $EPOCHREALTIME with a '.'
 
 root="$(dirname "$(readlink -f "$0")")/.."
 root="$(readlink -f "$root")"
+# shellcheck source=deploy/lib.sh
+source "$root/deploy/lib.sh"
 
 config="$root/deploy/configs/quickstart.textproto"
 build_dir="$root/build/release"
@@ -149,12 +151,9 @@ run_config="$run_dir/config.textproto"
 if [[ -z "$overlay" ]]; then
   cp "$config" "$run_config"
 else
-  {
-    cat "$config"
-    printf '\n# socnav-overlay: deploy/configs/methods/%s.textproto (launch.sh --method %s)\n' \
-      "$method" "$method"
-    cat "$overlay"
-  } >"$run_config"
+  with_overlay "$config" \
+    "deploy/configs/methods/$method.textproto (launch.sh --method $method)" "$(cat "$overlay")" \
+    >"$run_config"
 fi
 echo "launch $$" >"$run_dir/pids"
 # launch.sh's own messages go to fd 3 (the original stderr) and logs/launch.log; what bash itself

@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Shell helpers shared by deploy/ and bench/ scripts (source it; it defines functions only).
 
 # Mean of the success_rate column over the scenario rows of a results CSV (the metrics CSV of
@@ -30,4 +31,12 @@ success_table() {
       for (f = 1; f <= k; f++) line = line sprintf(" %.1f |", n ? sum[f] / n : 0)
       print line
     }' "$@"
+}
+
+# Prints config file $1, then a "# socnav-overlay: $2" line and the overlay text $3, which the
+# config loader merges over the file (README "Config"). Usage:
+#   with_overlay base.textproto "the seed" "run { seed: 2 }" > run.textproto
+with_overlay() {
+  cat "$1"
+  printf '\n# socnav-overlay: %s\n%s\n' "$2" "$3"
 }
