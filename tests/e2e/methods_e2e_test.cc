@@ -17,11 +17,14 @@
 #include "common/dds/participant.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
+#include "tests/support/read_file.h"
 #include "tests/support/stats_watcher.h"
 #include "tests/support/test_cluster.h"
 
 namespace socnav {
 namespace {
+
+using test_support::ReadText;
 
 namespace fs = std::filesystem;
 using std::chrono::seconds;
@@ -37,13 +40,6 @@ struct MethodCase {
 };
 
 class Method : public ::testing::TestWithParam<MethodCase> {};
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // The newest ckpt-*.bundle under `dir` (by name: the update count is zero-padded), or "".
 std::string NewestCheckpoint(const std::string& dir) {

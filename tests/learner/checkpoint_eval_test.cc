@@ -15,23 +15,19 @@
 #include "common/tensor_bundle.h"
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/support/read_file.h"
 #include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
 namespace {
+
+using test_support::ReadText;
 
 namespace fs = std::filesystem;
 using test_support::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // A learner on `cfg` trained 3 updates (the evaluation at 3 written on this thread), then
 // checkpointed; returns the checkpoint's path.

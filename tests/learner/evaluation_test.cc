@@ -15,23 +15,19 @@
 
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/support/read_file.h"
 #include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
 namespace {
+
+using test_support::ReadText;
 
 namespace fs = std::filesystem;
 using test_support::FreshDir;
 using testing::MakeImagined;
 using testing::MakeSample;
 using testing::TinyConfig;
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 int Lines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));

@@ -12,10 +12,13 @@
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
 #include "tests/support/child_process.h"
+#include "tests/support/read_file.h"
 #include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
 namespace {
+
+using test_support::ReadText;
 
 namespace fs = std::filesystem;
 using test_support::ChildProcess;
@@ -32,13 +35,6 @@ std::string WriteConfig(const fs::path& dir) {
   const fs::path path = dir / "eval.textproto";
   std::ofstream(path) << common::ConfigToText(EvalConfig());
   return path.string();
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 TEST(SocnavEvalProcess, ACorruptCheckpointExitsOneWithOneLineNamingIt) {
