@@ -1,5 +1,6 @@
 #include "modelserver/dds_model_server.h"
 
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -199,11 +200,13 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
   counters_.holdout_loss = summary.holdout_loss;
   if (!fresh.empty()) counters_.prediction_mse = mse;
   spdlog::info(
-      "model version {} at {} env inserts: {} samples, {} steps in {:.1f} s, elite held-out "
-      "loss {:.4g}, 1-step map mse {:.4g} on {} fresh samples; checkpoint {}",
+      "model version {} at {} env inserts: {} samples, {} steps in {:.1f} s (epochs per member "
+      "{}, kept epochs {}, {} stopped early on the held-out loss), elite held-out loss {:.4g}, "
+      "1-step map mse {:.4g} on {} fresh samples; checkpoint {}",
       summary.model_version, env_inserts, samples.size(), summary.report.steps,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-      summary.holdout_loss, mse, fresh.size(), path);
+      fmt::join(summary.report.epochs, ","), fmt::join(summary.report.best_epoch, ","),
+      summary.report.early_stopped, summary.holdout_loss, mse, fresh.size(), path);
 }
 
 void DdsModelServer::Imagine(const replay::SampleBatch& batch,

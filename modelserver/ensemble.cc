@@ -23,6 +23,26 @@ EgoBatch SelectEgo(const EgoBatch& ego, const torch::Tensor& idx) {
           ego.goal_distance.index_select(0, idx), ego.progress.index_select(0, idx)};
 }
 
+// Copies of every parameter and buffer of `module`, in its own order.
+std::vector<torch::Tensor> CloneState(const torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> out;
+  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach().clone());
+  for (const torch::Tensor& b : module.buffers()) out.push_back(b.detach().clone());
+  return out;
+}
+
+// Writes a CloneState of the same module back into it.
+void LoadState(torch::nn::Module& module, const std::vector<torch::Tensor>& state) {
+  torch::NoGradGuard no_grad;
+  std::size_t i = 0;
+  for (torch::Tensor& p : module.parameters()) p.copy_(state[i++]);
+  for (torch::Tensor& b : module.buffers()) b.copy_(state[i++]);
+}
+
+// MBPO's threshold: an epoch improves on the best held-out loss when it is 1 % lower.
+constexpr double kMinRelativeImprovement = 0.01;
+
 WorldModelInput SelectInput(const WorldModelInput& in, const torch::Tensor& idx) {
   return {in.stack.index_select(0, idx), in.velocity.index_select(0, idx),
           in.goal.index_select(0, idx), in.action.index_select(0, idx)};
@@ -78,9 +98,10 @@ void Ensemble::set_elites(const std::vector<int64_t>& elites) {
 TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& limits,
                             const StopFn& stop) {
   const int64_t n = data.size();
-  if (n < 1 || limits.max_epochs < 1 || limits.max_steps < 1) {
+  if (n < 1 || limits.max_epochs < 1 || limits.max_steps < 1 || limits.patience < 0) {
     throw std::invalid_argument(
-        "Ensemble::Train: needs a non-empty dataset and positive max_epochs and max_steps");
+        "Ensemble::Train: needs a non-empty dataset, positive max_epochs and max_steps and a "
+        "patience of at least 0");
   }
   std::vector<int64_t> order(n);
   std::iota(order.begin(), order.end(), 0);
@@ -99,7 +120,7 @@ TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& li
     std::uniform_int_distribution<std::size_t> pick(0, train_indices_.size() - 1);
     bootstrap_[m].resize(train_indices_.size());
     for (int64_t& i : bootstrap_[m]) i = train_indices_[pick(member_rngs_[m])];
-    report.steps += TrainMember(m, data, limits, stop, &report.stopped);
+    TrainMember(m, data, scored, limits, stop, &report);
     if (report.stopped || (stop && stop())) {
       report.stopped = true;
       report.elites = elites_;
@@ -117,32 +138,68 @@ TrainReport Ensemble::Train(const TransitionDataset& data, const TrainLimits& li
   return report;
 }
 
-int64_t Ensemble::TrainMember(std::size_t m, const TransitionDataset& data,
-                              const TrainLimits& limits, const StopFn& stop, bool* stopped) {
+void Ensemble::TrainMember(std::size_t m, const TransitionDataset& data,
+                           const TransitionDataset& scored, const TrainLimits& limits,
+                           const StopFn& stop, TrainReport* report) {
   WorldModelImpl& model = *members_[m];
-  torch::optim::Adam& optimizer = *optimizers_[m];
-  model.train();
+  const bool early_stop = limits.patience > 0;
+  double best_loss = early_stop ? Evaluate(m, scored) : 0.0;
+  std::vector<torch::Tensor> best_state;  // the weights of best_epoch (0: those at the start)
+  if (early_stop) best_state = CloneState(model);
+  int64_t best_epoch = 0;
+  int64_t stale_epochs = 0;
   std::vector<int64_t> order = bootstrap_[m];
   int64_t steps = 0;
-  for (int64_t epoch = 0; epoch < limits.max_epochs && steps < limits.max_steps; ++epoch) {
+  int64_t epoch = 0;
+  bool patience_ran_out = false;
+  while (epoch < limits.max_epochs && steps < limits.max_steps) {
     std::shuffle(order.begin(), order.end(), member_rngs_[m]);
-    for (std::size_t start = 0; start < order.size() && steps < limits.max_steps;
-         start += batch_size_) {
-      if (stop && stop()) {
-        *stopped = true;
-        return steps;
-      }
-      const std::size_t end = std::min(order.size(), start + static_cast<std::size_t>(batch_size_));
-      const TransitionDataset batch = data.Select(
-          ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end)));
-      optimizer.zero_grad();
-      const WorldModelOutput out = model.forward(InputOf(batch));
-      model.Loss(out, batch.next_map, batch.reward).total.backward();
-      optimizer.step();
-      ++steps;
+    model.train();
+    const bool finished = TrainEpoch(m, data, order, limits, stop, &steps);
+    if (!finished) {
+      report->steps += steps;
+      report->stopped = true;
+      return;
+    }
+    ++epoch;
+    if (!early_stop) continue;
+    const double loss = Evaluate(m, scored);
+    stale_epochs = loss < best_loss * (1.0 - kMinRelativeImprovement) ? 0 : stale_epochs + 1;
+    if (loss < best_loss) {
+      best_loss = loss;
+      best_state = CloneState(model);
+      best_epoch = epoch;
+    }
+    if (stale_epochs >= limits.patience) {
+      patience_ran_out = epoch < limits.max_epochs && steps < limits.max_steps;
+      break;
     }
   }
-  return steps;
+  if (early_stop && best_epoch != epoch) LoadState(model, best_state);
+  report->steps += steps;
+  report->epochs.push_back(epoch);
+  report->best_epoch.push_back(early_stop ? best_epoch : epoch);
+  if (patience_ran_out) ++report->early_stopped;
+}
+
+bool Ensemble::TrainEpoch(std::size_t m, const TransitionDataset& data,
+                          const std::vector<int64_t>& order, const TrainLimits& limits,
+                          const StopFn& stop, int64_t* steps) {
+  WorldModelImpl& model = *members_[m];
+  torch::optim::Adam& optimizer = *optimizers_[m];
+  for (std::size_t start = 0; start < order.size() && *steps < limits.max_steps;
+       start += batch_size_) {
+    if (stop && stop()) return false;
+    const std::size_t end = std::min(order.size(), start + static_cast<std::size_t>(batch_size_));
+    const TransitionDataset batch = data.Select(
+        ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end)));
+    optimizer.zero_grad();
+    const WorldModelOutput out = model.forward(InputOf(batch));
+    model.Loss(out, batch.next_map, batch.reward).total.backward();
+    optimizer.step();
+    ++*steps;
+  }
+  return true;
 }
 
 double Ensemble::Evaluate(std::size_t m, const TransitionDataset& data) const {

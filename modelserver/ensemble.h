@@ -30,10 +30,14 @@ struct TransitionDataset {
   TransitionDataset Select(const torch::Tensor& indices) const;
 };
 
-// Bounds on one Train call, per member; both must be positive.
+// Bounds on one Train call, per member; max_epochs and max_steps must be positive.
 struct TrainLimits {
   int64_t max_epochs = 1;  // passes over the member's bootstrap resample
   int64_t max_steps = 1;   // optimizer steps
+  // Held-out early stop (MBPO's): a member stops after `patience` epochs in a row without
+  // lowering its best held-out loss by 1 % (its loss before the call counts as the first best)
+  // and ends with the weights of its best epoch. 0: off, members end with their last weights.
+  int64_t patience = 0;
 };
 
 // Asked before every optimizer step and every member's held-out scoring of a Train call; true
@@ -44,6 +48,11 @@ struct TrainReport {
   std::vector<double> holdout_loss;  // per member, after training (weighted total loss)
   std::vector<int64_t> elites;       // member indices, best held-out loss first
   int64_t steps = 0;                 // optimizer steps over all members
+  std::vector<int64_t> epochs;       // per member trained to the end: epochs run
+  // Per member trained to the end: the epoch whose weights it kept (0: those before the call);
+  // the last epoch run unless limits.patience brought back an earlier one.
+  std::vector<int64_t> best_epoch;
+  std::size_t early_stopped = 0;  // members that limits.patience stopped before the other limits
   // The StopFn ended the call: holdout_loss covers only the members scored before, the elites
   // are the previous ones, and the members trained so far keep their partial updates.
   bool stopped = false;
@@ -60,8 +69,8 @@ class Ensemble {
   // Splits `data` into train and held-out (holdout_fraction, at least one held-out sample when
   // N >= 2 and the fraction is positive), draws each member a fresh bootstrap resample of the
   // training split, trains every member within `limits`, then ranks the members by held-out
-  // loss (training loss when nothing is held out) and keeps the best `elites` of them; returns
-  // early with report.stopped once `stop` returns true.
+  // loss (training loss when nothing is held out; the same split scores limits.patience) and
+  // keeps the best `elites` of them; returns early with report.stopped once `stop` returns true.
   TrainReport Train(const TransitionDataset& data, const TrainLimits& limits,
                     const StopFn& stop = {});
 
@@ -90,9 +99,15 @@ class Ensemble {
   const std::vector<int64_t>& bootstrap(std::size_t m) const { return bootstrap_[m]; }
 
  private:
-  // Optimizer steps taken on member m; sets *stopped when `stop` ended them.
-  int64_t TrainMember(std::size_t m, const TransitionDataset& data, const TrainLimits& limits,
-                      const StopFn& stop, bool* stopped);
+  // Trains member m on its resample of `data` within `limits`, scoring the early stop on
+  // `scored`; adds to `report` (steps, and epochs, best_epoch, early_stopped unless `stop`
+  // ended it, which sets report->stopped).
+  void TrainMember(std::size_t m, const TransitionDataset& data, const TransitionDataset& scored,
+                   const TrainLimits& limits, const StopFn& stop, TrainReport* report);
+  // One pass over `order` (member m's shuffled resample) within the steps left; false when
+  // `stop` ended it.
+  bool TrainEpoch(std::size_t m, const TransitionDataset& data, const std::vector<int64_t>& order,
+                  const TrainLimits& limits, const StopFn& stop, int64_t* steps);
 
   int64_t batch_size_;
   double holdout_fraction_;

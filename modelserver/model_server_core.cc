@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -14,12 +15,20 @@ namespace {
 
 constexpr int64_t kEvalChunk = 64;
 
+// modelserver.first_train_max_epochs epochs with no step bound, or `later` when it is 0.
+TrainLimits FirstTrainingLimits(const config::ModelServerConfig& cfg, const TrainLimits& later) {
+  if (cfg.first_train_max_epochs() == 0) return later;
+  return {cfg.first_train_max_epochs(), std::numeric_limits<int64_t>::max(), later.patience};
+}
+
 }  // namespace
 
 ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOptions& options,
                                  uint64_t seed)
     : mbpo_(cfg.mbpo()),
-      limits_{cfg.modelserver().train_max_epochs(), cfg.modelserver().train_max_steps()},
+      limits_{cfg.modelserver().train_max_epochs(), cfg.modelserver().train_max_steps(),
+              cfg.modelserver().holdout_patience()},
+      first_limits_(FirstTrainingLimits(cfg.modelserver(), limits_)),
       shape_(StackShapeOf(cfg)),
       ensemble_(cfg, options, seed),
       rollout_(ensemble_, cfg),
@@ -45,7 +54,8 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
       stop ? std::optional<bundle::TensorBundle>(CheckpointBundle(ensemble_, state_))
            : std::nullopt;
   const auto start = std::chrono::steady_clock::now();
-  summary.report = ensemble_.Train(data, limits_, stop);
+  summary.report =
+      ensemble_.Train(data, state_.model_version == 0 ? first_limits_ : limits_, stop);
   if (summary.report.stopped) {
     state_ = RestoreCheckpoint(&ensemble_, *before, "the model before the stopped training");
     summary.discarded = true;

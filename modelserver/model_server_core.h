@@ -44,7 +44,9 @@ class ModelServerCore {
   // only: under mbpo.schedule STRICT env steps alone decide).
   bool Due(uint64_t env_inserts, double rollout_s = std::numeric_limits<double>::infinity()) const;
 
-  // Trains every member on `data` within modelserver.train_max_epochs/steps, then the model
+  // Trains every member on `data` within modelserver.train_max_epochs/steps (the first training
+  // of a fresh model within first_train_max_epochs when set), with modelserver.holdout_patience's
+  // early stop, then the model
   // version goes up by one and the training is remembered as made at `env_inserts`. When `stop`
   // (Ensemble::Train) ends it early the round is discarded: members, optimizers, elites and the
   // state are restored to those before the call and summary.discarded is set.
@@ -78,7 +80,8 @@ class ModelServerCore {
 
  private:
   config::MbpoConfig mbpo_;
-  TrainLimits limits_;
+  TrainLimits limits_;        // every training of a trained or restored model
+  TrainLimits first_limits_;  // the first training of a fresh one
   replay::StackShape shape_;
   Ensemble ensemble_;
   Rollout rollout_;

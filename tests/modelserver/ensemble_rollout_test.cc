@@ -119,6 +119,66 @@ TEST(WorldModelEnsemble, AStopEndsTrainingBeforeTheNextStepAndKeepsTheElites) {
   EXPECT_EQ(full.holdout_loss.size(), ensemble.size());
 }
 
+// Held-out losses of every member on the last Train call's held-out split.
+std::vector<double> HeldOutLosses(const Ensemble& ensemble, const TransitionDataset& data) {
+  const TransitionDataset held = data.Select(torch::tensor(ensemble.holdout_indices()));
+  std::vector<double> out;
+  for (std::size_t m = 0; m < ensemble.size(); ++m) out.push_back(ensemble.Evaluate(m, held));
+  return out;
+}
+
+TEST(WorldModelEnsemble, HeldOutEarlyStopEndsAfterPatienceStaleEpochs) {
+  torch::set_num_threads(1);
+  torch::manual_seed(5);
+  config::Config cfg = Tiny();
+  cfg.mutable_world_model()->set_lr(0.0);  // nothing can improve: every epoch is stale
+  Ensemble ensemble(cfg, TinyOptions(cfg), 19);
+  const TransitionDataset data = Synthetic(40);
+  const TrainReport report = ensemble.Train(data, {100, 1000000, 3});
+  EXPECT_EQ(report.epochs, std::vector<int64_t>(4, 3));
+  EXPECT_EQ(report.best_epoch, std::vector<int64_t>(4, 0));
+  EXPECT_EQ(report.early_stopped, 4u);
+  EXPECT_EQ(report.steps, 4 * 3 * 4) << "30 training rows in batches of 8: 4 steps per epoch";
+
+  // Without patience the epoch bound ends it.
+  const TrainReport bounded = ensemble.Train(data, {5, 1000000, 0});
+  EXPECT_EQ(bounded.epochs, std::vector<int64_t>(4, 5));
+  EXPECT_EQ(bounded.best_epoch, std::vector<int64_t>(4, 5));
+  EXPECT_EQ(bounded.early_stopped, 0u);
+  EXPECT_THROW(ensemble.Train(data, {5, 10, -1}), std::invalid_argument);
+}
+
+TEST(WorldModelEnsemble, EarlyStopKeepsEveryMembersBestWeightsNeverWorseThanBefore) {
+  torch::set_num_threads(1);
+  config::Config cfg = Tiny();
+  cfg.mutable_world_model()->set_lr(5.0);  // every step overshoots: training makes it worse
+  const TransitionDataset data = Synthetic(40);
+  for (const int64_t patience : {0, 2}) {
+    torch::manual_seed(6);
+    Ensemble ensemble(cfg, TinyOptions(cfg), 20);
+    // The held-out split follows the seed alone: a twin with the same seed shows it beforehand.
+    Ensemble twin(cfg, TinyOptions(cfg), 20);
+    twin.Train(data, {1, 1});
+    const TransitionDataset held = data.Select(torch::tensor(twin.holdout_indices()));
+    std::vector<double> before;
+    for (std::size_t m = 0; m < ensemble.size(); ++m) before.push_back(ensemble.Evaluate(m, held));
+
+    const TrainReport report = ensemble.Train(data, {6, 1000000, patience});
+    ASSERT_EQ(ensemble.holdout_indices(), twin.holdout_indices());
+    const std::vector<double> after = HeldOutLosses(ensemble, data);
+    int worse = 0;
+    for (std::size_t m = 0; m < ensemble.size(); ++m) {
+      if (!(after[m] <= before[m] * (1 + 1e-6))) ++worse;  // NaN counts as worse
+      if (patience > 0) {
+        EXPECT_NEAR(after[m], report.holdout_loss[m], 1e-4 * (1 + after[m]));
+        EXPECT_LE(report.epochs[m] - report.best_epoch[m], patience) << m;
+        EXPECT_LE(after[m], before[m] * (1 + 1e-6)) << "member " << m << " kept its best weights";
+      }
+    }
+    if (patience == 0) EXPECT_GT(worse, 0) << "lr 5 must hurt someone, or this test shows nothing";
+  }
+}
+
 TEST(WorldModelEnsemble, PredictionUsesARandomEliteForEverySample) {
   torch::set_num_threads(1);
   torch::manual_seed(3);

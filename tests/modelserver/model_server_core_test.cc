@@ -190,6 +190,32 @@ TEST(ModelServerCore, FullTrainingTimeShareTrainsWheneverDue) {
   EXPECT_TRUE(core.Due(170, 0.0));
 }
 
+TEST(ModelServerCore, TheFirstTrainingRunsItsOwnEpochsWithoutTheStepBound) {
+  torch::manual_seed(4);
+  config::Config cfg = Tiny();
+  cfg.mutable_modelserver()->set_train_max_steps(1);
+  cfg.mutable_modelserver()->set_first_train_max_epochs(3);
+  ModelServerCore core(cfg, TinyOptions(cfg), 11);
+  const DatasetBuilder builder(cfg);
+  const TransitionDataset d = builder.Build(HandMadeSamples(8, 4));
+  // 8 rows, 2 held out: 6 training rows in batches of 4 are 2 steps per epoch.
+  const TrainingSummary first = core.Train(d, 120);
+  EXPECT_EQ(first.report.epochs, (std::vector<int64_t>{3, 3}));
+  EXPECT_EQ(first.report.steps, 2 * 3 * 2);
+  const TrainingSummary later = core.Train(d, 200);
+  EXPECT_EQ(later.report.steps, 2 * 1);
+  EXPECT_EQ(later.report.epochs, (std::vector<int64_t>{1, 1}));
+
+  // With patience the first training ends on the held-out loss, well before its bound.
+  cfg.mutable_modelserver()->set_first_train_max_epochs(1000);
+  cfg.mutable_modelserver()->set_holdout_patience(2);
+  cfg.mutable_world_model()->set_lr(0.0);
+  ModelServerCore patient(cfg, TinyOptions(cfg), 11);
+  const TrainingSummary stopped = patient.Train(d, 120);
+  EXPECT_EQ(stopped.report.epochs, (std::vector<int64_t>{2, 2}));
+  EXPECT_EQ(stopped.report.early_stopped, 2u);
+}
+
 TEST(ModelServerCore, TrainsWhenDueThenImaginesWithItsVersions) {
   torch::manual_seed(4);
   const config::Config cfg = Tiny();
