@@ -3,7 +3,7 @@
 # runs, and the DDS adapter (transitions with resend, episode results, stats, weight hot-swap).
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
-add_library(socnav_actor STATIC actor_loop.cc torch_policy.cc dds_actor.cc)
+add_library(socnav_actor STATIC actor_loop.cc torch_policy.cc resend_buffer.cc dds_actor.cc)
 target_include_directories(socnav_actor PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_actor PUBLIC socnav_sim socnav_policy socnav_td3 socnav_bundle
                                           socnav_dds spdlog::spdlog PRIVATE ZLIB::ZLIB)

@@ -51,6 +51,8 @@ DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
       episodes_(participant_, episode_topic_, dds::qos::EpisodeResults()),
       stats_(participant_, process_, "actor"),
       sink_(std::make_unique<Sink>(this)),
+      resend_(std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::duration<double>(cfg.actor().resend_timeout_s()))),
       last_stats_(std::chrono::steady_clock::now()) {
   const torch::Device device(cfg.compute().device());
   torch::manual_seed(DeriveSeed(cfg.run().seed(), options.actor.actor_id, kPolicyInitStream));
@@ -70,7 +72,7 @@ DdsActor::~DdsActor() = default;
 void DdsActor::Step() {
   // Back-pressure: with actor.max_unacked_batches unacknowledged the actor waits for the replay
   // (a full log, a rate limiter holding inserts for the learner under STRICT) instead of stepping.
-  if (buffer_.size() < cfg_.actor().max_unacked_batches()) {
+  if (resend_.size() < cfg_.actor().max_unacked_batches()) {
     loop_->Step();
   } else {
     ++held_steps_;
@@ -78,6 +80,10 @@ void DdsActor::Step() {
   }
   PollWatermarks();
   DetectNewReaders();
+  if (resend_.ResendIfOverdue(std::chrono::steady_clock::now())) {
+    spdlog::warn("{}: no acknowledgement for {} batches from sequence {}; sending them again",
+                 process_, resend_.size(), resend_.front().sequence);
+  }
   SendUnsent();
   if (std::chrono::steady_clock::now() - last_stats_ >= options_.stats_period) PublishStats();
 }
@@ -100,7 +106,7 @@ void DdsActor::Run(const std::atomic<bool>& stop, uint64_t max_steps,
   }
   Flush();
   const auto deadline = std::chrono::steady_clock::now() + options_.final_ack_wait;
-  while (!buffer_.empty() && transitions_.MatchedReaders() > 0 &&
+  while (!resend_.empty() && transitions_.MatchedReaders() > 0 &&
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     PollWatermarks();
@@ -108,15 +114,15 @@ void DdsActor::Run(const std::atomic<bool>& stop, uint64_t max_steps,
     SendUnsent();
   }
   PublishStats();
-  if (!buffer_.empty()) {
+  if (!resend_.empty()) {
     spdlog::warn("{}: stopping with {} batches not acknowledged by a replay", process_,
-                 buffer_.size());
+                 resend_.size());
   }
 }
 
 void DdsActor::Enqueue(std::vector<replay::StepRecord> records) {
-  buffer_.push_back({next_sequence_++, std::move(records)});
-  unacked_ = buffer_.size();
+  resend_.Add(std::move(records));
+  unacked_ = resend_.size();
 }
 
 void DdsActor::PublishEpisode(const EpisodeReport& report) {
@@ -148,23 +154,24 @@ void DdsActor::PollWatermarks() {
     for (std::size_t i = 0; i < watermark_samples_.size(); ++i) {
       if (!watermark_samples_.valid(i) || watermark_samples_[i].actor != actor) continue;
       const uint64_t mark = watermark_samples_[i].sequence_number;
-      if (mark >= next_sequence_) {
-        // A replay that stored batches of an earlier run of this actor id: it drops everything
-        // at or below `mark` as a duplicate, so what is buffered goes again numbered after it.
-        spdlog::info("{}: replay watermark {} is ahead of this run; renumbering {} batches",
-                     process_, mark, buffer_.size());
-        uint64_t sequence = mark;
-        for (Pending& p : buffer_) p.sequence = ++sequence;
-        next_sequence_ = sequence + 1;
-        sent_upto_ = max_written_ = mark;
-      } else {
-        while (!buffer_.empty() && buffer_.front().sequence <= mark) buffer_.pop_front();
-        sent_upto_ = std::max(sent_upto_, mark);
+      const std::size_t buffered = resend_.size();
+      switch (resend_.Acknowledge(mark, std::chrono::steady_clock::now())) {
+        case WatermarkOutcome::kApplied:
+          break;
+        case WatermarkOutcome::kRenumbered:
+          spdlog::info("{}: replay watermark {} is ahead of this run; renumbering {} batches",
+                       process_, mark, buffered);
+          break;
+        case WatermarkOutcome::kRefused:
+          spdlog::warn("{}: refused watermark {}: above every batch this actor wrote", process_,
+                       mark);
+          break;
       }
-      watermark_ = std::max(watermark_.load(), mark);
     }
   }
-  unacked_ = buffer_.size();
+  watermark_ = resend_.watermark();
+  unacked_ = resend_.size();
+  refused_watermarks_ = resend_.counters().refused_watermarks;
 }
 
 void DdsActor::DetectNewReaders() {
@@ -175,33 +182,30 @@ void DdsActor::DetectNewReaders() {
   seen_matches_ = status.total_count;
   // A (re)appearing replay never saw what was written before it matched: everything above the
   // watermark goes again, oldest first.
-  if (!buffer_.empty()) {
+  if (!resend_.empty()) {
     spdlog::info("{}: transitions reader matched; resending {} batches from sequence {}", process_,
-                 buffer_.size(), buffer_.front().sequence);
+                 resend_.size(), resend_.front().sequence);
   }
-  sent_upto_ = buffer_.empty() ? sent_upto_ : buffer_.front().sequence - 1;
+  resend_.OnReaderMatched();
 }
 
 void DdsActor::SendUnsent() {
   const uint32_t actor = options_.actor.actor_id;
-  for (const Pending& p : buffer_) {
-    if (p.sequence <= sent_upto_) continue;
+  resend_.WriteUnsent(std::chrono::steady_clock::now(), [&](const PendingBatch& p) {
     try {
       transitions_.Write(encoder_.Encode(actor, p.sequence, p.records));
     } catch (const dds::DdsError& e) {
       if (e.code() != DDS_RETCODE_TIMEOUT) throw;
       spdlog::warn("{}: transitions write blocked (replay behind); batch {} retried next step",
                    process_, p.sequence);
-      break;
+      return false;
     }
-    if (p.sequence <= max_written_) {
-      ++resent_;
-    } else {
-      ++sent_;
-      max_written_ = p.sequence;
-    }
-    sent_upto_ = p.sequence;
-  }
+    return true;
+  });
+  const ResendCounters& c = resend_.counters();
+  sent_ = c.sent;
+  resent_ = c.resent;
+  resend_timeouts_ = c.timeouts;
   transitions_.Flush();
 }
 
@@ -221,6 +225,8 @@ void DdsActor::PublishStats() {
       {"unacked_batches", static_cast<double>(c.unacked_batches)},
       {"held_steps", static_cast<double>(c.held_steps)},
       {"resent_batches", static_cast<double>(c.resent_batches)},
+      {"resend_timeouts", static_cast<double>(c.resend_timeouts)},
+      {"refused_watermarks", static_cast<double>(c.refused_watermarks)},
       {"agent_steps", static_cast<double>(c.loop.agent_steps)},
       {"sent_batches", static_cast<double>(c.sent_batches)},
       {"weights_rejected", static_cast<double>(c.weights_rejected)},
@@ -233,6 +239,8 @@ DdsActorCounters DdsActor::counters() const {
   c.steps_per_s = steps_per_s_.load();
   c.sent_batches = sent_.load();
   c.resent_batches = resent_.load();
+  c.resend_timeouts = resend_timeouts_.load();
+  c.refused_watermarks = refused_watermarks_.load();
   c.unacked_batches = unacked_.load();
   c.held_steps = held_steps_.load();
   c.watermark = watermark_.load();

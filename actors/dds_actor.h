@@ -1,19 +1,20 @@
 #pragma once
 // The actor's DDS adapter around ActorLoop: TransitionBatch with per-actor sequence numbers and a
-// resend buffer of everything above the replay's Watermark (sent again whenever a transitions
-// reader (re)appears), EpisodeResult per episode, Stats about once a second, and PolicyWeights
+// ResendBuffer of everything above the replay's Watermark (sent again whenever a transitions
+// reader (re)appears or actor.resend_timeout_s passes without an acknowledgement), EpisodeResult
+// per episode, Stats about once a second, and PolicyWeights
 // taken by a common::WeightsReceiver (verified and restored off this thread), then hot-swapped
 // between steps.
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "actors/actor_loop.h"
+#include "actors/resend_buffer.h"
 #include "common/dds/participant.h"
 #include "common/dds/reader.h"
 #include "common/dds/stats_publisher.h"
@@ -36,6 +37,8 @@ struct DdsActorCounters {
   double steps_per_s = 0.0;      // env steps per second over the last stats period
   uint64_t sent_batches = 0;     // distinct batches written at least once
   uint64_t resent_batches = 0;   // writes of a batch written before
+  uint64_t resend_timeouts = 0;  // resends of everything after actor.resend_timeout_s
+  uint64_t refused_watermarks = 0;  // above every batch written (ResendBuffer)
   uint64_t unacked_batches = 0;  // buffered above the watermark
   uint64_t held_steps = 0;       // Step calls that waited (actor.max_unacked_batches reached)
   uint64_t watermark = 0;        // the replay's newest acknowledgement for this actor
@@ -58,7 +61,7 @@ class DdsActor {
   DdsActor& operator=(const DdsActor&) = delete;
 
   // One loop step (or, with actor.max_unacked_batches unacknowledged, a short wait), then:
-  // watermarks applied, a resend after a new match, unsent batches written in sequence order
+  // watermarks applied, a resend after a new match or a timeout, unsent batches written in sequence order
   // (packed into datagrams, sent at once by one flush), Stats when a period has passed.
   void Step();
 
@@ -75,11 +78,6 @@ class DdsActor {
 
  private:
   class Sink;
-  struct Pending {
-    uint64_t sequence = 0;
-    std::vector<replay::StepRecord> records;
-  };
-
   void Enqueue(std::vector<replay::StepRecord> records);
   void PublishEpisode(const EpisodeReport& report);
   void PollWatermarks();
@@ -107,16 +105,14 @@ class DdsActor {
   std::unique_ptr<common::WeightsReceiver> weights_;  // after loop_: its callback swaps into it
 
   // Stepping thread only.
-  std::deque<Pending> buffer_;  // every batch above the watermark, sequence order
-  uint64_t next_sequence_ = 1;
-  uint64_t sent_upto_ = 0;     // highest sequence written since the last (re)match
-  uint64_t max_written_ = 0;   // highest sequence ever written
+  ResendBuffer resend_;
   uint32_t seen_matches_ = 0;  // publication-matched total count already handled
   std::chrono::steady_clock::time_point last_stats_;
   uint64_t last_stats_env_steps_ = 0;
 
   std::atomic<double> steps_per_s_{0.0};
   std::atomic<uint64_t> sent_{0}, resent_{0}, unacked_{0}, watermark_{0}, held_steps_{0};
+  std::atomic<uint64_t> resend_timeouts_{0}, refused_watermarks_{0};
   std::atomic<uint64_t> episode_results_{0};
 };
 

@@ -74,6 +74,7 @@ socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limi
 # --- actor ---
 if(Torch_FOUND)
 socnav_add_test(socnav_test_actor actors/actor_loop_test.cc actors/dds_actor_test.cc
+                actors/resend_buffer_test.cc
                 LIBS socnav_actor)
 endif()
 # --- end actor ---

@@ -1,6 +1,6 @@
 // DdsActor on loopback, one domain per test (216-231): contiguous transition sequences, the
-// resend buffer against an in-test replay's watermarks, back-pressure at max_unacked_batches, and
-// weight hot-swap with bad blobs.
+// resend buffer against an in-test replay's watermarks (rematch, timeout, forged marks),
+// back-pressure at max_unacked_batches, and weight hot-swap with bad blobs.
 
 #include "actors/dds_actor.h"
 
@@ -172,6 +172,40 @@ TEST(DdsActor, StopsSteppingAtMaxUnackedBatchesAndGoesOnOnceAcknowledged) {
   c = actor.counters();
   EXPECT_EQ(c.unacked_batches, 3u);
   EXPECT_EQ(c.loop.loop_steps, 5u);
+}
+
+TEST(DdsActor, ResendsAfterTheTimeoutWithoutAcknowledgementAndRefusesForgedWatermarks) {
+  dds::Domain domain(TestOptions(220));
+  dds::Participant replay(domain);
+  dds::Topic<wire::TransitionBatch> topic(replay);
+  dds::Reader<wire::TransitionBatch> reader(replay, topic, dds::qos::Transitions());
+  dds::Topic<wire::Watermark> marks_topic(replay);
+  dds::Writer<wire::Watermark> marks(replay, marks_topic, dds::qos::Watermarks());
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_actor()->set_max_unacked_batches(2);
+  cfg.mutable_actor()->set_resend_timeout_s(0.2);
+  DdsActor actor(cfg, ActorOptionsFor(8), domain);
+  ASSERT_TRUE(reader.WaitForMatch(1, seconds(5)));
+
+  // A replay that stores nothing (a failed append): 1 and 2 come again after the timeout.
+  std::vector<uint64_t> got;
+  ASSERT_TRUE(StepUntil(actor, [&] {
+    for (uint64_t s : TakeSequences(reader)) got.push_back(s);
+    return got.size() >= 4;
+  }));
+  EXPECT_EQ(got, (std::vector<uint64_t>{1, 2, 1, 2}));
+  EXPECT_GE(actor.counters().resend_timeouts, 1u);
+  EXPECT_EQ(actor.counters().loop.loop_steps, 2u) << "held at max_unacked_batches meanwhile";
+
+  // The replay takes them; a forged watermark far ahead acknowledges nothing.
+  marks.Write(wire::Watermark{8, 2});
+  ASSERT_TRUE(StepUntil(actor, [&] { return actor.counters().watermark == 2; }));
+  ASSERT_TRUE(StepUntil(actor, [&] { return actor.counters().sent_batches >= 4; }));
+  marks.Write(wire::Watermark{8, 1000000});
+  ASSERT_TRUE(StepUntil(actor, [&] { return actor.counters().refused_watermarks == 1; }));
+  const DdsActorCounters c = actor.counters();
+  EXPECT_EQ(c.watermark, 2u);
+  EXPECT_EQ(c.unacked_batches, 2u) << "batches 3 and 4 still wait for the real replay";
 }
 
 // A serialized bundle of a fresh actor network for `cfg`, as the learner publishes it.
