@@ -17,6 +17,7 @@
 #include <memory>
 #include <mutex>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <variant>
 #include <vector>
@@ -53,6 +54,13 @@ struct BatchToInsert {
 
 using SampledItem = std::variant<TransitionSample, ImaginedItem>;
 
+// The log on disk was written with a config this one does not match (laser.beams): its records
+// cannot be stored, and recovery stops before anything is deleted.
+class LogConfigMismatch : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Whether a sample counts toward the "env" rate limiter's samples per insert. The learner's
 // samples are paced (they are the updates of mbpo.schedule); the model server's training data
 // and rollout start states are not, so its appetite does not change the update-to-data ratio.
@@ -86,7 +94,9 @@ class ReplayService {
 
   // Opens (or creates) the segment log in `dir`, replays it into "env" and restores the
   // watermarks; call once, before InsertBatch. Throws SegmentLogError or CodecError naming the
-  // file on data it cannot use; a torn tail is cut and reported, not thrown.
+  // file on data it cannot use, and LogConfigMismatch on records written under other laser
+  // settings; a torn tail is cut and reported, not thrown. Nothing on disk changes when it throws
+  // (no segment is deleted before all of them were read and their records stored).
   RecoveryReport Recover(const std::string& dir);
 
   // Stores one actor batch: waits (up to `timeout`) until the "env" rate limiter lets one insert

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -42,7 +43,13 @@ int main(int argc, char** argv) {
   return process::RunReportingFailure(name, [&] {
     dds::Participant participant(*domain);
     replay::ReplayService service(*cfg);
-    const replay::RecoveryReport report = service.Recover(log_dir);
+    replay::RecoveryReport report;
+    try {
+      report = service.Recover(log_dir);
+    } catch (const replay::LogConfigMismatch& e) {
+      std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+      return process::kExitBadConfig;
+    }
     spdlog::info(
         "recovered {}: {} segments, {} records, {} torn tail bytes cut, {} corrupt records "
         "skipped, {} actors watermarked",

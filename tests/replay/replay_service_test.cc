@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <string>
 #include <thread>
 
 #include "test_records.h"
@@ -272,6 +274,44 @@ TEST(ReplayService, EvictedSegmentsAreDeletedAndWatermarksSurvive) {
   EXPECT_EQ(service.Watermark(3), 60u);
   EXPECT_EQ(service.Counters().env.items, 20u);
   EXPECT_TRUE(service.InsertBatch(3, 1, MakeEpisode(3, 1, 4, kBeams)).duplicate);
+}
+
+// Every file in `dir` with its size.
+std::map<std::string, uintmax_t> FilesIn(const std::string& dir) {
+  std::map<std::string, uintmax_t> out;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    out[e.path().filename().string()] = e.file_size();
+  }
+  return out;
+}
+
+TEST(ReplayService, ALogOfOtherLaserSettingsIsRefusedAndNothingIsDeleted) {
+  const std::string dir = test_support::ClearedDir("replay_service", "mismatch");
+  const config::Config cfg = Cfg(4096);
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    for (uint64_t seq = 1; seq <= 30; ++seq) service.InsertBatch(2, seq, Batch(2, seq));
+  }
+  const std::map<std::string, uintmax_t> before = FilesIn(dir);
+  ASSERT_GT(before.size(), 2u) << "several segments, so that deleting them would show";
+
+  config::Config other = cfg;
+  other.mutable_laser()->set_beams(kBeams * 2);
+  ReplayService wrong(other);
+  try {
+    wrong.Recover(dir);
+    FAIL() << "a log of 16-beam scans was recovered under laser.beams 32";
+  } catch (const LogConfigMismatch& e) {
+    EXPECT_NE(std::string(e.what()).find("laser.beams is 32"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("scans of 16 beams"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(FilesIn(dir), before);
+
+  ReplayService right(cfg);
+  right.Recover(dir);
+  EXPECT_EQ(right.Watermark(2), 30u);
+  EXPECT_EQ(right.Counters().env.items, 30u * 3 - 1);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // The socnav-replay binary (SOCNAV_REPLAY_BIN), started by fork/exec on domains 205-207 and 131:
 // batches watermarked before a kill -9 are there after a restart, a truncated newest segment is
 // recovered, SIGTERM stops it cleanly, steps of a policy newer than the published one are
-// dropped, a bad config exits 2 and an impossible receive buffer 3.
+// dropped, a bad config exits 2, so does a log written with other laser settings (with every
+// segment kept), and an impossible receive buffer exits 3.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -254,6 +255,54 @@ TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_EQ(out.rfind("socnav-replay: bad config: " + config + ":1:", 0), 0u) << out;
   EXPECT_EQ(out.find('\n'), out.size() - 1) << out;
+}
+
+TEST(SocnavReplayProcess, ALogOfOtherLaserSettingsExits2AndKeepsEverySegment) {
+  constexpr uint32_t kDomain = 206;
+  constexpr uint32_t kActor = 3;
+  constexpr uint64_t kBatches = 40;
+  const std::string dir = test_support::FreshDir("replay_process", "laser_mismatch");
+  const std::string config = WriteConfig(dir, GoodConfig());
+  Peer peer(kDomain);
+  {
+    const auto replay = StartReplay(config, dir, kDomain);
+    ASSERT_TRUE(peer.AwaitReplay());
+    for (uint64_t s = 1; s <= kBatches; ++s)
+      peer.Send(kActor, s, MakeEpisode(kActor, s, 6, kBeams));
+    ASSERT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
+    const int status = replay->Stop(SIGTERM, seconds(60));
+    ASSERT_TRUE(WIFEXITED(status));
+  }
+  std::map<std::string, uintmax_t> segments;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/replay")) {
+    segments[e.path().filename().string()] = e.file_size();
+  }
+  ASSERT_GE(segments.size(), 2u) << "16 KiB segments: the batches fill several";
+
+  std::string wider = GoodConfig();
+  wider.replace(wider.find("beams: 90"), 9, "beams: 180");
+  const std::string wider_config = dir + "/wider.textproto";
+  std::ofstream(wider_config) << wider;
+  const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " +
+                                        wider_config + " --run-dir " + dir + " --domain " +
+                                        std::to_string(kDomain));
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2) << out;
+  EXPECT_NE(out.find("scans of 90 beams, the config's laser.beams is 180"), std::string::npos)
+      << out;
+  std::map<std::string, uintmax_t> after;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/replay")) {
+    after[e.path().filename().string()] = e.file_size();
+  }
+  EXPECT_EQ(after, segments) << "no segment deleted or changed";
+
+  // The right config gets everything back.
+  const auto replay = StartReplay(config, dir, kDomain);
+  EXPECT_EQ(peer.AwaitWatermark(kActor, kBatches), kBatches);
+  const auto values = peer.AwaitStats([](auto& v) { return v[replay_stats::kEnvItems] > 0; });
+  EXPECT_EQ(values.at(replay_stats::kEnvItems), kBatches * 5.0);
+  const int stopped = replay->Stop(SIGTERM, seconds(60));
+  ASSERT_TRUE(WIFEXITED(stopped));
 }
 
 TEST(SocnavReplayProcess, ReceiveBufferTheKernelRefusesExits3) {
