@@ -118,6 +118,8 @@ int main(int argc, char** argv) {
                      {"imagined_dropped", static_cast<double>(s.imagined_dropped)},
                      {"model_unavailable", static_cast<double>(s.model_unavailable)},
                      {"model_waits", static_cast<double>(s.model_waits)},
+                     {"env_errors", static_cast<double>(s.env_errors)},
+                     {"malformed_replies", static_cast<double>(client.malformed_replies())},
                      {"sample_wait_ms", period_updates > 0
                                             ? period_wait_ms / static_cast<double>(period_updates)
                                             : elapsed * 1000.0},

@@ -4,7 +4,7 @@
 find_package(ZLIB REQUIRED)
 add_library(socnav_replay STATIC
   env_table.cc episode_store.cc fifo_sampler.cc imagined_codec.cc model_table.cc rate_limiter.cc
-  reorder_buffer.cc replay_service.cc sample.cc sampler.cc segment_log.cc
+  reorder_buffer.cc replay_service.cc sample.cc sample_batch.cc sampler.cc segment_log.cc
   step_record_codec.cc table.cc uniform_sampler.cc)
 target_include_directories(socnav_replay PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_replay PUBLIC socnav_sim_encoders socnav_common ZLIB::ZLIB)

@@ -27,6 +27,8 @@ namespace dds = common::dds;
 
 // How long the receiver waits for a reply before it looks at the stop flag again.
 constexpr std::chrono::milliseconds kPoll{100};
+// A malformed reply is logged the first time and then once per this many.
+constexpr uint64_t kMalformedWarnEvery = 100;
 
 char* CString(const std::string& s) { return const_cast<char*>(s.c_str()); }
 
@@ -66,6 +68,7 @@ struct ReplayClient::Endpoints {
       : client_id(id),
         options(opts),
         shape{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()},
+        limits{cfg.laser().beams(), cfg.map().frames(), shape},
         requests_topic(p),
         replies_topic(p),
         imagined_topic(p),
@@ -109,6 +112,16 @@ struct ReplayClient::Endpoints {
       table = it->second;
     }
     SampleBatch batch = FromWire(reply, table);
+    if (const std::optional<std::string> reason = ValidateSampleBatch(batch, limits)) {
+      const uint64_t count = ++malformed;
+      if (count == 1 || count % kMalformedWarnEvery == 0) {
+        spdlog::warn("replay client '{}': malformed reply {} ({} so far), dropped: {}", client_id,
+                     id, count, *reason);
+      }
+      batch.transitions.clear();
+      batch.imagined.clear();
+      batch.error = "malformed reply: " + *reason;
+    }
     std::lock_guard<std::mutex> lock(mu);
     in_flight.erase(id);
     ready[table].push_back(std::move(batch));
@@ -125,6 +138,7 @@ struct ReplayClient::Endpoints {
   std::string client_id;
   ReplayClientOptions options;
   StackShape shape;
+  SampleLimits limits;
   dds::Topic<wire::SampleRequest> requests_topic;
   dds::Topic<wire::SampleReply> replies_topic;
   dds::Topic<wire::ImaginedBatch> imagined_topic;
@@ -141,6 +155,7 @@ struct ReplayClient::Endpoints {
   std::mutex insert_mu;            // serializes InsertImagined
   uint64_t imagined_sequence = 0;  // insert_mu
 
+  std::atomic<uint64_t> malformed{0};
   std::atomic<bool> stop{false};
   std::thread receiver;
 };
@@ -268,6 +283,8 @@ void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
 }
 
 bool ReplayClient::connected() const { return endpoints_->requests.MatchedReaders() > 0; }
+
+uint64_t ReplayClient::malformed_replies() const { return endpoints_->malformed.load(); }
 
 SampleStream::SampleStream(ReplayClient* client, std::string table, uint32_t batch_size,
                            uint32_t depth)

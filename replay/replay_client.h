@@ -15,18 +15,9 @@
 #include "idl/config.pb.h"
 #include "replay/model_table.h"
 #include "replay/sample.h"
+#include "replay/sample_batch.h"
 
 namespace socnav::replay {
-
-// One reply of the replay.
-struct SampleBatch {
-  uint64_t correlation_id = 0;
-  std::string table;                          // "env" or "model"
-  std::vector<TransitionSample> transitions;  // for "env"
-  std::vector<ImaginedItem> imagined;         // for "model"
-  std::string error;         // non-empty: not served (e.g. the table is below its min size yet)
-  uint64_t env_inserts = 0;  // the replay's "env" insert count when it replied
-};
 
 struct ReplayClientOptions {
   // How long a new request writer waits to match the replay's reader before sending anyway.
@@ -57,7 +48,9 @@ class ReplayClient {
 
   // The next reply to one of this client's requests for `table`, in arrival order, waiting up to
   // `timeout`; nullopt when none came. Replies for other tables are kept for their callers;
-  // replies to requests not in flight (e.g. of a previous client of the same id) are dropped.
+  // replies to requests not in flight (e.g. of a previous client of the same id) are dropped. A
+  // reply that fails ValidateSampleBatch for this config comes back with no items and `error`
+  // "malformed reply: <why>" (counted by malformed_replies), so nothing downstream reads it.
   std::optional<SampleBatch> NextReply(const std::string& table, std::chrono::nanoseconds timeout);
 
   // Requests for `table` sent and not yet answered.
@@ -75,6 +68,9 @@ class ReplayClient {
 
   // Whether a replay is matched on the request topic now.
   bool connected() const;
+
+  // Replies refused by ValidateSampleBatch since construction.
+  uint64_t malformed_replies() const;
 
  private:
   struct Endpoints;

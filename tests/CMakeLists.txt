@@ -66,6 +66,7 @@ socnav_add_test(socnav_test_dds dds/dds_test.cc LIBS socnav_dds)
 # --- replay library ---
 socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limiter_test.cc
                 replay/rebuild_stacks_test.cc replay/replay_service_test.cc
+                replay/sample_batch_test.cc
                 replay/sampler_test.cc replay/segment_log_test.cc
                 replay/step_record_codec_test.cc replay/table_test.cc
                 LIBS socnav_replay socnav_sim)

@@ -436,5 +436,51 @@ TEST(ReplayClient, RequestsOfAReplayThatWentAwayAreNoLongerInFlight) {
   EXPECT_EQ(client.in_flight(kEnvTable), 0u);  // no replay: nothing is sent
 }
 
+TEST(ReplayClient, AMalformedReplyComesBackAsAnErrorWithNoItems) {
+  dds::Domain domain(testing_dds::TestOptions(133));
+  dds::Participant participant(domain);
+  const config::Config cfg = TestConfig();
+  ReplayClient client(cfg, participant, "learner");
+  // A broken or hostile replay: it answers with a transition of 3-range scans.
+  dds::Topic<wire::SampleRequest> requests_topic(participant);
+  dds::Topic<wire::SampleReply> replies_topic(participant);
+  dds::Reader<wire::SampleRequest> requests(
+      participant, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition));
+  dds::Writer<wire::SampleReply> replies(
+      participant, replies_topic, dds::qos::RequestReply(dds::qos::ClientPartition("learner")));
+  ASSERT_TRUE(WaitUntil([&] { return client.connected(); }));
+  ASSERT_TRUE(replies.WaitForMatch(1, seconds(5)));
+
+  const uint64_t id = client.Request(kEnvTable, 1);
+  ASSERT_TRUE(WaitUntil([&] { return requests.TakeLoan().size() > 0; }));
+  std::vector<uint16_t> scan = {1000, 1000, 1000};
+  std::vector<wire::ScanFrame> frames(2);
+  for (wire::ScanFrame& f : frames) {
+    f.scan_mm._buffer = scan.data();
+    f.scan_mm._length = f.scan_mm._maximum = static_cast<uint32_t>(scan.size());
+    f.scan_mm._release = false;
+  }
+  wire::SampledTransition item{};
+  item.frames._buffer = frames.data();
+  item.frames._length = item.frames._maximum = static_cast<uint32_t>(frames.size());
+  item.frames._release = false;
+  wire::SampleReply reply{};
+  reply.header.client_id = const_cast<char*>("learner");
+  reply.header.correlation_id = id;
+  reply.error = const_cast<char*>("");
+  reply.items._buffer = &item;
+  reply.items._length = reply.items._maximum = 1;
+  reply.items._release = false;
+  replies.Write(reply);
+
+  const std::optional<SampleBatch> r = client.NextReply(kEnvTable, seconds(10));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->correlation_id, id);
+  EXPECT_TRUE(r->transitions.empty());
+  EXPECT_EQ(r->error.rfind("malformed reply: ", 0), 0u) << r->error;
+  EXPECT_EQ(client.malformed_replies(), 1u);
+  EXPECT_EQ(client.in_flight(kEnvTable), 0u) << "answered, though with an error";
+}
+
 }  // namespace
 }  // namespace socnav::replay
