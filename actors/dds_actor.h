@@ -34,14 +34,14 @@ struct DdsActorOptions {
 
 struct DdsActorCounters {
   ActorCounters loop;
-  double steps_per_s = 0.0;      // env steps per second over the last stats period
-  uint64_t sent_batches = 0;     // distinct batches written at least once
-  uint64_t resent_batches = 0;   // writes of a batch written before
-  uint64_t resend_timeouts = 0;  // resends of everything after actor.resend_timeout_s
+  double steps_per_s = 0.0;         // env steps per second over the last stats period
+  uint64_t sent_batches = 0;        // distinct batches written at least once
+  uint64_t resent_batches = 0;      // writes of a batch written before
+  uint64_t resend_timeouts = 0;     // resends of everything after actor.resend_timeout_s
   uint64_t refused_watermarks = 0;  // above every batch written (ResendBuffer)
-  uint64_t unacked_batches = 0;  // buffered above the watermark
-  uint64_t held_steps = 0;       // Step calls that waited (actor.max_unacked_batches reached)
-  uint64_t watermark = 0;        // the replay's newest acknowledgement for this actor
+  uint64_t unacked_batches = 0;     // buffered above the watermark
+  uint64_t held_steps = 0;          // Step calls that waited (actor.max_unacked_batches reached)
+  uint64_t watermark = 0;           // the replay's newest acknowledgement for this actor
   uint64_t weights_accepted = 0;
   uint64_t weights_rejected = 0;  // bad checksum, architecture or bundle; the old policy kept
   uint64_t episode_results = 0;
@@ -61,8 +61,8 @@ class DdsActor {
   DdsActor& operator=(const DdsActor&) = delete;
 
   // One loop step (or, with actor.max_unacked_batches unacknowledged, a short wait), then:
-  // watermarks applied, a resend after a new match or a timeout, unsent batches written in sequence order
-  // (packed into datagrams, sent at once by one flush), Stats when a period has passed.
+  // watermarks applied, a resend after a new match or a timeout, unsent batches written in sequence
+  // order (packed into datagrams, sent at once by one flush), Stats when a period has passed.
   void Step();
 
   // Steps until `stop` is set, `max_steps` loop steps (0: no limit; held steps do not count) or

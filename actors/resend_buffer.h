@@ -89,10 +89,10 @@ class ResendBuffer {
   int backoff_ = 1;
   std::deque<PendingBatch> buffer_;  // every batch above the watermark, sequence order
   uint64_t next_sequence_ = 1;
-  uint64_t sent_upto_ = 0;      // highest sequence written since the last (re)send
-  uint64_t max_written_ = 0;    // highest sequence ever written
+  uint64_t sent_upto_ = 0;    // highest sequence written since the last (re)send
+  uint64_t max_written_ = 0;  // highest sequence ever written
   uint64_t watermark_ = 0;
-  bool believe_ahead_ = true;  // no watermark taken since the last reader match
+  bool believe_ahead_ = true;   // no watermark taken since the last reader match
   SteadyTime last_progress_{};  // the last acknowledgement that freed a batch, or write
   ResendCounters counters_;
 };

@@ -54,8 +54,7 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
       stop ? std::optional<bundle::TensorBundle>(CheckpointBundle(ensemble_, state_))
            : std::nullopt;
   const auto start = std::chrono::steady_clock::now();
-  summary.report =
-      ensemble_.Train(data, state_.model_version == 0 ? first_limits_ : limits_, stop);
+  summary.report = ensemble_.Train(data, state_.model_version == 0 ? first_limits_ : limits_, stop);
   if (summary.report.stopped) {
     state_ = RestoreCheckpoint(&ensemble_, *before, "the model before the stopped training");
     summary.discarded = true;

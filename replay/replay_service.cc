@@ -88,11 +88,10 @@ void ReplayService::ReplayRecord(const LogPosition& where, std::string_view payl
     for (const StepRecord& r : batch.records) {
       if (r.scan_mm.size() == beams) continue;
       throw LogConfigMismatch(
-          SegmentLog::SegmentPath(dir_, where.segment) + " offset " +
-          std::to_string(where.offset) + ": batch " + std::to_string(batch.sequence) +
-          " of actor " + std::to_string(batch.actor) + " has scans of " +
-          std::to_string(r.scan_mm.size()) + " beams, the config's laser.beams is " +
-          std::to_string(beams) +
+          SegmentLog::SegmentPath(dir_, where.segment) + " offset " + std::to_string(where.offset) +
+          ": batch " + std::to_string(batch.sequence) + " of actor " + std::to_string(batch.actor) +
+          " has scans of " + std::to_string(r.scan_mm.size()) +
+          " beams, the config's laser.beams is " + std::to_string(beams) +
           ": the log was written with other laser settings. Start the replay with the config "
           "it was written with, or on a new run directory; nothing in the log was changed");
     }

@@ -57,10 +57,9 @@ TEST(ValidateSampleBatch, EachBrokenFieldIsNamedWithItsItem) {
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames[2].scan_mm.pop_back(); })),
             "scan_length");
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames[0].pose[2] = NAN; })), "non_finite");
-  EXPECT_EQ(KindOf(with([](TransitionSample& s) {
-              s.reward = std::numeric_limits<float>::infinity();
-            })),
-            "non_finite");
+  EXPECT_EQ(
+      KindOf(with([](TransitionSample& s) { s.reward = std::numeric_limits<float>::infinity(); })),
+      "non_finite");
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.next_goal[0] = NAN; })), "non_finite");
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.action[1] = 1.5f; })), "action_range");
   const std::optional<std::string> reason =

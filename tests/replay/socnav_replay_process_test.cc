@@ -283,9 +283,9 @@ TEST(SocnavReplayProcess, ALogOfOtherLaserSettingsExits2AndKeepsEverySegment) {
   wider.replace(wider.find("beams: 90"), 9, "beams: 180");
   const std::string wider_config = dir + "/wider.textproto";
   std::ofstream(wider_config) << wider;
-  const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " +
-                                        wider_config + " --run-dir " + dir + " --domain " +
-                                        std::to_string(kDomain));
+  const auto [out, status] =
+      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + wider_config + " --run-dir " +
+                 dir + " --domain " + std::to_string(kDomain));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2) << out;
   EXPECT_NE(out.find("scans of 90 beams, the config's laser.beams is 180"), std::string::npos)
