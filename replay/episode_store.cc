@@ -1,6 +1,7 @@
 #include "replay/episode_store.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace socnav::replay {
 
@@ -12,7 +13,10 @@ std::size_t EpisodeKeyHash::operator()(const EpisodeKey& k) const {
   return static_cast<std::size_t>(h);
 }
 
-EpisodeStore::EpisodeStore(uint32_t beams) : beams_(beams) {}
+EpisodeStore::EpisodeStore(uint32_t beams, std::size_t max_headless)
+    : beams_(beams), max_headless_(max_headless) {
+  if (max_headless == 0) throw std::invalid_argument("EpisodeStore: max_headless must be >= 1");
+}
 
 uint64_t EpisodeStore::Bytes(const Episode& e) const {
   return sizeof(Episode) + e.steps_.capacity() * sizeof(StoredStep) +
@@ -40,9 +44,15 @@ AppendResult EpisodeStore::Append(const StepRecord& r, uint64_t origin) {
     episode->key_ = key;
     episode->origin_ = origin;
     counters_.bytes += Bytes(*episode);
+    episode->headless_since_ = ++headless_created_;
+    headless_.emplace(episode->headless_since_, episode.get());
     it = episodes_.emplace(key, std::move(episode)).first;
     ++origins_[origin];
     ++counters_.episodes;
+    if (headless_.size() > max_headless_) {
+      ++counters_.headless_freed;
+      Free(headless_.begin()->second);
+    }
   }
   Episode& e = *it->second;
   if (r.step < e.size()) {
@@ -71,7 +81,13 @@ AppendResult EpisodeStore::Append(const StepRecord& r, uint64_t origin) {
   s.terminal = r.terminal;
   s.truncated = r.truncated;
   e.steps_.push_back(std::move(s));
-  if (r.step >= 1) ++e.live_transitions_;
+  if (r.step >= 1) {
+    ++e.live_transitions_;
+    if (e.headless_since_ != 0) {
+      headless_.erase(e.headless_since_);
+      e.headless_since_ = 0;
+    }
+  }
   counters_.bytes += Bytes(e) - before;
   ++counters_.records;
   return {AppendStatus::kStored, &e};
@@ -79,6 +95,11 @@ AppendResult EpisodeStore::Append(const StepRecord& r, uint64_t origin) {
 
 void EpisodeStore::ReleaseTransition(Episode* episode) {
   if (--episode->live_transitions_ != 0) return;
+  Free(episode);
+}
+
+void EpisodeStore::Free(Episode* episode) {
+  if (episode->headless_since_ != 0) headless_.erase(episode->headless_since_);
   counters_.bytes -= Bytes(*episode);
   counters_.records -= episode->size();
   --counters_.episodes;

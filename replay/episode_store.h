@@ -3,7 +3,9 @@
 // episode grows one record at a time in step order: a repeated step is a dropped duplicate, a
 // skipped step is a gap that cuts the episode there (it takes no further records). Record k >= 1
 // completes transition k; the store counts each episode's live transitions and frees the whole
-// episode when its last one is released.
+// episode when its last one is released. Episodes that have no transition (only record 0, from a
+// sender that stopped there or a broken one) are kept up to a bound and then freed oldest first,
+// so they can neither grow memory nor pin their log segment for ever.
 
 #include <array>
 #include <cstddef>
@@ -62,6 +64,7 @@ class Episode {
   uint64_t origin_ = 0;  // caller's tag for where record 0 came from (the log segment)
   std::vector<StoredStep> steps_;
   uint64_t live_transitions_ = 0;
+  uint64_t headless_since_ = 0;  // creation order while it has no transition yet; 0 after
   bool cut_ = false;
 };
 
@@ -77,18 +80,23 @@ struct AppendResult {
 };
 
 struct EpisodeStoreCounters {
-  uint64_t records = 0;     // records held now
-  uint64_t episodes = 0;    // episodes held now
-  uint64_t bytes = 0;       // held now: scans + StoredStep slots (vector capacity) + Episode
-  uint64_t duplicates = 0;  // records dropped as duplicates, ever
-  uint64_t gaps = 0;        // records that skipped a step (each cut an episode, or found none)
-  uint64_t rejected = 0;    // records refused, ever (gaps included)
+  uint64_t records = 0;         // records held now
+  uint64_t episodes = 0;        // episodes held now
+  uint64_t bytes = 0;           // held now: scans + StoredStep slots (vector capacity) + Episode
+  uint64_t duplicates = 0;      // records dropped as duplicates, ever
+  uint64_t gaps = 0;            // records that skipped a step (each cut an episode, or found none)
+  uint64_t rejected = 0;        // records refused, ever (gaps included)
+  uint64_t headless_freed = 0;  // episodes freed with no transition, past max_headless, ever
 };
 
 class EpisodeStore {
  public:
-  // Scans must hold exactly `beams` readings.
-  explicit EpisodeStore(uint32_t beams);
+  // Scans must hold exactly `beams` readings; at most `max_headless` (>= 1) episodes without a
+  // transition are held, the oldest freed past it (a legitimate one is one in progress per
+  // agent, whose next record comes a step later). Throws std::invalid_argument on 0.
+  explicit EpisodeStore(uint32_t beams, std::size_t max_headless = kDefaultMaxHeadless);
+
+  static constexpr std::size_t kDefaultMaxHeadless = 4096;
 
   // Stores `record` after its predecessor; `origin` tags a new episode (see MinLiveOrigin).
   AppendResult Append(const StepRecord& record, uint64_t origin);
@@ -108,6 +116,12 @@ class EpisodeStore {
  private:
   uint64_t Bytes(const Episode& e) const;
   void Reject(bool gap);
+  // Removes `episode` from the store (its records, origin tag and counters).
+  void Free(Episode* episode);
+
+  std::size_t max_headless_;
+  uint64_t headless_created_ = 0;
+  std::map<uint64_t, Episode*> headless_;  // headless_since_ -> episode, oldest first
 
   uint32_t beams_;
   std::unordered_map<EpisodeKey, std::unique_ptr<Episode>, EpisodeKeyHash> episodes_;

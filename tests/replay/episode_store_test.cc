@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+#include <stdexcept>
+
 #include "test_records.h"
 
 namespace socnav::replay {
@@ -83,4 +86,27 @@ TEST(ReplayEpisodeStore, ReleasingTheLastTransitionFreesTheEpisode) {
 }
 
 }  // namespace
+TEST(ReplayEpisodeStore, EpisodesWithoutATransitionAreFreedOldestFirstPastTheBound) {
+  EpisodeStore store(kBeams, 3);
+  // Five senders that stop after record 0, each in a segment of its own.
+  for (uint64_t e = 1; e <= 5; ++e) store.Append(MakeRecord(1, e, 0, kBeams), 10 + e);
+  EXPECT_EQ(store.counters().episodes, 3u);
+  EXPECT_EQ(store.counters().headless_freed, 2u);
+  EXPECT_EQ(store.Find({1, 1, 0, 1}), nullptr);
+  EXPECT_EQ(store.MinLiveOrigin(), std::optional<uint64_t>(13)) << "segments 11, 12 unpinned";
+  // A freed one's next record finds no episode (a gap); a kept one goes on.
+  EXPECT_EQ(store.Append(MakeRecord(1, 2, 1, kBeams), 0).status, AppendStatus::kRejected);
+  EXPECT_EQ(store.Append(MakeRecord(1, 3, 1, kBeams), 0).status, AppendStatus::kStored);
+  // With a transition, episode 3 no longer counts: three new starts free 4 and 5, never 3.
+  for (uint64_t e = 6; e <= 8; ++e) store.Append(MakeRecord(1, e, 0, kBeams), 20 + e);
+  EXPECT_NE(store.Find({1, 1, 0, 3}), nullptr);
+  EXPECT_EQ(store.Find({1, 1, 0, 4}), nullptr);
+  EXPECT_EQ(store.Find({1, 1, 0, 5}), nullptr);
+  EXPECT_NE(store.Find({1, 1, 0, 6}), nullptr);
+  EXPECT_EQ(store.counters().episodes, 4u);
+  EXPECT_EQ(store.counters().records, 5u);
+  EXPECT_EQ(store.counters().headless_freed, 4u);
+  EXPECT_THROW(EpisodeStore(kBeams, 0), std::invalid_argument);
+}
+
 }  // namespace socnav::replay
