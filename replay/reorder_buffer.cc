@@ -6,9 +6,10 @@
 
 namespace socnav::replay {
 
-ReorderBuffer::ReorderBuffer(std::size_t max_per_actor) : max_per_actor_(max_per_actor) {
-  if (max_per_actor_ == 0) {
-    throw std::invalid_argument("ReorderBuffer: max_per_actor must be at least 1");
+ReorderBuffer::ReorderBuffer(std::size_t max_per_actor, std::size_t max_total)
+    : max_per_actor_(max_per_actor), max_total_(max_total) {
+  if (max_per_actor_ == 0 || max_total_ == 0) {
+    throw std::invalid_argument("ReorderBuffer: max_per_actor and max_total must be at least 1");
   }
 }
 
@@ -34,6 +35,7 @@ void ReorderBuffer::Add(uint32_t actor, uint64_t sequence,
   Entries& entries = actors_[actor];
   const bool batch = entry.has_value();
   if (!entries.emplace(sequence, std::move(entry)).second) return;
+  ++total_;
   if (batch) {
     ++counters_.held;
     ++counters_.held_ever;
@@ -43,6 +45,19 @@ void ReorderBuffer::Add(uint32_t actor, uint64_t sequence,
     if (highest->second) ++counters_.overflow;
     Erase(entries, highest);
   }
+  if (total_ > max_total_) DropFromLargest();
+}
+
+void ReorderBuffer::DropFromLargest() {
+  auto largest = actors_.begin();
+  for (auto a = actors_.begin(); a != actors_.end(); ++a) {
+    if (a->second.size() > largest->second.size()) largest = a;
+  }
+  Entries& entries = largest->second;
+  const auto highest = std::prev(entries.end());
+  if (highest->second) ++counters_.overflow;
+  Erase(entries, highest);
+  if (entries.empty()) actors_.erase(largest);
 }
 
 std::optional<HeldBatch> ReorderBuffer::TakeNext(uint32_t actor, uint64_t watermark) {
@@ -64,6 +79,7 @@ std::optional<HeldBatch> ReorderBuffer::TakeNext(uint32_t actor, uint64_t waterm
 
 void ReorderBuffer::Erase(Entries& entries, Entries::iterator it) {
   if (it->second) --counters_.held;
+  --total_;
   entries.erase(it);
 }
 

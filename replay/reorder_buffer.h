@@ -4,9 +4,11 @@
 // the resent older ones. Such a batch is held here, neither logged nor acknowledged, until every
 // sequence between the watermark and it has arrived, so the watermark stays "the highest
 // contiguous sequence durably stored". Sequences dropped as malformed count as arrived (the
-// actor would only send the same bytes again). Bounded per actor: past the bound the highest
-// held sequence goes (it is the last one a filled gap would release; the actor resends it on its
-// next rematch). Not thread-safe: one ingest thread owns it.
+// actor would only send the same bytes again). Bounded per actor and over all actors (so a
+// sender inventing actor ids cannot grow it): past a bound the highest held sequence goes, of
+// that actor or of the actor holding the most (it is the last one a filled gap would release;
+// the actor resends it on its next rematch or resend timeout). Not thread-safe: one ingest thread
+// owns it.
 
 #include <cstddef>
 #include <cstdint>
@@ -22,7 +24,7 @@ struct ReorderCounters {
   uint64_t held = 0;       // batches held now, all actors
   uint64_t held_ever = 0;  // batches that had to wait for a gap
   uint64_t released = 0;   // held batches handed back in order
-  uint64_t overflow = 0;   // held batches dropped past the bound
+  uint64_t overflow = 0;   // held batches dropped past a bound
 };
 
 struct HeldBatch {
@@ -32,8 +34,9 @@ struct HeldBatch {
 
 class ReorderBuffer {
  public:
-  // Holds at most `max_per_actor` (>= 1) entries per actor; throws std::invalid_argument on 0.
-  explicit ReorderBuffer(std::size_t max_per_actor = 1024);
+  // Holds at most `max_per_actor` entries per actor and `max_total` over all actors (both >= 1);
+  // throws std::invalid_argument on 0.
+  explicit ReorderBuffer(std::size_t max_per_actor = 1024, std::size_t max_total = 8192);
 
   // The sequence `actor` needs next to stay contiguous after `watermark`: watermark + 1, past
   // any sequences recorded by Skip.
@@ -59,8 +62,12 @@ class ReorderBuffer {
 
   void Add(uint32_t actor, uint64_t sequence, std::optional<std::vector<StepRecord>> entry);
   void Erase(Entries& entries, Entries::iterator it);
+  // Drops the highest entry of the actor holding the most (past max_total).
+  void DropFromLargest();
 
   std::size_t max_per_actor_;
+  std::size_t max_total_;
+  std::size_t total_ = 0;  // entries over all actors
   std::map<uint32_t, Entries> actors_;
   ReorderCounters counters_;
 };

@@ -1,5 +1,6 @@
 // replay::ReorderBuffer: batches ahead of a gap are held and handed back in sequence order,
-// malformed sequences do not block, and the bound drops the highest sequence.
+// malformed sequences do not block, and the bounds (per actor, over all) drop the highest
+// sequence.
 
 #include "replay/reorder_buffer.h"
 
@@ -78,6 +79,24 @@ TEST(ReorderBuffer, PastTheBoundTheHighestSequenceIsDropped) {
   uint64_t watermark = 2;
   EXPECT_EQ(Drain(buffer, 1, &watermark), (std::vector<uint64_t>{3, 4, 5}));
   EXPECT_THROW(ReorderBuffer(0), std::invalid_argument);
+}
+
+TEST(ReorderBuffer, ManyActorIdsStayWithinTheTotalBound) {
+  ReorderBuffer buffer(4, 6);
+  for (uint64_t s : {5, 6, 7}) buffer.Hold(1, s, Batch(s));
+  for (uint64_t s : {5, 6, 7}) buffer.Hold(2, s, Batch(s));
+  EXPECT_EQ(buffer.counters().held, 6u);
+  // A seventh entry drops the highest of the actor holding the most (actor 1, the first found).
+  buffer.Hold(3, 9, Batch(9));
+  EXPECT_EQ(buffer.counters().held, 6u);
+  EXPECT_EQ(buffer.counters().overflow, 1u);
+  uint64_t watermark = 4;
+  EXPECT_EQ(Drain(buffer, 1, &watermark), (std::vector<uint64_t>{5, 6}));
+  // A sender inventing actor ids cannot grow it: each new one pushes an older entry out.
+  for (uint32_t actor = 100; actor < 1100; ++actor) buffer.Hold(actor, 3, Batch(3));
+  EXPECT_EQ(buffer.counters().held, 6u);
+  EXPECT_EQ(buffer.counters().overflow, 1u + 1000u - 2u) << "2 entries freed by the drain above";
+  EXPECT_THROW(ReorderBuffer(4, 0), std::invalid_argument);
 }
 
 }  // namespace
