@@ -33,6 +33,8 @@ constexpr milliseconds kParkedPoll{2};
 constexpr std::size_t kIngestTake = 256;
 // The most transitions one reply may carry (a reply of 4096 is about 30 MB).
 constexpr uint32_t kMaxBatchSize = 4096;
+// Reply writers kept (one per client id): a stream of new client ids cannot grow them further.
+constexpr std::size_t kMaxReplyWriters = 64;
 // The most imagined bytes one reply may carry (1047 items at the default map size).
 constexpr std::size_t kMaxImaginedReplyBytes = std::size_t{32} << 20;
 
@@ -105,6 +107,12 @@ TransitionSample FromWire(const wire::SampledTransition& in) {
   return s;
 }
 
+struct DdsReplayServer::ReplyWriter {
+  std::unique_ptr<dds::Writer<wire::SampleReply>> writer;
+  std::chrono::steady_clock::time_point created;
+  uint64_t last_used = 0;  // the server's reply count when it was last written
+};
+
 struct DdsReplayServer::Endpoints {
   Endpoints(const dds::Participant& p, const std::string& process)
       : batches_topic(p),
@@ -128,8 +136,10 @@ struct DdsReplayServer::Endpoints {
   dds::Reader<wire::SampleRequest> requests;
   dds::StatsPublisher stats;
   dds::Reader<wire::ImaginedBatch> imagined;
-  // One reply writer per client partition; used by the request thread only.
-  std::map<std::string, std::unique_ptr<dds::Writer<wire::SampleReply>>> replies;
+  // One reply writer per client partition, at most kMaxReplyWriters (the least recently used
+  // goes); used by the request thread only.
+  std::map<std::string, ReplyWriter> replies;
+  uint64_t replies_written = 0;
 };
 
 DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* service,
@@ -369,6 +379,13 @@ void DdsReplayServer::RetryParked() {
 }
 
 bool DdsReplayServer::TryServe(const ParkedRequest& request) {
+  // A new client's reply writer has not matched its reader yet: the request waits parked (no
+  // thread blocks, no sample is drawn for a reply that would be lost) up to reply_match_timeout.
+  const ReplyWriter& writer = ReplyWriterFor(request.client);
+  if (writer.writer->MatchedReaders() == 0 && !stop_ &&
+      std::chrono::steady_clock::now() < writer.created + options_.reply_match_timeout) {
+    return false;
+  }
   const bool model = request.table == kModelTable;
   const uint32_t max_batch = model ? static_cast<uint32_t>(std::max<std::size_t>(
                                          1, kMaxImaginedReplyBytes / EncodedImaginedSize(shape_)))
@@ -432,16 +449,16 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
   reply.env_inserts = service_->EnvInserts();
 
   try {
-    auto& writer = endpoints_->replies[client];
-    if (!writer) {
-      writer = std::make_unique<dds::Writer<wire::SampleReply>>(
-          participant_, endpoints_->replies_topic,
-          dds::qos::RequestReply(dds::qos::ClientPartition(client)));
-      if (!writer->WaitForMatch(1, options_.reply_match_timeout)) {
-        spdlog::warn("no reader of client '{}' matched its reply writer yet", client);
-      }
+    ReplyWriter& writer = ReplyWriterFor(client);
+    if (writer.writer->MatchedReaders() == 0) {
+      spdlog::warn(
+          "no reader of client '{}' matched its reply writer within {} ms; reply {} may "
+          "be lost",
+          client, std::chrono::duration_cast<milliseconds>(options_.reply_match_timeout).count(),
+          request.correlation_id);
     }
-    writer->Write(reply);
+    writer.last_used = ++endpoints_->replies_written;
+    writer.writer->Write(reply);
   } catch (const dds::DdsError& e) {
     spdlog::warn("reply {} to client '{}' not sent: {}", request.correlation_id, client, e.what());
   }
@@ -450,6 +467,29 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
   if (!error.empty()) ++counters_.request_errors;
   counters_.items_sent += items.size();
   counters_.imagined_sent += imagined.size();
+}
+
+DdsReplayServer::ReplyWriter& DdsReplayServer::ReplyWriterFor(const std::string& client) {
+  auto& writers = endpoints_->replies;
+  const auto found = writers.find(client);
+  if (found != writers.end()) return found->second;
+  if (writers.size() >= kMaxReplyWriters) {
+    const auto oldest = std::min_element(writers.begin(), writers.end(), [](auto& a, auto& b) {
+      return a.second.last_used < b.second.last_used;
+    });
+    spdlog::info(
+        "dropping the reply writer of client '{}' ({} clients, the least recently "
+        "served goes)",
+        oldest->first, writers.size());
+    writers.erase(oldest);
+  }
+  ReplyWriter& made = writers[client];
+  made.writer = std::make_unique<dds::Writer<wire::SampleReply>>(
+      participant_, endpoints_->replies_topic,
+      dds::qos::RequestReply(dds::qos::ClientPartition(client)));
+  made.created = std::chrono::steady_clock::now();
+  made.last_used = endpoints_->replies_written;
+  return made;
 }
 
 void DdsReplayServer::StatsLoop() {

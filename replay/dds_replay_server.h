@@ -36,7 +36,8 @@ struct DdsReplayServerOptions {
   std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
   // How long one SampleRequest may wait for the rate limiter before its reply says so.
   std::chrono::nanoseconds sample_timeout = std::chrono::seconds(1);
-  // How long a new reply writer waits to match the client's reader before replying anyway.
+  // How long a new client's requests wait (parked) for its reply writer to match the client's
+  // reader before they are served anyway.
   std::chrono::nanoseconds reply_match_timeout = std::chrono::seconds(2);
   uint64_t seed = 1;  // of the sampling generator
   // Batches held per actor while an older sequence is missing (see ReorderBuffer).
@@ -116,6 +117,7 @@ class DdsReplayServer {
 
  private:
   struct Endpoints;
+  struct ReplyWriter;
   // A valid batch waiting for this pass's commit.
   struct QueuedBatch {
     uint32_t actor = 0;
@@ -154,6 +156,9 @@ class DdsReplayServer {
   bool TryServe(const ParkedRequest& request);
   // Retries the parked requests, oldest first, and drops those that were answered.
   void RetryParked();
+  // The reply writer of `client`, made on first use (the least recently used one goes when
+  // kMaxReplyWriters are kept); request thread only.
+  ReplyWriter& ReplyWriterFor(const std::string& client);
   // Writes the reply to `request` with `result`'s items, or `error`.
   void Reply(const ParkedRequest& request, const SampleResult& result, const std::string& error);
   void PublishStats();

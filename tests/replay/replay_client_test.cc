@@ -436,6 +436,34 @@ TEST(ReplayClient, RequestsOfAReplayThatWentAwayAreNoLongerInFlight) {
   EXPECT_EQ(client.in_flight(kEnvTable), 0u);  // no replay: nothing is sent
 }
 
+TEST(DdsReplayServerClients, AStreamOfNewClientIdsDoesNotStallARealClient) {
+  ServerFixture f(138, "client_flood", TestConfig(), KnownUpTo1000);
+  f.Send(1, 1, MakeEpisode(1, 1, 4, kBeams));
+  ASSERT_TRUE(f.AwaitWatermark(1, 1));
+  // 80 requests of client ids nobody reads replies for; each once held the request thread for
+  // reply_match_timeout (2 s) while its new reply writer waited for a reader.
+  dds::Topic<wire::SampleRequest> topic(f.participant());
+  dds::Writer<wire::SampleRequest> ghosts(
+      f.participant(), topic, dds::qos::RequestReply(dds::qos::ClientPartition("ghost")));
+  ASSERT_TRUE(ghosts.WaitForMatch(1, seconds(5)));
+  std::vector<std::string> ids;
+  for (int i = 0; i < 80; ++i) ids.push_back("ghost-" + std::to_string(i));
+  for (const std::string& id : ids) {
+    wire::SampleRequest request{};
+    request.header.client_id = const_cast<char*>(id.c_str());
+    request.header.correlation_id = 1;
+    request.table = const_cast<char*>(kEnvTable);
+    request.batch_size = 1;
+    ghosts.Write(request);
+  }
+  ReplayClient client(f.cfg(), f.participant(), "learner");
+  const uint64_t id = client.Request(kEnvTable, 2);
+  const std::optional<SampleBatch> reply = client.NextReply(kEnvTable, seconds(20));
+  ASSERT_TRUE(reply) << "the real client's request waited behind the ghosts";
+  EXPECT_EQ(reply->correlation_id, id);
+  EXPECT_TRUE(reply->error.empty()) << reply->error;
+}
+
 TEST(ReplayClient, AMalformedReplyComesBackAsAnErrorWithNoItems) {
   dds::Domain domain(testing_dds::TestOptions(133));
   dds::Participant participant(domain);
