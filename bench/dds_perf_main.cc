@@ -3,6 +3,8 @@
 //   socnav_dds_perf xml --domain D           print the Cyclone XML used (for CYCLONEDDS_URI)
 //   socnav_dds_perf sub --domain D -s SECS   count batches for SECS after the first arrives
 //   socnav_dds_perf pub --domain D -s SECS   write actor-sized batches as fast as allowed
+// --security-dir DIR (identities of deploy/security/make-identities.sh) runs pub as the actor
+// role and sub as the replay role under DDS Security, --encrypt with encrypted payloads.
 // Both ends use what the actor and the replay use: a batched writer (Sending::kBatched, as
 // DdsActor) and a BatchingReader (as DdsReplayServer's ingest).
 // sub prints "socnav_dds_perf sub: ... samples/s", then "sample_bytes N" and
@@ -106,6 +108,8 @@ int main(int argc, char** argv) {
   CLI::App app{"socnav_dds_perf: TransitionBatch throughput between processes"};
   app.require_subcommand(1);
   dds::CycloneOptions options;
+  socnav::config::DdsSecurityConfig security;
+  bool encrypt = false;
   double seconds = 2.0;
   uint32_t steps = socnav::bench::kBatchSteps;
   for (CLI::App* sub :
@@ -114,12 +118,19 @@ int main(int argc, char** argv) {
     sub->add_option("--domain", options.domain_id, "DDS domain id")->required();
     sub->add_option("-s,--seconds", seconds, "duration");
     sub->add_option("--steps", steps, "agent-steps per batch");
+    sub->add_option("--security-dir", *security.mutable_directory(),
+                    "DDS Security identities (pub: actor, sub: replay)");
+    sub->add_flag("--encrypt", encrypt, "encrypted payloads (governance-encrypted.p7s)");
   }
   CLI11_PARSE(app, argc, argv);
   options.receive_buffer_bytes = std::min<uint64_t>(
       options.receive_buffer_bytes, dds::GrantableReceiveBuffer(dds::ReadRmemMax()));
   const std::string mode = app.get_subcommands().front()->get_name();
   try {
+    if (!security.directory().empty()) {
+      security.set_encrypt_payloads(encrypt);
+      options.security = dds::SecurityFilesFor(security, mode == "sub" ? "replay" : "actor");
+    }
     if (mode == "xml") {
       std::cout << dds::CycloneXml(options) << "\n";
       return 0;

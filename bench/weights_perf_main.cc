@@ -10,6 +10,7 @@
 //   socnav_weights_perf pub   --config C --domain D --count N --period-s P
 //       waits for a weights reader, then publishes versions 1..N every P seconds;
 //       "publish VERSION NS BYTES" per version (NS taken before serializing)
+// With dds.security in the config, robot runs as the robot role and pub as the learner.
 #include <torch/torch.h>
 
 #include <CLI/CLI.hpp>
@@ -48,7 +49,7 @@ int64_t SteadyNowNs() {
 }
 
 int RunRobot(const socnav::config::Config& cfg, double seconds) {
-  const std::unique_ptr<dds::Domain> domain = dds::OpenDomain(cfg.dds());
+  const std::unique_ptr<dds::Domain> domain = dds::OpenDomain(cfg.dds(), "robot");
   actors::RobotNodeOptions options;
   options.on_swap = [](const actors::RobotSwap& swap) {
     std::printf("swap %lu %ld %ld\n", static_cast<unsigned long>(swap.version),
@@ -73,7 +74,7 @@ int RunRobot(const socnav::config::Config& cfg, double seconds) {
 }
 
 int RunPublisher(const socnav::config::Config& cfg, uint64_t count, double period_s) {
-  const std::unique_ptr<dds::Domain> domain = dds::OpenDomain(cfg.dds());
+  const std::unique_ptr<dds::Domain> domain = dds::OpenDomain(cfg.dds(), "learner");
   const dds::Participant participant(*domain);
   common::WeightsPublisher publisher(cfg, participant);
   torch::manual_seed(1);

@@ -39,9 +39,9 @@ endif()
 
 # --- dds wrappers ---
 # Thin RAII over the Cyclone DDS C API, QoS profiles, config XML, StepRecord codec; no LibTorch.
-add_library(socnav_dds STATIC dds/cyclone_config.cc dds/step_codec.cc dds/dds_error.cc
-                              dds/participant.cc dds/qos.cc dds/reader_core.cc dds/matching.cc
-                              dds/open_domain.cc dds/stats_publisher.cc)
+add_library(socnav_dds STATIC dds/cyclone_config.cc dds/security.cc dds/step_codec.cc
+                              dds/dds_error.cc dds/participant.cc dds/qos.cc dds/reader_core.cc
+                              dds/matching.cc dds/open_domain.cc dds/stats_publisher.cc)
 target_include_directories(socnav_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS::ddsc
                       PRIVATE fmt::fmt spdlog::spdlog)

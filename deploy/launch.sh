@@ -4,13 +4,17 @@
 #
 # Usage: deploy/launch.sh [--config F] [--method NAME] [--actors N] [--learner] [--modelserver]
 #          [--robot] [--all] [--build-dir D] [--run-dir D] [--duration-s S] [--domain N]
-#          [--no-monitor] [--max-restarts K] [--grace-s S] [--dry-run]
+#          [--no-monitor] [--max-restarts K] [--grace-s S] [--secure [DIR]] [--dry-run]
 #
 # --method NAME picks one of the paper's methods on top of --config (the base preset): ours,
 # ours-wo-1, ours-wo-20, fdmca or mnds, from deploy/configs/methods/NAME.textproto. The run's
 # config.textproto is then the base text, a "# socnav-overlay" line and the method's text, which
 # common::LoadConfig merges (the method's fields override the base's). A model-free method (its
 # file says "# launch: no-modelserver") runs without socnav-modelserver, even with --all.
+# --secure runs every process with DDS Security by role (README "DDS Security"): with DIR, the
+# identities deploy/security/make-identities.sh made there; without, it makes them once in the
+# run directory's identities/ (kept for a relaunch). The run's config gets a
+# "dds { security { directory: ... } }" overlay.
 # --dry-run writes the run directory's config.textproto, prints what would start and exits 0.
 #
 # The run directory gets config.textproto (the config every process reads), logs/<process>.log,
@@ -45,6 +49,8 @@ with_robot=0
 monitor_on_terminal=1
 method=""
 dry_run=0
+secure=0
+identities=""
 max_restarts=3
 grace_s=10
 ready_timeout_s=60
@@ -83,6 +89,10 @@ while [[ $# -gt 0 ]]; do
     --all) with_learner=1; with_modelserver=1; with_robot=1; shift ;;
     --no-monitor) monitor_on_terminal=0; shift ;;
     --dry-run) dry_run=1; shift ;;
+    --secure)
+      secure=1
+      if [[ $# -ge 2 && "$2" != --* ]]; then identities="$2"; shift; fi
+      shift ;;
     -h | --help) usage; exit 0 ;;
     *) bad_usage "unknown option '$1'" ;;
   esac
@@ -154,6 +164,22 @@ else
   with_overlay "$config" \
     "deploy/configs/methods/$method.textproto (launch.sh --method $method)" "$(cat "$overlay")" \
     >"$run_config"
+fi
+if [[ "$secure" == 1 ]]; then
+  if [[ -z "$identities" ]]; then
+    identities="$run_dir/identities"
+    if [[ ! -f "$identities/ca.pem" ]] &&
+      ! bash "$root/deploy/security/make-identities.sh" "$identities" >>"$logs/launch.log" 2>&1; then
+      echo "launch.sh: deploy/security/make-identities.sh failed; see $logs/launch.log" >&2
+      exit 1
+    fi
+  fi
+  identities="$(readlink -m "$identities")"
+  [[ -f "$identities/ca.pem" ]] ||
+    bad_usage "--secure $identities: no ca.pem there (make it with deploy/security/make-identities.sh)"
+  secured="$(with_overlay "$run_config" "DDS Security by role (launch.sh --secure)" \
+    "dds { security { directory: \"$identities\" } }")"
+  printf '%s\n' "$secured" >"$run_config"
 fi
 echo "launch $$" >"$run_dir/pids"
 # launch.sh's own messages go to fd 3 (the original stderr) and logs/launch.log; what bash itself

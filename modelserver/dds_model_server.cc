@@ -43,9 +43,10 @@ constexpr milliseconds kBackoff{200};
 
 // The model server's env samples are not policy updates: they stay out of the update-to-data
 // ratio that the replay's rate limiter holds under mbpo.schedule STRICT.
-replay::ReplayClientOptions UnpacedClient() {
+replay::ReplayClientOptions UnpacedClient(bool inserts_imagined) {
   replay::ReplayClientOptions options;
   options.unpaced = true;
+  options.inserts_imagined = inserts_imagined;
   return options;
 }
 
@@ -58,8 +59,8 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
       device_(common::ApplyComputeConfig(cfg.compute())),
       builder_(cfg),
       core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed),
-      train_client_(cfg, participant, options_.process + "-train", UnpacedClient()),
-      rollout_client_(cfg, participant, options_.process + "-rollout", UnpacedClient()),
+      train_client_(cfg, participant, options_.process + "-train", UnpacedClient(false)),
+      rollout_client_(cfg, participant, options_.process + "-rollout", UnpacedClient(true)),
       last_time_(std::chrono::steady_clock::now()),
       stats_(participant, options_.process, "modelserver") {
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());

@@ -71,11 +71,14 @@ struct ReplayClient::Endpoints {
         limits{cfg.laser().beams(), cfg.map().frames(), shape},
         requests_topic(p),
         replies_topic(p),
-        imagined_topic(p),
         requests(p, requests_topic, dds::qos::RequestReply(dds::qos::ClientPartition(id))),
         replies(p, replies_topic, dds::qos::RequestReply(dds::qos::ClientPartition(id))),
-        imagined(p, imagined_topic, dds::qos::Imagined()),
-        next_correlation(FirstCorrelationId()) {}
+        next_correlation(FirstCorrelationId()) {
+    if (!opts.inserts_imagined) return;
+    imagined_topic = std::make_unique<dds::Topic<wire::ImaginedBatch>>(p);
+    imagined = std::make_unique<dds::Writer<wire::ImaginedBatch>>(p, *imagined_topic,
+                                                                  dds::qos::Imagined());
+  }
 
   // Takes replies until stopped: each one to a request in flight goes to its table's queue.
   void ReceiveLoop() {
@@ -141,10 +144,11 @@ struct ReplayClient::Endpoints {
   SampleLimits limits;
   dds::Topic<wire::SampleRequest> requests_topic;
   dds::Topic<wire::SampleReply> replies_topic;
-  dds::Topic<wire::ImaginedBatch> imagined_topic;
   dds::Writer<wire::SampleRequest> requests;
   dds::Reader<wire::SampleReply> replies;
-  dds::Writer<wire::ImaginedBatch> imagined;
+  // With ReplayClientOptions::inserts_imagined only.
+  std::unique_ptr<dds::Topic<wire::ImaginedBatch>> imagined_topic;
+  std::unique_ptr<dds::Writer<wire::ImaginedBatch>> imagined;
 
   mutable std::mutex mu;
   std::condition_variable cv;
@@ -232,6 +236,10 @@ std::size_t ReplayClient::outstanding(const std::string& table) const {
 void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
                                   std::size_t items_per_sample) {
   Endpoints& e = *endpoints_;
+  if (!e.imagined) {
+    throw std::logic_error("ReplayClient::InsertImagined: client '" + e.client_id +
+                           "' was made without ReplayClientOptions::inserts_imagined");
+  }
   if (items_per_sample == 0) {
     throw std::invalid_argument("ReplayClient::InsertImagined: items_per_sample must be >= 1");
   }
@@ -246,7 +254,7 @@ void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
   }
   if (items.empty()) return;
   std::lock_guard<std::mutex> lock(e.insert_mu);
-  if (e.imagined.MatchedReaders() == 0 && !e.imagined.WaitForMatch(1, e.options.match_timeout)) {
+  if (e.imagined->MatchedReaders() == 0 && !e.imagined->WaitForMatch(1, e.options.match_timeout)) {
     spdlog::warn("replay client '{}': no replay matched its imagined writer; {} items are lost",
                  e.client_id, items.size());
   }
@@ -271,7 +279,7 @@ void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
     const auto deadline = std::chrono::steady_clock::now() + e.options.insert_timeout;
     for (;;) {
       try {
-        e.imagined.Write(batch);
+        e.imagined->Write(batch);
         break;
       } catch (const dds::DdsError& err) {
         if (err.code() != DDS_RETCODE_TIMEOUT || std::chrono::steady_clock::now() >= deadline) {

@@ -29,6 +29,9 @@ struct ReplayClientOptions {
   // not count in it (ReplayService Pacing::kUnpaced): true for the model server, whose training
   // data and rollout starts are not policy updates; false for the learner.
   bool unpaced = false;
+  // Whether this client writes imagined items (InsertImagined): only then does it create the
+  // imagined writer (under DDS Security only the model server's role may have one).
+  bool inserts_imagined = false;
 };
 
 class ReplayClient {
@@ -63,7 +66,8 @@ class ReplayClient {
   // Sends imagined items to the "model" table in samples of at most `items_per_sample`
   // (reliable; blocks while the replay applies back-pressure). Throws common::dds::DdsError, or
   // std::invalid_argument (before sending anything) on items_per_sample 0 or an item whose size
-  // is not EncodedImaginedSize of the config's map.
+  // is not EncodedImaginedSize of the config's map, std::logic_error without
+  // ReplayClientOptions::inserts_imagined.
   void InsertImagined(const std::vector<ImaginedItem>& items, std::size_t items_per_sample);
 
   // Whether a replay is matched on the request topic now.

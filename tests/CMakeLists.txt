@@ -60,7 +60,7 @@ socnav_add_test(socnav_test_world_model modelserver/world_model_test.cc
 endif()
 
 # --- dds wrappers ---
-socnav_add_test(socnav_test_dds dds/dds_test.cc LIBS socnav_dds)
+socnav_add_test(socnav_test_dds dds/dds_test.cc dds/security_test.cc LIBS socnav_dds)
 # --- end dds wrappers ---
 
 # --- replay library ---

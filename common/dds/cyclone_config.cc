@@ -45,14 +45,42 @@ std::string InterfaceElement(const std::string& iface) {
                      XmlEscape(iface));
 }
 
+// The <Security> element loading Cyclone's three plugins (found by their short names: Debian's
+// libddsc looks in its own directory) with `files`.
+std::string SecurityElement(const SecurityFiles& files) {
+  return fmt::format(
+      "<Security><Authentication>"
+      R"(<Library path="dds_security_auth" initFunction="init_authentication" )"
+      R"(finalizeFunction="finalize_authentication"/>)"
+      "<IdentityCA>file:{}</IdentityCA><IdentityCertificate>file:{}</IdentityCertificate>"
+      "<PrivateKey>file:{}</PrivateKey></Authentication><AccessControl>"
+      R"(<Library path="dds_security_ac" initFunction="init_access_control" )"
+      R"(finalizeFunction="finalize_access_control"/>)"
+      "<PermissionsCA>file:{}</PermissionsCA><Governance>file:{}</Governance>"
+      "<Permissions>file:{}</Permissions></AccessControl><Cryptographic>"
+      R"(<Library path="dds_security_crypto" initFunction="init_crypto" )"
+      R"(finalizeFunction="finalize_crypto"/>)"
+      "</Cryptographic></Security>",
+      XmlEscape(files.identity_ca), XmlEscape(files.certificate), XmlEscape(files.private_key),
+      XmlEscape(files.identity_ca), XmlEscape(files.governance), XmlEscape(files.permissions));
+}
+
 }  // namespace
 
-CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg) {
+CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg, const std::string& role) {
   CycloneOptions options;
   options.domain_id = cfg.domain_id();
   options.interface = cfg.interface();
   options.peers.assign(cfg.peers().begin(), cfg.peers().end());
   options.receive_buffer_bytes = static_cast<uint64_t>(cfg.receive_buffer_mb()) << 20;
+  if (!cfg.security().directory().empty()) {
+    if (cfg.domain_id() > kMaxSecureDomainId) {
+      throw std::invalid_argument(fmt::format(
+          "dds.domain_id {} with dds.security: Cyclone's access control takes ids up to {}",
+          cfg.domain_id(), kMaxSecureDomainId));
+    }
+    options.security = SecurityFilesFor(cfg.security(), role);
+  }
   return options;
 }
 
@@ -89,10 +117,11 @@ std::string CycloneXml(const CycloneOptions& options) {
       "<MaxAutoParticipantIndex>{}</MaxAutoParticipantIndex><Peers>{}</Peers></Discovery>"
       R"(<Internal><SocketReceiveBufferSize min="{}B"/>)"
       "<Watermarks><WhcHigh>{}B</WhcHigh><WhcHighInit>{}B</WhcHighInit><WhcLow>{}B</WhcLow>"
-      "</Watermarks></Internal></Domain></CycloneDDS>",
+      "</Watermarks></Internal>{}</Domain></CycloneDDS>",
       InterfaceElement(loopback ? "127.0.0.1" : options.interface), options.max_message_size,
       options.fragment_size, options.max_auto_participant_index, peers,
-      options.receive_buffer_bytes, window, window, window / 4);
+      options.receive_buffer_bytes, window, window, window / 4,
+      options.security ? SecurityElement(*options.security) : std::string());
 }
 
 uint64_t ReadRmemMax() {

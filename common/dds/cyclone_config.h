@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/dds/security.h"
 #include "idl/config.pb.h"
 
 namespace socnav::common::dds {
@@ -31,10 +32,14 @@ struct CycloneOptions {
   // receive_buffer_bytes, so a full window never overflows the receiving socket, and raised to
   // at least max_message_size.
   uint64_t writer_window_bytes = 2ull << 20;
+  // DDS Security with these files (one role's identity); none: security off.
+  std::optional<SecurityFiles> security;
 };
 
-// The options a DdsConfig message asks for (receive_buffer_mb in MiB).
-CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg);
+// The options a DdsConfig message asks for (receive_buffer_mb in MiB), with the identity of
+// `role` when cfg.security() names a directory; throws std::invalid_argument on missing identity
+// files (SecurityFilesFor), no role, or a domain id Cyclone's access control cannot take.
+CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg, const std::string& role = "");
 
 // The <CycloneDDS> document for `options` (Domain Id="any"), for dds_create_domain or
 // CYCLONEDDS_URI; throws std::invalid_argument on an out-of-range option.

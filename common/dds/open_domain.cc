@@ -6,8 +6,14 @@
 
 namespace socnav::common::dds {
 
-std::unique_ptr<Domain> OpenDomain(const config::DdsConfig& cfg) {
-  const CycloneOptions options = OptionsFromConfig(cfg);
+std::unique_ptr<Domain> OpenDomain(const config::DdsConfig& cfg, const std::string& role) {
+  CycloneOptions options;
+  try {
+    options = OptionsFromConfig(cfg, role);
+  } catch (const std::invalid_argument& e) {
+    throw DomainStartupError(
+        fmt::format("cannot create DDS domain {}: {}", cfg.domain_id(), e.what()));
+  }
   try {
     CheckReceiveBuffer(options.receive_buffer_bytes);
     return std::make_unique<Domain>(options);

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 #include "common/dds/participant.h"
 #include "idl/config.pb.h"
@@ -16,7 +17,8 @@ class DomainStartupError : public std::runtime_error {
 };
 
 // Checks that the kernel grants the configured receive buffer, then creates the domain `cfg`
-// names; throws DomainStartupError (processes exit 3 on it).
-std::unique_ptr<Domain> OpenDomain(const config::DdsConfig& cfg);
+// names, with the DDS Security identity of `role` when cfg.security() is set; throws
+// DomainStartupError (processes exit 3 on it), also on missing identity files.
+std::unique_ptr<Domain> OpenDomain(const config::DdsConfig& cfg, const std::string& role = "");
 
 }  // namespace socnav::common::dds

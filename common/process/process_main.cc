@@ -61,10 +61,15 @@ std::optional<config::Config> LoadProcessConfig(
   return cfg;
 }
 
+std::string SecurityRole(const std::string& process) {
+  const std::string prefix = "socnav-";
+  return process.rfind(prefix, 0) == 0 ? process.substr(prefix.size()) : process;
+}
+
 std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
                                                const config::Config& cfg) {
   try {
-    return dds::OpenDomain(cfg.dds());
+    return dds::OpenDomain(cfg.dds(), SecurityRole(process));
   } catch (const dds::DomainStartupError& e) {
     std::fprintf(stderr, "%s: %s\n", process.c_str(), e.what());
     return nullptr;

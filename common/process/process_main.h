@@ -44,8 +44,12 @@ std::optional<config::Config> LoadProcessConfig(
     const std::string& process, CommonOptions* options,
     const std::function<void(const config::Config&)>& check = {});
 
-// Opens the DDS domain `cfg` names; on failure prints "<process>: <why>" to stderr and returns
-// nullptr (leave with kExitNoDomain).
+// The DDS Security role of `process` ("socnav-learner" -> "learner"): the directory of its
+// identity under dds.security.directory.
+std::string SecurityRole(const std::string& process);
+
+// Opens the DDS domain `cfg` names, as SecurityRole(process) when dds.security is set; on failure
+// prints "<process>: <why>" to stderr and returns nullptr (leave with kExitNoDomain).
 std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
                                                const config::Config& cfg);
 

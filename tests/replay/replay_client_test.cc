@@ -74,6 +74,13 @@ ImaginedItem MakeItem(uint32_t i, uint64_t model_version, uint64_t policy_versio
 }
 
 // Publishes ImaginedBatch samples as they are (malformed ones included), as a modelserver would.
+// A client that writes imagined items, as the model server's rollout client does.
+ReplayClientOptions Inserting() {
+  ReplayClientOptions options;
+  options.inserts_imagined = true;
+  return options;
+}
+
 class RawImaginedWriter {
  public:
   explicit RawImaginedWriter(const dds::Participant& p)
@@ -156,7 +163,7 @@ TEST(ReplayClient, KRequestsInFlightAreAllAnsweredAndTablesKeptApart) {
   ServerFixture f(121, "client_k", TestConfig(), KnownUpTo1000);
   f.Send(1, 1, MakeEpisode(1, 1, 4, kBeams));
   ASSERT_TRUE(f.AwaitWatermark(1, 1));
-  ReplayClient client(f.cfg(), f.participant(), "learner");
+  ReplayClient client(f.cfg(), f.participant(), "learner", Inserting());
   client.InsertImagined({MakeItem(1, 2, 3)}, 8);
   ASSERT_TRUE(WaitUntil([&] { return f.service().Counters().model.items == 1; }));
 
@@ -187,7 +194,7 @@ TEST(ReplayClient, KRequestsInFlightAreAllAnsweredAndTablesKeptApart) {
 
 TEST(ReplayClient, ImaginedItemsComeBackByteIdenticalWithTheirVersions) {
   ServerFixture f(122, "client_model", TestConfig(), KnownUpTo1000);
-  ReplayClient client(f.cfg(), f.participant(), "modelserver");
+  ReplayClient client(f.cfg(), f.participant(), "modelserver", Inserting());
   std::vector<ImaginedItem> items;
   for (uint32_t i = 0; i < 7; ++i) items.push_back(MakeItem(i, 40 + i, 500 + i));
   client.InsertImagined(items, 3);  // samples of 3, 3 and 1
@@ -244,9 +251,12 @@ TEST(ReplayClient, StreamDepthCountsRepliesWaitingToBeTaken) {
 
 TEST(ReplayClient, BadInsertsAndOversizedRequestsAreErrors) {
   ServerFixture f(123, "client_errors", TestConfig(), KnownUpTo1000);
-  ReplayClient client(f.cfg(), f.participant(), "modelserver");
+  ReplayClient client(f.cfg(), f.participant(), "modelserver", Inserting());
   std::vector<ImaginedItem> items = {MakeItem(1, 1, 1), MakeItem(2, 1, 1)};
   items[1].data.pop_back();
+  ReplayClient sampling_only(f.cfg(), f.participant(), "learner");
+  EXPECT_THROW(sampling_only.InsertImagined({MakeItem(1, 1, 1)}, 4), std::logic_error)
+      << "no imagined writer without inserts_imagined";
   EXPECT_THROW(client.InsertImagined(items, 4), std::invalid_argument);
   EXPECT_THROW(client.InsertImagined({MakeItem(1, 1, 1)}, 0), std::invalid_argument);
 
@@ -472,8 +482,8 @@ TEST(ReplayClient, AMalformedReplyComesBackAsAnErrorWithNoItems) {
   // A broken or hostile replay: it answers with a transition of 3-range scans.
   dds::Topic<wire::SampleRequest> requests_topic(participant);
   dds::Topic<wire::SampleReply> replies_topic(participant);
-  dds::Reader<wire::SampleRequest> requests(
-      participant, requests_topic, dds::qos::RequestReply(dds::qos::kAllClientsPartition));
+  dds::Reader<wire::SampleRequest> requests(participant, requests_topic,
+                                            dds::qos::RequestReply(dds::qos::kAllClientsPartition));
   dds::Writer<wire::SampleReply> replies(
       participant, replies_topic, dds::qos::RequestReply(dds::qos::ClientPartition("learner")));
   ASSERT_TRUE(WaitUntil([&] { return client.connected(); }));
