@@ -23,9 +23,13 @@
 # replay starts first and must serve (its log recovered) before the monitor starts, and the
 # monitor must have opened its CSVs before the rest start. The monitor's table goes to this
 # terminal; with --no-monitor or without a terminal it is written (--plain) to logs/monitor.log.
-# A crashed actor is restarted, at most --max-restarts times, 1 s, 2 s, ... later. Any other
-# process that fails to start or dies stops the cluster, and launch.sh exits non-zero naming it
-# (2 or 3 when it exited 2, bad config, or 3, no DDS domain; else 1). --duration-s (0: until
+# A crashed process (any of them) is restarted, at most --max-restarts times each, 1 s, 2 s, ...
+# later: the replay recovers its log and the actors send again what it had not acknowledged; the
+# learner resumes from its newest checkpoint (policy versions keep increasing) and the model
+# server reloads its ensemble. A process that fails to start, exits 2 (bad config) or 3 (no DDS
+# domain), or dies with no restarts left stops the cluster, and launch.sh exits non-zero naming
+# it (2 or 3 for those exits; else 1). --run-dir naming a directory of an earlier launch
+# continues that run the same way: its replay log, checkpoints and ensemble are reused. --duration-s (0: until
 # Ctrl-C) and Ctrl-C / SIGTERM stop everything: SIGTERM to each child by PID (actors, learner,
 # modelserver and robot first, then the replay, the monitor last), SIGKILL to what is left after
 # --grace-s. Exit status 0 after such a stop.
@@ -225,6 +229,14 @@ start() {
   local argv=("${binary[$kind]}" --config "$run_config")
   case "$kind" in
     actor) argv+=(--actor-id "${name#actor-}") ;;
+    learner)
+      argv+=(--run-dir "$run_dir")
+      # The learner resumes when the run has a checkpoint (--resume fails without one).
+      if [[ -n "$(find "$run_dir" -name 'ckpt-*.bundle' -print -quit)" ]]; then
+        argv+=(--resume)
+      fi
+      ;;
+    modelserver) argv+=(--run-dir "$run_dir" --resume) ;;  # restores its checkpoint if present
     *) argv+=(--run-dir "$run_dir") ;;
   esac
   argv+=("${domain_args[@]}")
@@ -383,7 +395,7 @@ tick
 end_ms=0
 [[ "$duration_ms" == 0 ]] || end_ms=$((now_ms + duration_ms))
 
-# Supervision: restarts crashed actors, stops on a failure, the duration or a signal.
+# Supervision: restarts crashed processes, stops on a failure, the duration or a signal.
 while [[ -z "$stop_reason" && -z "$failed" ]]; do
   tick
   if [[ "$end_ms" -gt 0 && "$now_ms" -ge "$end_ms" ]]; then
@@ -405,10 +417,6 @@ while [[ -z "$stop_reason" && -z "$failed" ]]; do
     wait "$p" 2>/dev/null || status=$?
     pid[$name]=""
     how="$(describe_status "$status")"
-    if [[ "$name" != actor-* ]]; then
-      fail "$name" "$status" "$name (pid $p) died: $how"
-      break
-    fi
     if [[ "$status" == 2 || "$status" == 3 ]]; then
       fail "$name" "$status" "$name (pid $p) could not start: $how"
       break

@@ -1,5 +1,7 @@
-// deploy/launch.sh over the built binaries (SOCNAV_BUILD_DIR), on domains 60-63 with the smoke
-// config: a timed run writes the run directory, a kill -9'd actor is restarted, a replay that
+// deploy/launch.sh over the built binaries (SOCNAV_BUILD_DIR), on domains 60-63, 65 and 66 with
+// the smoke config: a timed run writes the run directory, a kill -9'd actor is restarted, so are a
+// kill -9'd learner (from its checkpoint) and replay, a relaunch continues the run, a --secure
+// cluster trains under DDS Security, a replay that
 // cannot start fails the launch naming it, SIGTERM leaves none of its children running, and
 // --method writes a config that merges each of the paper's methods over the base preset.
 
@@ -44,11 +46,13 @@ std::vector<pid_t> PidsOf(const std::string& run_dir, const std::string& name) {
 // the run's pids file still running are SIGKILLed (they are this test's processes).
 class Launch {
  public:
+  // `config_extra` is appended to the smoke config; output goes to dir/`output`.
   Launch(const std::string& dir, const std::string& run_dir, uint32_t domain,
-         const std::vector<std::string>& extra)
+         const std::vector<std::string>& extra, const std::string& config_extra = "",
+         const std::string& output = "launch.out")
       : run_dir_(run_dir),
-        output_(dir + "/launch.out"),
-        child_(Args(dir, run_dir, domain, extra), output_) {}
+        output_(dir + "/" + output),
+        child_(Args(dir, run_dir, domain, extra, config_extra), output_) {}
   ~Launch() {
     child_.Signal(SIGKILL);
     child_.Wait();
@@ -62,10 +66,11 @@ class Launch {
 
  private:
   static std::vector<std::string> Args(const std::string& dir, const std::string& run_dir,
-                                       uint32_t domain, const std::vector<std::string>& extra) {
+                                       uint32_t domain, const std::vector<std::string>& extra,
+                                       const std::string& config_extra) {
     std::vector<std::string> args = {std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh",
                                      "--config",
-                                     WriteSmokeConfig(dir),
+                                     WriteSmokeConfig(dir, config_extra),
                                      "--build-dir",
                                      SOCNAV_BUILD_DIR,
                                      "--run-dir",
@@ -150,6 +155,86 @@ TEST(Launch, KilledActorIsRestarted) {
   })) << ReadFile(run_dir + "/logs/actor-1.log");
   EXPECT_EQ(PidsOf(run_dir, "actor-0").size(), 1u);
 
+  launch.child().Signal(SIGTERM);
+  EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();
+}
+
+// How many times `text` occurs in `log`.
+std::size_t Count(const std::string& log, const std::string& text) {
+  std::size_t n = 0;
+  for (std::size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
+  return n;
+}
+
+TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
+  const std::string dir = FreshDir("integration", "launch_supervise");
+  const std::string run_dir = dir + "/run";
+  const std::string learner_log = run_dir + "/logs/learner.log";
+  const std::string fast_checkpoints =
+      "learner { publish_every: 5 checkpoint_every: 10 }\nreplay { min_size_to_sample: 64 }\n"
+      "mbpo { real_ratio: 1.0 }\n";  // model-free: no waits for imagined data
+  {
+    Launch launch(dir, run_dir, 65, {"--learner", "--max-restarts", "2"}, fast_checkpoints);
+    ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); })) << launch.output();
+    const auto checkpoint = [&] {
+      std::error_code ec;  // the learner removes old checkpoints meanwhile
+      for (auto it = std::filesystem::directory_iterator(run_dir + "/checkpoints", ec);
+           !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        if (name.rfind("ckpt-", 0) == 0 && it->path().extension() == ".bundle") return true;
+      }
+      return false;
+    };
+    ASSERT_TRUE(WaitUntil(checkpoint, seconds(120))) << ReadFile(learner_log);
+
+    ASSERT_EQ(kill(PidsOf(run_dir, "learner").at(0), SIGKILL), 0);
+    ASSERT_TRUE(WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 1; },
+                          seconds(60)))
+        << ReadFile(learner_log) << launch.output();
+    EXPECT_EQ(PidsOf(run_dir, "learner").size(), 2u);
+
+    // The replay too: it recovers its log and serves again; nothing else is restarted.
+    ASSERT_EQ(kill(PidsOf(run_dir, "replay").at(0), SIGKILL), 0);
+    ASSERT_TRUE(WaitUntil([&] {
+      return Count(ReadFile(run_dir + "/logs/replay.log"), "serving on DDS domain") == 2;
+    })) << launch.output();
+    EXPECT_EQ(PidsOf(run_dir, "actor-0").size(), 1u);
+    EXPECT_EQ(PidsOf(run_dir, "learner").size(), 2u);
+
+    launch.child().Signal(SIGTERM);
+    EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();
+  }
+  // Launching again on the same run directory continues it: the learner resumes once more.
+  Launch again(dir, run_dir, 65, {"--learner"}, fast_checkpoints, "launch-again.out");
+  ASSERT_TRUE(WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 2; },
+                        seconds(60)))
+      << ReadFile(learner_log) << again.output();
+  again.child().Signal(SIGTERM);
+  EXPECT_EQ(ExitCode(again.child().Wait()), 0) << again.output();
+}
+
+TEST(Launch, SecureClusterTrainsAndItsWeightsReachActorsAndTheRobot) {
+  const std::string dir = FreshDir("integration", "launch_secure");
+  const std::string run_dir = dir + "/run";
+  Launch launch(dir, run_dir, 66, {"--secure", "--learner", "--robot"},
+                "learner { publish_every: 5 }\nreplay { min_size_to_sample: 64 }\n");
+  // Every role at work under its permissions: the monitor reads stats, the actors' transitions
+  // are stored and sampled (the learner publishes a trained version), weights reach everyone.
+  ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); }, seconds(120))) << launch.output();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return ReadFile(run_dir + "/logs/actor-0.log").find("running policy version 2") !=
+               std::string::npos;
+      },
+      seconds(120)))
+      << ReadFile(run_dir + "/logs/learner.log") << launch.output();
+  EXPECT_TRUE(WaitUntil([&] {
+    return ReadFile(run_dir + "/logs/robot.log").find("in charge") != std::string::npos;
+  })) << ReadFile(run_dir + "/logs/robot.log");
+  EXPECT_NE(ReadFile(run_dir + "/config.textproto").find("security { directory: \"" + run_dir +
+                                                          "/identities\" }"),
+            std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(run_dir + "/identities/learner/permissions.p7s"));
   launch.child().Signal(SIGTERM);
   EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();
 }
