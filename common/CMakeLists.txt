@@ -48,13 +48,15 @@ target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS:
 # --- end dds wrappers ---
 
 # --- policy weights ---
-# PolicyWeights over DDS: verify (wire CRC-32, architecture, bundle), restore into a standby actor
-# network on a loader thread, publish from the learner.
+# PolicyWeights over DDS: verify (wire CRC-32, Ed25519 signature under DDS Security, architecture,
+# bundle), restore into a standby actor network on a loader thread, publish from the learner.
+# Ed25519 comes from OpenSSL 3 (libssl-dev, in deploy/setup.sh).
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
-add_library(socnav_weights STATIC policy_weights.cc)
+find_package(OpenSSL REQUIRED)
+add_library(socnav_weights STATIC policy_weights.cc weights_signature.cc)
 target_link_libraries(socnav_weights PUBLIC socnav_policy socnav_bundle socnav_dds spdlog::spdlog
-                      PRIVATE ZLIB::ZLIB fmt::fmt)
+                      PRIVATE ZLIB::ZLIB fmt::fmt OpenSSL::Crypto)
 target_precompile_headers(socnav_weights PRIVATE <torch/torch.h>)
 endif()
 # --- end policy weights ---

@@ -36,7 +36,8 @@ uint64_t ActorArchitectureHash(const config::Config& cfg) {
 
 bundle::TensorBundle VerifyPolicyWeights(const wire::PolicyWeights& weights,
                                          const std::string& architecture_id,
-                                         uint64_t architecture_hash) {
+                                         uint64_t architecture_hash,
+                                         const WeightsVerifier* verifier) {
   const uint8_t* data = weights.bundle._buffer;
   const std::size_t size = weights.bundle._length;
   const uint32_t crc = Crc32(data, size);
@@ -55,7 +56,9 @@ bundle::TensorBundle VerifyPolicyWeights(const wire::PolicyWeights& weights,
     throw BundleError(fmt::format("architecture hash {:016x} is not this process's {:016x}",
                                   weights.architecture_hash, architecture_hash));
   }
-  bundle::TensorBundle parsed = ParseBundle(std::string(reinterpret_cast<const char*>(data), size));
+  std::string_view blob(reinterpret_cast<const char*>(data), size);
+  if (verifier != nullptr) blob = verifier->Open(blob, weights.version, weights.architecture_hash);
+  bundle::TensorBundle parsed = ParseBundle(std::string(blob));
   if (parsed.architecture_id() != architecture_id ||
       parsed.architecture_hash() != architecture_hash) {
     throw BundleError(fmt::format(
@@ -81,7 +84,8 @@ WeightsPublisher::WeightsPublisher(const config::Config& cfg, const dds::Partici
     : topic_(participant),
       writer_(participant, topic_, dds::qos::Weights()),
       architecture_id_(ArchitectureId(cfg)),
-      architecture_hash_(ActorArchitectureHash(cfg)) {}
+      architecture_hash_(ActorArchitectureHash(cfg)),
+      signer_(SignerFromConfig(cfg)) {}
 
 std::size_t WeightsPublisher::Publish(const PolicyActor& actor, uint64_t version) {
   const uint64_t hash = ArchitectureHash(actor);
@@ -92,6 +96,7 @@ std::size_t WeightsPublisher::Publish(const PolicyActor& actor, uint64_t version
   }
   std::string bytes = SerializeBundle(
       MakeBundle(architecture_id_, architecture_hash_, version, {ModuleEntry(kActorEntry, actor)}));
+  if (signer_) bytes = signer_->Sign(version, architecture_hash_, bytes);
   wire::PolicyWeights sample{};
   sample.policy_id = 0;
   sample.version = version;
@@ -118,6 +123,7 @@ WeightsReceiver::WeightsReceiver(const config::Config& cfg, const dds::Participa
       on_policy_(std::move(on_policy)),
       architecture_id_(ArchitectureId(cfg)),
       architecture_hash_(ActorArchitectureHash(cfg)),
+      verifier_(VerifierFromConfig(cfg)),
       topic_(participant),
       reader_(participant, topic_, dds::qos::Weights()) {
   loader_ = std::thread([this] { Loop(); });
@@ -158,7 +164,7 @@ void WeightsReceiver::Load(const wire::PolicyWeights& weights) {
   ReceivedPolicy policy;
   try {
     const bundle::TensorBundle parsed =
-        VerifyPolicyWeights(weights, architecture_id_, architecture_hash_);
+        VerifyPolicyWeights(weights, architecture_id_, architecture_hash_, verifier_.get());
     policy.actor = RestorePolicyActor(cfg_, parsed);
   } catch (const std::exception& e) {
     ++rejected_;

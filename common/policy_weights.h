@@ -3,6 +3,8 @@
 // its version, architecture and CRC-32; actors, robots and the modelserver receive it, verify
 // it, restore it into a standby network off their own thread and take it between steps. A bad
 // blob is rejected with a log line naming what is wrong; the running policy is never touched.
+// Under DDS Security (dds.security.directory) the learner signs each blob and receivers accept
+// only blobs signed by the trusted key (common/weights_signature.h).
 
 #include <atomic>
 #include <chrono>
@@ -19,6 +21,7 @@
 #include "common/dds/writer.h"
 #include "common/policy_net.h"
 #include "common/tensor_bundle.h"
+#include "common/weights_signature.h"
 #include "idl/config.pb.h"
 
 namespace socnav::common {
@@ -27,11 +30,12 @@ namespace socnav::common {
 inline constexpr char kActorEntry[] = "actor";
 
 // Checks a received sample against this process's architecture and parses its bundle: wire
-// CRC-32, architecture id and hash, then the bundle's own checksum. Throws BundleError naming
-// the first mismatch.
+// CRC-32, the signature when `verifier` is given (then only signed blobs pass), architecture id
+// and hash, then the bundle's own checksum. Throws BundleError naming the first mismatch.
 bundle::TensorBundle VerifyPolicyWeights(const wire::PolicyWeights& weights,
                                          const std::string& architecture_id,
-                                         uint64_t architecture_hash);
+                                         uint64_t architecture_hash,
+                                         const WeightsVerifier* verifier = nullptr);
 
 // A fresh actor network for `cfg` on cfg.compute().device() holding the weights of `bundle`
 // (already verified) ; throws BundleError when the bundle does not fit it (nothing partial).
@@ -41,7 +45,9 @@ std::shared_ptr<PolicyActor> RestorePolicyActor(const config::Config& cfg,
 // The learner's side: publishes one actor network's weights as PolicyWeights.
 class WeightsPublisher {
  public:
-  // A writer on `participant` (which must outlive this) for networks of cfg's architecture.
+  // A writer on `participant` (which must outlive this) for networks of cfg's architecture,
+  // signing with the learner's key under dds.security (SignerFromConfig; throws BundleError when
+  // that key is missing).
   WeightsPublisher(const config::Config& cfg, const dds::Participant& participant);
 
   // Publishes `actor`'s weights as `version` (increasing); returns the blob's size in bytes.
@@ -58,6 +64,7 @@ class WeightsPublisher {
   dds::Writer<wire::PolicyWeights> writer_;
   std::string architecture_id_;
   uint64_t architecture_hash_;
+  std::unique_ptr<WeightsSigner> signer_;  // null without dds.security
 };
 
 // A weights update that passed every check.
@@ -69,7 +76,7 @@ struct ReceivedPolicy {
 
 struct WeightsReceiverCounters {
   uint64_t accepted = 0;
-  uint64_t rejected = 0;  // bad checksum, architecture or bundle
+  uint64_t rejected = 0;  // bad checksum, signature, architecture or bundle
   uint64_t stale = 0;     // versions not newer than the newest accepted
   uint64_t newest_version = 0;
 };
@@ -80,8 +87,9 @@ struct WeightsReceiverCounters {
 class WeightsReceiver {
  public:
   using Callback = std::function<void(ReceivedPolicy)>;
-  // Reads on `participant` (which must outlive this) for cfg's architecture; `process` names the
-  // log lines. Starts the loader thread.
+  // Reads on `participant` (which must outlive this) for cfg's architecture, accepting only
+  // signed blobs under dds.security (VerifierFromConfig; throws BundleError when the trusted key
+  // is missing); `process` names the log lines. Starts the loader thread.
   WeightsReceiver(const config::Config& cfg, const dds::Participant& participant,
                   std::string process, Callback on_policy);
   // Stops and joins the loader thread.
@@ -101,6 +109,7 @@ class WeightsReceiver {
   Callback on_policy_;
   std::string architecture_id_;
   uint64_t architecture_hash_;
+  std::unique_ptr<WeightsVerifier> verifier_;  // null without dds.security
   dds::Topic<wire::PolicyWeights> topic_;
   dds::Reader<wire::PolicyWeights> reader_;
   std::atomic<uint64_t> accepted_{0}, rejected_{0}, stale_{0}, newest_{0};

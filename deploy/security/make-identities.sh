@@ -17,6 +17,8 @@
 #   OUTDIR/governance.p7s                              integrity: metadata SIGN, data NONE
 #   OUTDIR/governance-encrypted.p7s                    confidentiality: data ENCRYPT
 #   OUTDIR/<role>/{cert.pem,key.pem,permissions.p7s}   per role (permissions.xml beside it)
+#   OUTDIR/learner/weights-key.pem, OUTDIR/weights-pub.pem  Ed25519 key that signs the weights,
+#                                                      and the public key every receiver trusts
 # The unsigned governance*.xml and permissions.xml stay beside the signed ones for reading only;
 # Cyclone reads the .p7s files.
 set -euo pipefail
@@ -220,13 +222,22 @@ EOF
   chmod 755 "$d"
 done
 
+# ---- the weights signing key (end to end: common/weights_signature.h) -------------------------
+# Ed25519: the learner signs every weights blob with learner/weights-key.pem; every receiver
+# trusts weights-pub.pem.
+openssl genpkey -algorithm ed25519 -out "$tmp/learner/weights-key.pem" 2>/dev/null
+openssl pkey -in "$tmp/learner/weights-key.pem" -pubout -out "$tmp/weights-pub.pem" 2>/dev/null
+chmod 600 "$tmp/learner/weights-key.pem"
+chmod 644 "$tmp/weights-pub.pem"
+
 # ---- into OUTDIR --------------------------------------------------------------------------------
 for role in "${ROLES[@]}"; do
   rm -rf "${outdir:?}/$role"
   mv "$tmp/$role" "$outdir/$role"
 done
-mv -f "$tmp"/governance*.xml "$tmp"/governance*.p7s "$outdir/"
+mv -f "$tmp"/governance*.xml "$tmp"/governance*.p7s "$tmp/weights-pub.pem" "$outdir/"
 [[ $mode == reuse ]] || mv -f "$tmp/ca-key.pem" "$tmp/ca.pem" "$outdir/"
 
-echo "made in $outdir: ca.pem, governance.p7s, governance-encrypted.p7s; roles: ${ROLES[*]}"
+echo "made in $outdir: ca.pem, governance.p7s, governance-encrypted.p7s, weights-pub.pem;" \
+  "roles: ${ROLES[*]} (learner/weights-key.pem signs the weights)"
 echo "valid $not_before .. $not_after; domains $dom_min-$dom_max"

@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -27,6 +29,7 @@
 #include "common/dds/participant.h"
 #include "common/policy_net.h"
 #include "common/tensor_bundle.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::common {
@@ -109,6 +112,73 @@ PolicyInput RandomInput(const config::Config& cfg, int64_t n) {
   std::vector<int64_t> shape{n};
   for (int64_t d : LaserShape(cfg)) shape.push_back(d);
   return {(torch::rand(shape) > 0.9).to(torch::kFloat), torch::rand({n, 2}), torch::rand({n, 2})};
+}
+
+// A fresh identities directory made by the project's script (it holds the weights keys).
+std::string MakeIdentities(const std::string& name) {
+  const std::string dir = test_support::FreshDir("weights_signature", name).string();
+  const std::string command = std::string("bash ") + SOCNAV_SOURCE_DIR +
+                              "/deploy/security/make-identities.sh " + dir + "/ids >" + dir +
+                              "/ids.log 2>&1";
+  EXPECT_EQ(std::system(command.c_str()), 0) << "see " << dir << "/ids.log";
+  return dir + "/ids";
+}
+
+TEST(VerifyPolicyWeights, UnderSecurityOnlyBlobsSignedByTheTrustedKeyPass) {
+  const config::Config cfg = SmallConfig();
+  const std::string arch = ArchitectureId(cfg);
+  const uint64_t hash = ArchitectureHash(*SeededActor(cfg, 0));
+  const std::string ids = MakeIdentities("trusted");
+  const std::string other = MakeIdentities("other");
+  const WeightsSigner signer(ids + "/learner/weights-key.pem");
+  const WeightsSigner stranger(other + "/learner/weights-key.pem");
+  const WeightsVerifier verifier(ids + "/weights-pub.pem");
+  const std::string bundle = BundleBytes(cfg, *SeededActor(cfg, 1), 2);
+  const std::string signed_blob = signer.Sign(2, hash, bundle);
+  EXPECT_EQ(
+      VerifyPolicyWeights(Blob(cfg, 2, signed_blob, Crc(signed_blob)).sample, arch, hash, &verifier)
+          .version(),
+      2u);
+
+  auto message = [&](const Blob& blob) {
+    try {
+      VerifyPolicyWeights(blob.sample, arch, hash, &verifier);
+    } catch (const BundleError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // Unsigned, though its CRC and architecture are right.
+  EXPECT_NE(message(Blob(cfg, 2, bundle, Crc(bundle))).find("unsigned weights"), std::string::npos);
+  // Signed for version 2, published as a version far ahead (the CRC recomputed to match).
+  EXPECT_NE(
+      message(Blob(cfg, uint64_t{1} << 63, signed_blob, Crc(signed_blob))).find("bad signature"),
+      std::string::npos);
+  // A byte of the weights changed after signing.
+  std::string tampered = signed_blob;
+  tampered[tampered.size() - 10] ^= 0x01;
+  EXPECT_NE(message(Blob(cfg, 2, tampered, Crc(tampered))).find("bad signature"),
+            std::string::npos);
+  // Signed by a key nobody trusts.
+  const std::string foreign = stranger.Sign(2, hash, bundle);
+  EXPECT_NE(message(Blob(cfg, 2, foreign, Crc(foreign))).find("bad signature"), std::string::npos);
+  // Without a verifier (no dds.security) a signed blob is no bundle.
+  EXPECT_THROW(VerifyPolicyWeights(Blob(cfg, 2, signed_blob, Crc(signed_blob)).sample, arch, hash),
+               BundleError);
+
+  config::Config secured = cfg;
+  secured.mutable_dds()->mutable_security()->set_directory(ids);
+  EXPECT_TRUE(SignerFromConfig(secured));
+  EXPECT_TRUE(VerifierFromConfig(secured));
+  EXPECT_FALSE(SignerFromConfig(cfg)) << "no signing without dds.security";
+  std::filesystem::remove(ids + "/learner/weights-key.pem");
+  try {
+    SignerFromConfig(secured);
+    FAIL() << "a missing signing key was accepted";
+  } catch (const BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find("learner/weights-key.pem"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(WeightsVerifier(ids + "/learner/cert.pem"), BundleError) << "not an Ed25519 key";
 }
 
 TEST(VerifyPolicyWeights, AcceptsAGoodBlobAndNamesWhatIsWrongWithBadOnes) {

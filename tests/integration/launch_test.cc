@@ -188,8 +188,8 @@ TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
     ASSERT_TRUE(WaitUntil(checkpoint, seconds(120))) << ReadFile(learner_log);
 
     ASSERT_EQ(kill(PidsOf(run_dir, "learner").at(0), SIGKILL), 0);
-    ASSERT_TRUE(WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 1; },
-                          seconds(60)))
+    ASSERT_TRUE(
+        WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 1; }, seconds(60)))
         << ReadFile(learner_log) << launch.output();
     EXPECT_EQ(PidsOf(run_dir, "learner").size(), 2u);
 
@@ -206,8 +206,8 @@ TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
   }
   // Launching again on the same run directory continues it: the learner resumes once more.
   Launch again(dir, run_dir, 65, {"--learner"}, fast_checkpoints, "launch-again.out");
-  ASSERT_TRUE(WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 2; },
-                        seconds(60)))
+  ASSERT_TRUE(
+      WaitUntil([&] { return Count(ReadFile(learner_log), "resumed from") == 2; }, seconds(60)))
       << ReadFile(learner_log) << again.output();
   again.child().Signal(SIGTERM);
   EXPECT_EQ(ExitCode(again.child().Wait()), 0) << again.output();
@@ -231,8 +231,8 @@ TEST(Launch, SecureClusterTrainsAndItsWeightsReachActorsAndTheRobot) {
   EXPECT_TRUE(WaitUntil([&] {
     return ReadFile(run_dir + "/logs/robot.log").find("in charge") != std::string::npos;
   })) << ReadFile(run_dir + "/logs/robot.log");
-  EXPECT_NE(ReadFile(run_dir + "/config.textproto").find("security { directory: \"" + run_dir +
-                                                          "/identities\" }"),
+  EXPECT_NE(ReadFile(run_dir + "/config.textproto")
+                .find("security { directory: \"" + run_dir + "/identities\" }"),
             std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(run_dir + "/identities/learner/permissions.p7s"));
   launch.child().Signal(SIGTERM);
