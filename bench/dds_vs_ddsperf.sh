@@ -21,22 +21,8 @@ for exe in "$perf_tool" "$bench"; do
 done
 command -v ddsperf > /dev/null || { echo "ddsperf not found: apt-get install cyclonedds-tools" >&2; exit 1; }
 
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-
-# Mean of ddsperf "sub" per-second rates (kS/s) with data, less the first and last (partial)
-# seconds, in samples/s.
-ddsperf_rate() {
-  grep -o 'rate [0-9.]* kS/s' "$1" | awk '$2 > 0 { r[n++] = $2 }
-    END { lo = n > 2 ? 1 : 0; hi = n > 2 ? n - 1 : n; s = 0;
-          for (i = lo; i < hi; i++) s += r[i];
-          if (hi > lo) printf "%.0f\n", 1000 * s / (hi - lo); else print 0 }'
-}
+# shellcheck source=bench/lib.sh
+source "$(dirname "$(readlink -f "$0")")/lib.sh"
 
 # One ddsperf pub | sub pair on domain 192 at $bytes per sample with GLIBC_TUNABLES=$1 (empty:
 # ddsperf as installed); prints the subscriber's rate (ddsperf_rate).
@@ -51,8 +37,6 @@ ddsperf_pair() {
   ddsperf_rate "$tmp/ddsperf_sub.txt"
 }
 
-median() { sort -g | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f\n", (b > 0 ? a / b : 0) }'; }
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); each
 # round's ratios are kept for the figure.

@@ -20,13 +20,8 @@ for exe in "$perf" "$build/bench/socnav_weights_perf"; do
 done
 command -v ddsperf > /dev/null || { echo "ddsperf not found: apt-get install cyclonedds-tools" >&2; exit 1; }
 
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+# shellcheck source=bench/lib.sh
+source "$(dirname "$(readlink -f "$0")")/lib.sh"
 
 bash "$root/deploy/security/make-identities.sh" "$tmp/ids" > "$tmp/identities.log" 2>&1 ||
   { cat "$tmp/identities.log" >&2; exit 1; }
@@ -43,16 +38,6 @@ pair() {
   awk '/^rate_samples_per_s/ { printf "%.0f\n", $2 }' "$tmp/sub.txt"
 }
 
-# Mean of ddsperf "sub" per-second rates with data, less the first and last seconds, samples/s.
-ddsperf_rate() {
-  grep -o 'rate [0-9.]* kS/s' "$1" | awk '$2 > 0 { r[n++] = $2 }
-    END { lo = n > 2 ? 1 : 0; hi = n > 2 ? n - 1 : n; s = 0;
-          for (i = lo; i < hi; i++) s += r[i];
-          if (hi > lo) printf "%.0f\n", 1000 * s / (hi - lo); else print 0 }'
-}
-
-median() { sort -g | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f\n", (b > 0 ? a / b : 0) }'; }
 
 export CYCLONEDDS_URI
 CYCLONEDDS_URI=$("$perf" xml --domain 197)

@@ -17,15 +17,9 @@ perf=$build/bench/socnav_weights_perf
 command -v ddsperf > /dev/null || { echo "ddsperf not found: apt-get install cyclonedds-tools" >&2; exit 1; }
 export OPENBLAS_NUM_THREADS=1
 
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+# shellcheck source=bench/lib.sh
+source "$(dirname "$(readlink -f "$0")")/lib.sh"
 
-median() { sort -n | awk '{ v[n++] = $1 } END { print n ? v[int((n - 1) / 2)] : 0 }'; }
 maximum() { sort -n | tail -1; }
 
 # One robot at RATE Hz on DOMAIN with a publisher sending a version every second.
