@@ -2,6 +2,7 @@
 // real blob size for bench/weights_broadcast.sh (timestamps are CLOCK_MONOTONIC nanoseconds,
 // shared by the processes of one host).
 //   socnav_weights_perf xml   --config C --domain D      the Cyclone XML our processes use
+//                                                          (without DDS Security: for ddsperf)
 //   socnav_weights_perf robot --config C --domain D --rate-hz R -s SECS
 //       a RobotNode on the sim driver; "swap VERSION RECEIVED_NS SWAPPED_NS" per swap, then
 //       "ticks N", "missed_deadlines N", "max_tick_ms X", "swaps N", "rejected N", then the mean
@@ -131,7 +132,10 @@ int main(int argc, char** argv) {
     cfg.mutable_dds()->set_domain_id(domain_id);
     if (rate_hz > 0) cfg.mutable_robot()->set_rate_hz(rate_hz);
     if (xml->parsed()) {
-      std::cout << dds::CycloneXml(dds::OptionsFromConfig(cfg.dds())) << "\n";
+      // For ddsperf, which has no socnav role: the transport settings without DDS Security.
+      socnav::config::DdsConfig plain = cfg.dds();
+      plain.clear_security();
+      std::cout << dds::CycloneXml(dds::OptionsFromConfig(plain)) << "\n";
       return 0;
     }
     return robot->parsed() ? RunRobot(cfg, seconds) : RunPublisher(cfg, count, period_s);
