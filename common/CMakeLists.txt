@@ -54,9 +54,11 @@ target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS:
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
 find_package(OpenSSL REQUIRED)
-add_library(socnav_weights STATIC policy_weights.cc weights_signature.cc)
-target_link_libraries(socnav_weights PUBLIC socnav_policy socnav_bundle socnav_dds spdlog::spdlog
-                      PRIVATE ZLIB::ZLIB fmt::fmt OpenSSL::Crypto)
+add_library(socnav_signing STATIC weights_signature.cc)
+target_link_libraries(socnav_signing PUBLIC socnav_bundle PRIVATE fmt::fmt OpenSSL::Crypto)
+add_library(socnav_weights STATIC policy_weights.cc)
+target_link_libraries(socnav_weights PUBLIC socnav_policy socnav_bundle socnav_signing socnav_dds
+                                            spdlog::spdlog PRIVATE ZLIB::ZLIB fmt::fmt)
 target_precompile_headers(socnav_weights PRIVATE <torch/torch.h>)
 endif()
 # --- end policy weights ---

@@ -394,7 +394,10 @@ bundle::TensorBundle ParseBundle(const std::string& bytes) {
 }
 
 void WriteBundleFile(const bundle::TensorBundle& bundle, const std::string& path) {
-  const std::string bytes = SerializeBundle(bundle);
+  WriteFileAtomically(SerializeBundle(bundle), path);
+}
+
+void WriteFileAtomically(const std::string& bytes, const std::string& path) {
   std::string temp = path + ".tmp.XXXXXX";
   const int fd = mkstemp(temp.data());
   if (fd < 0) throw BundleError(ErrnoMessage("cannot create a temp file for", path));
@@ -431,7 +434,7 @@ void WriteBundleFile(const bundle::TensorBundle& bundle, const std::string& path
   if (synced != 0) throw BundleError(ErrnoMessage("cannot fsync folder", folder));
 }
 
-bundle::TensorBundle ReadBundleFile(const std::string& path) {
+std::string ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw BundleError(ErrnoMessage("cannot open", path));
   in.seekg(0, std::ios::end);
@@ -440,6 +443,11 @@ bundle::TensorBundle ReadBundleFile(const std::string& path) {
   if (!in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
     throw BundleError(ErrnoMessage("cannot read", path));
   }
+  return bytes;
+}
+
+bundle::TensorBundle ReadBundleFile(const std::string& path) {
+  const std::string bytes = ReadFileBytes(path);
   try {
     return ParseBundle(bytes);
   } catch (const BundleError& e) {

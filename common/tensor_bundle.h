@@ -58,9 +58,15 @@ std::string SerializeBundle(const bundle::TensorBundle& bundle);
 // or BundleError("checksum mismatch ...").
 bundle::TensorBundle ParseBundle(const std::string& bytes);
 
-// Writes `bundle` to `path` atomically: a temp file beside it, fsync, rename, fsync of the
+// Writes `bytes` to `path` atomically: a temp file beside it, fsync, rename, fsync of the
 // folder; on failure the temp file is removed, `path` is untouched, and BundleError is thrown.
+void WriteFileAtomically(const std::string& bytes, const std::string& path);
+
+// WriteFileAtomically of SerializeBundle(bundle).
 void WriteBundleFile(const bundle::TensorBundle& bundle, const std::string& path);
+
+// The whole file at `path`; throws BundleError naming it when it cannot be read.
+std::string ReadFileBytes(const std::string& path);
 
 // Reads and parses the file at `path` as ParseBundle does; errors are prefixed with the path.
 bundle::TensorBundle ReadBundleFile(const std::string& path);

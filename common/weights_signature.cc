@@ -14,7 +14,8 @@
 namespace socnav::common {
 namespace {
 
-constexpr std::string_view kManifestContext = "socnav-policy-weights-v1";
+constexpr std::string_view kWeightsContext = "socnav-policy-weights-v1";
+constexpr std::string_view kFileContext = "socnav-signed-file-v1";
 
 // OpenSSL's most recent error as text.
 std::string OpenSslError() {
@@ -50,14 +51,15 @@ void PutU64(std::string* out, uint64_t v) {
 }
 
 // What is signed: the context, version, architecture hash, size and SHA-512 of the bundle.
-std::string Manifest(uint64_t version, uint64_t architecture_hash, std::string_view bundle) {
+std::string Manifest(std::string_view context, uint64_t version, uint64_t architecture_hash,
+                     std::string_view bundle) {
   std::array<unsigned char, 64> digest{};
   unsigned int length = 0;
   if (EVP_Digest(bundle.data(), bundle.size(), digest.data(), &length, EVP_sha512(), nullptr) !=
       1) {
     throw BundleError("SHA-512 of the weights failed: " + OpenSslError());
   }
-  std::string out(kManifestContext);
+  std::string out(context);
   PutU64(&out, version);
   PutU64(&out, architecture_hash);
   PutU64(&out, bundle.size());
@@ -88,7 +90,14 @@ WeightsSigner::~WeightsSigner() = default;
 
 std::string WeightsSigner::Sign(uint64_t version, uint64_t architecture_hash,
                                 std::string_view bundle) const {
-  const std::string manifest = Manifest(version, architecture_hash, bundle);
+  return Seal(Manifest(kWeightsContext, version, architecture_hash, bundle), bundle);
+}
+
+std::string WeightsSigner::SignFile(std::string_view bytes) const {
+  return Seal(Manifest(kFileContext, 0, 0, bytes), bytes);
+}
+
+std::string WeightsSigner::Seal(const std::string& manifest, std::string_view bundle) const {
   MdCtx ctx(EVP_MD_CTX_new());
   std::array<unsigned char, kSignatureBytes> signature{};
   std::size_t length = signature.size();
@@ -97,7 +106,7 @@ std::string WeightsSigner::Sign(uint64_t version, uint64_t architecture_hash,
                      reinterpret_cast<const unsigned char*>(manifest.data()),
                      manifest.size()) != 1 ||
       length != kSignatureBytes) {
-    throw BundleError("signing the weights failed: " + OpenSslError());
+    throw BundleError("signing failed: " + OpenSslError());
   }
   std::string out(kSignedMagic);
   out.append(reinterpret_cast<const char*>(signature.data()), signature.size());
@@ -115,27 +124,42 @@ WeightsVerifier::~WeightsVerifier() = default;
 
 std::string_view WeightsVerifier::Open(std::string_view blob, uint64_t version,
                                        uint64_t architecture_hash) const {
-  const std::size_t header = kSignedMagic.size() + kSignatureBytes;
-  if (blob.size() < header || blob.substr(0, kSignedMagic.size()) != kSignedMagic) {
-    throw BundleError(
-        fmt::format("unsigned weights: only bundles signed by the key in {} are "
-                    "accepted",
-                    path_));
-  }
-  const std::string_view bundle = blob.substr(header);
-  const std::string manifest = Manifest(version, architecture_hash, bundle);
-  MdCtx ctx(EVP_MD_CTX_new());
-  const auto* signature = reinterpret_cast<const unsigned char*>(blob.data() + kSignedMagic.size());
-  if (!ctx || EVP_DigestVerifyInit(ctx.get(), nullptr, nullptr, nullptr, key_->pkey.get()) != 1 ||
-      EVP_DigestVerify(ctx.get(), signature, kSignatureBytes,
-                       reinterpret_cast<const unsigned char*>(manifest.data()),
-                       manifest.size()) != 1) {
-    ERR_clear_error();
+  const std::string_view bundle = Payload(blob, "unsigned weights");
+  if (!Verifies(blob, Manifest(kWeightsContext, version, architecture_hash, bundle))) {
     throw BundleError(fmt::format(
         "bad signature: version {} was not signed by the key in {} (or was changed since)", version,
         path_));
   }
   return bundle;
+}
+
+std::string_view WeightsVerifier::OpenFile(std::string_view blob, const std::string& path) const {
+  const std::string_view bytes = Payload(blob, "\"" + path + "\" is not signed");
+  if (!Verifies(blob, Manifest(kFileContext, 0, 0, bytes))) {
+    throw BundleError(fmt::format(
+        "\"{}\": bad signature: not signed by the key in {} (or changed since)", path, path_));
+  }
+  return bytes;
+}
+
+std::string_view WeightsVerifier::Payload(std::string_view blob, const std::string& what) const {
+  const std::size_t header = kSignedMagic.size() + kSignatureBytes;
+  if (blob.size() < header || blob.substr(0, kSignedMagic.size()) != kSignedMagic) {
+    throw BundleError(fmt::format("{}: only what the key in {} signed is accepted", what, path_));
+  }
+  return blob.substr(header);
+}
+
+bool WeightsVerifier::Verifies(std::string_view blob, const std::string& manifest) const {
+  MdCtx ctx(EVP_MD_CTX_new());
+  const auto* signature = reinterpret_cast<const unsigned char*>(blob.data() + kSignedMagic.size());
+  const bool ok =
+      ctx && EVP_DigestVerifyInit(ctx.get(), nullptr, nullptr, nullptr, key_->pkey.get()) == 1 &&
+      EVP_DigestVerify(ctx.get(), signature, kSignatureBytes,
+                       reinterpret_cast<const unsigned char*>(manifest.data()),
+                       manifest.size()) == 1;
+  ERR_clear_error();
+  return ok;
 }
 
 std::unique_ptr<WeightsSigner> SignerFromConfig(const config::Config& cfg) {

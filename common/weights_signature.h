@@ -1,7 +1,8 @@
 #pragma once
-// End-to-end authentication of policy weights (issue: only who should may write): the learner
-// signs a small manifest of each weights blob with Ed25519 (OpenSSL 3) and every receiver accepts
-// only blobs signed by the key it trusts, whatever path they took (DDS, files, other hosts).
+// End-to-end authentication of policy weights: the learner signs a small manifest of each
+// weights blob and of each checkpoint file with Ed25519 (OpenSSL 3), and every receiver or
+// reader accepts only those signed by the key it trusts, whatever path they took (DDS, files,
+// other hosts).
 // The manifest binds the weights' version and architecture hash to the SHA-512 of the bundle, so
 // neither can be changed or replayed under another version. On the wire a signed blob is an
 // envelope: kSignedMagic, the 64-byte signature, then the serialized bundle.
@@ -35,8 +36,14 @@ class WeightsSigner {
   // The signed envelope of `bundle` (serialized TensorBundle) for `version` and
   // `architecture_hash`.
   std::string Sign(uint64_t version, uint64_t architecture_hash, std::string_view bundle) const;
+  // The signed envelope of a file's bytes (checkpoints), under a context of its own so that a
+  // signed file cannot pass as signed weights or the other way round.
+  std::string SignFile(std::string_view bytes) const;
 
  private:
+  // The envelope of `bundle` with the signature of `manifest`.
+  std::string Seal(const std::string& manifest, std::string_view bundle) const;
+
   struct Key;
   std::unique_ptr<Key> key_;
 };
@@ -53,10 +60,18 @@ class WeightsVerifier {
   // The bundle inside `blob` when it is an envelope signed by the trusted key for `version` and
   // `architecture_hash`; throws BundleError saying what is wrong (unsigned, bad signature).
   std::string_view Open(std::string_view blob, uint64_t version, uint64_t architecture_hash) const;
+  // The bytes inside a SignFile envelope read from `path`; throws BundleError naming the path.
+  std::string_view OpenFile(std::string_view blob, const std::string& path) const;
 
   const std::string& path() const { return path_; }
 
  private:
+  // The bytes after an envelope's header; throws BundleError starting with `what` when `blob`
+  // is no envelope.
+  std::string_view Payload(std::string_view blob, const std::string& what) const;
+  // Whether the envelope's signature is the trusted key's over `manifest`.
+  bool Verifies(std::string_view blob, const std::string& manifest) const;
+
   struct Key;
   std::unique_ptr<Key> key_;
   std::string path_;

@@ -14,8 +14,8 @@ endif()
 if(Torch_FOUND)
 add_library(socnav_learner STATIC batch_split.cc batch_assembly.cc checkpoint.cc
                                   checkpoint_eval.cc evaluation.cc eval_report.cc learner.cc)
-target_link_libraries(socnav_learner PUBLIC socnav_td3 socnav_bundle socnav_replay socnav_sim
-                                     spdlog::spdlog PRIVATE fmt::fmt ${OpenCV_LIBS})
+target_link_libraries(socnav_learner PUBLIC socnav_td3 socnav_bundle socnav_signing socnav_replay
+                                     socnav_sim spdlog::spdlog PRIVATE fmt::fmt ${OpenCV_LIBS})
 target_include_directories(socnav_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_precompile_headers(socnav_learner PRIVATE <torch/torch.h>)
 

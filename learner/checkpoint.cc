@@ -142,13 +142,25 @@ CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
   return counters;
 }
 
+bundle::TensorBundle ReadCheckpointFile(const config::Config& cfg, const std::string& path) {
+  const std::unique_ptr<common::WeightsVerifier> verifier = common::VerifierFromConfig(cfg);
+  if (!verifier) return common::ReadBundleFile(path);
+  const std::string bytes = common::ReadFileBytes(path);
+  const std::string_view inside = verifier->OpenFile(bytes, path);
+  try {
+    return common::ParseBundle(std::string(inside));
+  } catch (const common::BundleError& e) {
+    throw common::BundleError(fmt::format("\"{}\": {}", path, e.what()));
+  }
+}
+
 std::shared_ptr<common::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
                                                          const std::string& path,
                                                          CheckpointCounters* counters) {
   Td3 td3(
       cfg.td3(), [&cfg] { return std::make_shared<common::PolicyActor>(cfg); },
       [&cfg] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
-  const bundle::TensorBundle checkpoint = common::ReadBundleFile(path);  // errors name the path
+  const bundle::TensorBundle checkpoint = ReadCheckpointFile(cfg, path);  // errors name the path
   try {
     const CheckpointCounters c = RestoreCheckpoint(cfg, checkpoint, &td3);
     if (counters != nullptr) *counters = c;
@@ -168,7 +180,13 @@ std::string CheckpointStore::Save(const config::Config& cfg, const Td3& td3,
   if (ec) throw common::BundleError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
   const std::string path =
       (fs::path(dir_) / fmt::format("{}{:012d}{}", kPrefix, counters.updates, kSuffix)).string();
-  common::WriteBundleFile(MakeCheckpoint(cfg, td3, counters), path);
+  const std::unique_ptr<common::WeightsSigner> signer = common::SignerFromConfig(cfg);
+  if (signer) {
+    common::WriteFileAtomically(
+        signer->SignFile(common::SerializeBundle(MakeCheckpoint(cfg, td3, counters))), path);
+  } else {
+    common::WriteBundleFile(MakeCheckpoint(cfg, td3, counters), path);
+  }
   const std::vector<std::string> files = List();
   for (std::size_t i = keep_; i < files.size(); ++i) fs::remove(files[i], ec);
   return path;
@@ -195,7 +213,7 @@ std::optional<CheckpointCounters> CheckpointStore::LoadNewest(
   std::string errors;
   for (const std::string& path : files) {
     try {
-      return RestoreCheckpoint(cfg, common::ReadBundleFile(path), td3);
+      return RestoreCheckpoint(cfg, ReadCheckpointFile(cfg, path), td3);
     } catch (const common::BundleError& e) {
       const std::string line = fmt::format("checkpoint {} not loaded: {}", path, e.what());
       if (warnings != nullptr) warnings->push_back(line);

@@ -1,7 +1,9 @@
 #pragma once
 // Learner checkpoints: actor, both critics, their targets, both Adam states and the counters in
 // one TensorBundle file, written atomically as <dir>/ckpt-<updates>.bundle; the newest `keep`
-// files are kept. Loading validates everything before it changes anything.
+// files are kept. Loading validates everything before it changes anything. Under DDS Security
+// (dds.security.directory) the files are signed with the learner's weights key and only files
+// signed by the trusted key load (common/weights_signature.h).
 
 #include <cstdint>
 #include <memory>
@@ -11,6 +13,7 @@
 
 #include "common/policy_net.h"
 #include "common/tensor_bundle.h"
+#include "common/weights_signature.h"
 #include "idl/config.pb.h"
 #include "learner/td3.h"
 
@@ -33,6 +36,11 @@ bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
 // common::BundleError naming the first problem and then has changed nothing.
 CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
                                      const bundle::TensorBundle& checkpoint, Td3* td3);
+
+// The checkpoint file at `path`, its signature checked under cfg's dds.security; throws
+// common::BundleError naming the path when it cannot be read, is unsigned or badly signed there,
+// or is no bundle.
+bundle::TensorBundle ReadCheckpointFile(const config::Config& cfg, const std::string& path);
 
 // The actor of the learner checkpoint file at `path`, built for cfg's networks on the CPU (the
 // whole checkpoint is validated as RestoreCheckpoint does); throws common::BundleError naming

@@ -1,10 +1,12 @@
 // Checkpoints: a bit-exact round trip that continues training identically, the newest two kept,
-// a corrupted newest file falls back to the older one with a warning, and a resumed learner
+// a corrupted newest file falls back to the older one with a warning, signed files under DDS
+// Security (only trusted ones load), and a resumed learner
 // continues its updates and publishes versions above every earlier one.
 #include "learner/checkpoint.h"
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -123,6 +125,48 @@ TEST(Checkpoint, CorruptNewestFallsBackToTheOlderOneWithAWarning) {
     EXPECT_NE(what.find("ckpt-000000000010.bundle"), std::string::npos) << what;
   }
   EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *fresh, {})), before);
+}
+
+TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
+  config::Config cfg = TinyConfig();
+  const fs::path dir = FreshDir("learner", "signed");
+  const std::string ids = (dir / "ids").string();
+  ASSERT_EQ(std::system(("bash " + std::string(SOCNAV_SOURCE_DIR) +
+                         "/deploy/security/make-identities.sh " + ids + " >" + ids + ".log 2>&1")
+                            .c_str()),
+            0);
+  const config::Config plain = cfg;
+  cfg.mutable_dds()->mutable_security()->set_directory(ids);
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+
+  CheckpointStore store((dir / "ckpt").string());
+  store.Save(cfg, *td3, {10, 0, 0, 4, 0});
+  const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
+  EXPECT_EQ(common::ReadFileBytes(newest).rfind(std::string(common::kSignedMagic), 0), 0u);
+  const std::unique_ptr<Td3> restored = MakeTd3(cfg, 3);
+  std::vector<std::string> warnings;
+  ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 20u);
+  EXPECT_TRUE(warnings.empty());
+  EXPECT_TRUE(LoadCheckpointActor(cfg, newest));
+
+  // A byte changed in the newest: refused by name, the older (signed) one loads.
+  std::string bytes = common::ReadFileBytes(newest);
+  bytes[bytes.size() / 2] ^= 0x01;
+  common::WriteFileAtomically(bytes, newest);
+  ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 10u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("bad signature"), std::string::npos) << warnings[0];
+
+  // An unsigned checkpoint (written without security) does not load under it.
+  CheckpointStore unsigned_store((dir / "plain").string());
+  const std::string plain_file = unsigned_store.Save(plain, *td3, {5, 0, 0, 2, 0});
+  try {
+    LoadCheckpointActor(cfg, plain_file);
+    FAIL() << "an unsigned checkpoint loaded under dds.security";
+  } catch (const common::BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not signed"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(LoadCheckpointActor(plain, plain_file)) << "and it still loads without security";
 }
 
 TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
