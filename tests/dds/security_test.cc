@@ -1,7 +1,8 @@
-// DDS Security by role on loopback (domains 134-137), with identities that
+// DDS Security by role on loopback (domains 134-137, 139), with identities that
 // deploy/security/make-identities.sh makes for each test: only the learner may create a weights
-// writer, its weights reach an actor but not a participant without security, sample requests in
-// a client partition reach the replay, and missing identity files or a domain above 230 are
+// writer, no role may write another's watermarks, replies, transitions or imagined batches, the
+// learner's weights reach an actor but not a participant without security, sample requests in a
+// client partition reach the replay, and missing identity files or a domain above 230 are
 // refused with the file or the field named. Each role runs in a forked child (one Cyclone
 // security configuration per domain per process).
 
@@ -164,6 +165,51 @@ TEST(DdsSecurity, OnlyTheLearnerMayCreateAWeightsWriter) {
               Writer<wire::PolicyWeights> writer(participant, topic, qos::Weights());
               return kChildOk;
             }),
+            kChildOk);
+}
+
+// kChildOk when `role` can create a writer of T on its topic, kChildFailed when security refuses.
+template <typename T>
+int TryWriter(const config::DdsConfig& cfg, const std::string& role, const Qos& qos) {
+  const auto domain = OpenDomain(cfg, role);
+  Participant participant(*domain);
+  try {
+    Topic<T> topic(participant);
+    Writer<T> writer(participant, topic, qos);
+  } catch (const DdsError& e) {
+    std::fprintf(stderr, "%s: %s\n", role.c_str(), e.what());
+    return kChildFailed;
+  }
+  return kChildOk;
+}
+
+TEST(DdsSecurity, ForgedWatermarksRepliesAndTransitionsCannotBeWritten) {
+  const config::DdsConfig cfg = Secured(139, MakeIdentities("forgers"));
+  // An actor's identity may not acknowledge batches (watermarks) nor answer sample requests;
+  // nobody but actors writes transitions, nobody but the model server imagined batches.
+  EXPECT_EQ(RunInChild([&] { return TryWriter<wire::Watermark>(cfg, "actor", qos::Watermarks()); }),
+            kChildFailed);
+  EXPECT_EQ(RunInChild([&] {
+              return TryWriter<wire::SampleReply>(cfg, "actor",
+                                                  qos::RequestReply(qos::ClientPartition("x")));
+            }),
+            kChildFailed);
+  EXPECT_EQ(RunInChild([&] {
+              return TryWriter<wire::TransitionBatch>(cfg, "learner", qos::Transitions());
+            }),
+            kChildFailed);
+  EXPECT_EQ(
+      RunInChild([&] { return TryWriter<wire::ImaginedBatch>(cfg, "learner", qos::Imagined()); }),
+      kChildFailed);
+  EXPECT_EQ(
+      RunInChild([&] { return TryWriter<wire::Watermark>(cfg, "monitor", qos::Watermarks()); }),
+      kChildFailed);
+  // The roles that own them may.
+  EXPECT_EQ(
+      RunInChild([&] { return TryWriter<wire::Watermark>(cfg, "replay", qos::Watermarks()); }),
+      kChildOk);
+  EXPECT_EQ(RunInChild(
+                [&] { return TryWriter<wire::TransitionBatch>(cfg, "actor", qos::Transitions()); }),
             kChildOk);
 }
 
