@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -298,6 +299,11 @@ config::Config ParseConfig(const std::string& text, const std::string& source) {
 }
 
 config::Config LoadConfig(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    // An ifstream opens a directory and reads nothing: the defaults would load silently.
+    throw ConfigError(fmt::format("{}: is a directory, not a config file", path));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(fmt::format("{}: cannot open config file", path));
   std::ostringstream text;

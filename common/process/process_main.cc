@@ -1,5 +1,6 @@
 #include "common/process/process_main.h"
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <exception>
@@ -29,8 +30,17 @@ void AddCommonOptions(CLI::App* app, CommonOptions* options, const std::string& 
   }
   app->add_option("--domain", options->domain, "DDS domain id (overrides dds.domain_id)")
       ->check(CLI::Range(0, 232));
+  // CLI::NonNegativeNumber lets nan through (no comparison with it fails), and nan never ends.
   app->add_option("--duration-s", options->duration_s, "seconds to run; 0: until SIGINT/SIGTERM")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Validator(
+          [](const std::string& text) -> std::string {
+            double value = 0.0;
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || value < 0.0) {
+              return "a finite number of seconds >= 0 is needed, not " + text;
+            }
+            return "";
+          },
+          "SECONDS"));
 }
 
 std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv) {

@@ -129,6 +129,15 @@ TEST(ConfigLoader, MissingFileIsAConfigError) {
   EXPECT_THROW(LoadConfig("/nonexistent/socnav.textproto"), ConfigError);
 }
 
+TEST(ConfigLoader, ADirectoryIsAConfigErrorNotTheDefaults) {
+  try {
+    LoadConfig(SOCNAV_SOURCE_DIR "/deploy/configs");
+    FAIL() << "a directory loaded as a config";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ConfigLoader, RoundTripsThroughText) {
   const config::Config cfg = ParseConfig("sim { num_agents: 6 } run { seed: 42 }", "x");
   const config::Config again = ParseConfig(ConfigToText(cfg), "copy");

@@ -257,6 +257,23 @@ TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {
   EXPECT_EQ(out.find('\n'), out.size() - 1) << out;
 }
 
+TEST(SocnavReplayProcess, ADurationThatNeverEndsOrADirectoryAsConfigExits2) {
+  const std::string dir = test_support::FreshDir("replay_process", "bad_options");
+  const std::string config = WriteConfig(dir, GoodConfig());
+  for (const char* duration : {"nan", "inf", "-1"}) {
+    const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
+                                          " --run-dir " + dir + " --duration-s " + duration);
+    ASSERT_TRUE(WIFEXITED(status)) << duration;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << duration << ": " << out;
+    EXPECT_NE(out.find("--duration-s"), std::string::npos) << out;
+  }
+  const auto [out, status] =
+      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + dir + " --run-dir " + dir);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2) << out;
+  EXPECT_NE(out.find("is a directory"), std::string::npos) << out;
+}
+
 TEST(SocnavReplayProcess, ALogOfOtherLaserSettingsExits2AndKeepsEverySegment) {
   constexpr uint32_t kDomain = 206;
   constexpr uint32_t kActor = 3;
