@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
@@ -109,7 +110,13 @@ std::deque<uint64_t> ListSegments(const std::string& dir) {
                      [](char c) { return c >= '0' && c <= '9'; })) {
       continue;
     }
-    out.push_back(std::stoull(name.substr(8, 20)));
+    uint64_t index = 0;
+    const char* digits = name.data() + 8;
+    if (std::from_chars(digits, digits + 20, index).ec != std::errc()) {
+      throw SegmentLogError("replay log: " + entry.path().string() +
+                            ": the segment number is above 2^64 - 1; move the file away");
+    }
+    out.push_back(index);
   }
   if (ec) throw SegmentLogError("replay log: cannot list " + dir + ": " + ec.message());
   std::sort(out.begin(), out.end());

@@ -198,6 +198,24 @@ TEST(ReplaySegmentLog, GarbageFileIsAClearErrorAndNothingIsLost) {
   EXPECT_EQ(got, Expected(1, 2));
 }
 
+TEST(ReplaySegmentLog, ASegmentNumberAbove64BitsIsNamedAndNothingIsLost) {
+  const std::string dir = test_support::ClearedDir("replay_log", "overflow");
+  std::vector<std::string> got;
+  RecoveryReport report;
+  { Reopen(Options(dir), &got, &report)->Append(Payload(1)); }
+  const std::string huge = dir + "/segment-99999999999999999999.log";
+  { std::ofstream(huge, std::ios::binary) << "x"; }
+  try {
+    Reopen(Options(dir), &got, &report);
+    FAIL() << "opened a log with an overflowing segment name";
+  } catch (const SegmentLogError& e) {
+    EXPECT_NE(std::string(e.what()).find(huge), std::string::npos) << e.what();
+  }
+  fs::remove(huge);
+  Reopen(Options(dir), &got, &report);
+  EXPECT_EQ(got, Expected(1, 2));
+}
+
 TEST(ReplaySegmentLog, PreambleStartsEverySegmentAndOldSegmentsCanGo) {
   const std::string dir = test_support::ClearedDir("replay_log", "preamble");
   SegmentLogOptions options = Options(dir, 100);
