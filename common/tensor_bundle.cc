@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <new>
 #include <tuple>
 
 #include "fmt/format.h"
@@ -438,7 +439,17 @@ std::string ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw BundleError(ErrnoMessage("cannot open", path));
   in.seekg(0, std::ios::end);
-  std::string bytes(static_cast<size_t>(in.tellg()), '\0');
+  const auto size = static_cast<uint64_t>(in.tellg());
+  if (size > kMaxBundleFileBytes) {
+    throw BundleError(fmt::format("\"{}\": {} bytes is more than any bundle ({} at most)", path,
+                                  size, kMaxBundleFileBytes));
+  }
+  std::string bytes;
+  try {
+    bytes.resize(static_cast<size_t>(size));
+  } catch (const std::bad_alloc&) {
+    throw BundleError(fmt::format("\"{}\": {} bytes do not fit in memory", path, size));
+  }
   in.seekg(0, std::ios::beg);
   if (!in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
     throw BundleError(ErrnoMessage("cannot read", path));

@@ -65,7 +65,13 @@ void WriteFileAtomically(const std::string& bytes, const std::string& path);
 // WriteFileAtomically of SerializeBundle(bundle).
 void WriteBundleFile(const bundle::TensorBundle& bundle, const std::string& path);
 
-// The whole file at `path`; throws BundleError naming it when it cannot be read.
+// The largest file ReadFileBytes reads: far above any bundle this project writes (weights are
+// a few MB, a checkpoint holds several networks and their optimizer states), so a larger one is
+// not a bundle.
+inline constexpr uint64_t kMaxBundleFileBytes = uint64_t{8} << 30;
+
+// The whole file at `path`; throws BundleError naming it when it cannot be read, is larger than
+// kMaxBundleFileBytes or does not fit in memory.
 std::string ReadFileBytes(const std::string& path);
 
 // Reads and parses the file at `path` as ParseBundle does; errors are prefixed with the path.

@@ -169,6 +169,22 @@ TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
   EXPECT_TRUE(LoadCheckpointActor(plain, plain_file)) << "and it still loads without security";
 }
 
+TEST(Checkpoint, AFileTooLargeToBeABundleFallsBackToTheOlderOne) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+  const fs::path dir = FreshDir("learner", "huge");
+  CheckpointStore store(dir.string());
+  store.Save(cfg, *td3, {10, 0, 0, 4, 0});
+  const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
+  fs::resize_file(newest, common::kMaxBundleFileBytes + 1);  // sparse: no disk is used
+  const std::unique_ptr<Td3> restored = MakeTd3(cfg, 3);
+  std::vector<std::string> warnings;
+  ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 10u);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("more than any bundle"), std::string::npos) << warnings[0];
+  fs::remove(newest);
+}
+
 TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
   const config::Config cfg = TinyConfig();
   const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
