@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -29,7 +28,7 @@
 #include "common/dds/participant.h"
 #include "common/policy_net.h"
 #include "common/tensor_bundle.h"
-#include "tests/support/scratch_dir.h"
+#include "tests/support/identities.h"
 #include "tests/support/wait_until.h"
 
 namespace socnav::common {
@@ -114,14 +113,8 @@ PolicyInput RandomInput(const config::Config& cfg, int64_t n) {
   return {(torch::rand(shape) > 0.9).to(torch::kFloat), torch::rand({n, 2}), torch::rand({n, 2})};
 }
 
-// A fresh identities directory made by the project's script (it holds the weights keys).
 std::string MakeIdentities(const std::string& name) {
-  const std::string dir = test_support::FreshDir("weights_signature", name).string();
-  const std::string command = std::string("bash ") + SOCNAV_SOURCE_DIR +
-                              "/deploy/security/make-identities.sh " + dir + "/ids >" + dir +
-                              "/ids.log 2>&1";
-  EXPECT_EQ(std::system(command.c_str()), 0) << "see " << dir << "/ids.log";
-  return dir + "/ids";
+  return test_support::MakeIdentities("weights_signature", name);
 }
 
 TEST(VerifyPolicyWeights, UnderSecurityOnlyBlobsSignedByTheTrustedKeyPass) {

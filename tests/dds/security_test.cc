@@ -11,7 +11,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -26,7 +25,7 @@
 #include "common/dds/topic.h"
 #include "common/dds/wire_types.h"
 #include "common/dds/writer.h"
-#include "tests/support/scratch_dir.h"
+#include "tests/support/identities.h"
 
 namespace socnav::common::dds {
 namespace {
@@ -39,14 +38,8 @@ constexpr int kChildOk = 0;
 constexpr int kChildFailed = 1;
 constexpr int kChildThrew = 2;
 
-// A fresh identities directory made by the project's script.
 std::string MakeIdentities(const std::string& name) {
-  const std::string dir = test_support::FreshDir("dds_security", name).string() + "/ids";
-  const std::string command = std::string("bash ") + SOCNAV_SOURCE_DIR +
-                              "/deploy/security/make-identities.sh " + dir + " >" + dir +
-                              ".log 2>&1";
-  EXPECT_EQ(std::system(command.c_str()), 0) << "see " << dir << ".log";
-  return dir;
+  return test_support::MakeIdentities("dds_security", name);
 }
 
 config::DdsConfig Secured(uint32_t domain, const std::string& dir) {

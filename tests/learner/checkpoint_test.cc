@@ -6,7 +6,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -15,6 +14,7 @@
 #include "learner/batch_assembly.h"
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 
 namespace socnav::learner {
@@ -130,11 +130,7 @@ TEST(Checkpoint, CorruptNewestFallsBackToTheOlderOneWithAWarning) {
 TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
   config::Config cfg = TinyConfig();
   const fs::path dir = FreshDir("learner", "signed");
-  const std::string ids = (dir / "ids").string();
-  ASSERT_EQ(std::system(("bash " + std::string(SOCNAV_SOURCE_DIR) +
-                         "/deploy/security/make-identities.sh " + ids + " >" + ids + ".log 2>&1")
-                            .c_str()),
-            0);
+  const std::string ids = test_support::MakeIdentities("learner", "signed_ids");
   const config::Config plain = cfg;
   cfg.mutable_dds()->mutable_security()->set_directory(ids);
   const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
