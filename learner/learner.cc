@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/schedule.h"
 #include "fmt/format.h"
 #include "learner/evaluation.h"
 
@@ -55,6 +56,7 @@ bool Learner::Start() {
       const uint64_t skip = (cfg_.learner().checkpoint_every() + every - 1) / every;
       updates_ = c->updates;
       env_inserts_ = c->env_inserts;
+      last_eval_env_steps_ = c->env_inserts;
       version_ = c->policy_version + skip;
       resumed = true;
       spdlog::info("resumed from {}: {} updates, policy version {} (next published: {})",
@@ -81,7 +83,12 @@ Td3UpdateStats Learner::Train(const std::vector<replay::TransitionSample>& real,
   const config::LearnerConfig& lc = cfg_.learner();
   if (updates % lc.publish_every() == 0) Publish();
   if (updates % lc.checkpoint_every() == 0) Checkpoint();
-  if (lc.eval_every() > 0 && updates % lc.eval_every() == 0) Evaluate();
+  // An evaluation due by env steps while one runs waits for it (the next update asks again).
+  const uint64_t per_env_steps = lc.eval_every_env_steps();
+  const bool due_by_updates = lc.eval_every() > 0 && updates % lc.eval_every() == 0;
+  const bool due_by_env_steps = per_env_steps > 0 && !eval_running_ &&
+                                env_inserts_ / per_env_steps > last_eval_env_steps_ / per_env_steps;
+  if (due_by_updates || due_by_env_steps) Evaluate();
   return stats;
 }
 
@@ -111,6 +118,7 @@ void Learner::Evaluate() {
   HardUpdate(*actor, *td3_.actor());
   const uint64_t updates = updates_, version = version_, env_steps = env_inserts_;
   last_eval_updates_ = updates;
+  last_eval_env_steps_ = env_steps;
   if (!options_.background_eval) {
     RunEvaluation(std::move(actor), updates, version, env_steps);
     return;
@@ -151,7 +159,8 @@ void Learner::JoinEvaluation() {
 void Learner::Finish() {
   JoinEvaluation();
   Checkpoint();
-  if (cfg_.learner().eval_every() > 0 && last_eval_updates_ != updates_) {
+  const config::LearnerConfig& lc = cfg_.learner();
+  if ((lc.eval_every() > 0 || lc.eval_every_env_steps() > 0) && last_eval_updates_ != updates_) {
     const bool background = options_.background_eval;
     options_.background_eval = false;
     Evaluate();
@@ -160,7 +169,14 @@ void Learner::Finish() {
 }
 
 bool Learner::done() const {
-  return cfg_.learner().max_updates() > 0 && updates_ >= cfg_.learner().max_updates();
+  const config::LearnerConfig& lc = cfg_.learner();
+  if (lc.max_updates() > 0 && updates_ >= lc.max_updates()) return true;
+  if (lc.max_env_steps() == 0) return false;
+  if (!common::StrictSchedule(cfg_)) return env_inserts_ >= lc.max_env_steps();
+  // Under STRICT the updates the budget gives: G per env step after the warm-up.
+  const uint64_t warmup = cfg_.replay().min_size_to_sample();
+  const uint64_t steps = lc.max_env_steps() > warmup ? lc.max_env_steps() - warmup : 0;
+  return updates_ >= steps * cfg_.mbpo().updates_per_step();
 }
 
 LearnerCounters Learner::counters() const {

@@ -2,7 +2,8 @@
 // The learner's training core, DDS-free: TD3 on assembled real + imagined batches, the policy
 // published as versions 1, 2, ... through a callback every learner.publish_every updates (and
 // once at Start), checkpoints every learner.checkpoint_every updates, and evaluations every
-// learner.eval_every updates on a background thread so updates go on meanwhile.
+// learner.eval_every updates and learner.eval_every_env_steps stored env steps on a background
+// thread so updates go on meanwhile.
 
 #include <torch/torch.h>
 
@@ -67,10 +68,11 @@ class Learner {
   std::string Checkpoint();
 
   // Waits for a running evaluation, writes a checkpoint, then evaluates the final policy on this
-  // thread (when learner.eval_every > 0 and it was not evaluated at this update count).
+  // thread (when learner.eval_every or eval_every_env_steps is set and it was not evaluated at
+  // this update count).
   void Finish();
 
-  // Whether learner.max_updates (if set) has been reached.
+  // Whether learner.max_updates or learner.max_env_steps (where set) has been reached.
   bool done() const;
 
   // A snapshot of the counters (call from the training thread).
@@ -100,6 +102,7 @@ class Learner {
   std::string eval_dir_;
   std::atomic<uint64_t> updates_{0}, version_{0}, env_inserts_{0}, checkpoints_{0};
   std::atomic<uint64_t> evaluations_{0}, evals_skipped_{0}, last_eval_updates_{UINT64_MAX};
+  uint64_t last_eval_env_steps_ = 0;  // the env steps of the last evaluation (or the resumed ones)
   std::atomic<bool> eval_running_{false};
   std::thread eval_thread_;
 };

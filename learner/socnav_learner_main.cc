@@ -1,7 +1,7 @@
 // socnav-learner: TD3 on mixed real + imagined batches sampled from socnav-replay, weights
 // published every learner.publish_every updates (the initial policy first), checkpoints, and
-// evaluations on a background thread; until learner.max_updates, --duration-s or SIGINT/SIGTERM,
-// then a last checkpoint and a last evaluation.
+// evaluations on a background thread; until learner.max_updates or max_env_steps, --duration-s
+// or SIGINT/SIGTERM, then a last checkpoint and a last evaluation.
 // Exit codes: 0 clean stop, 1 unusable checkpoint or runtime failure, 2 bad config or
 // arguments, 3 no DDS domain.
 

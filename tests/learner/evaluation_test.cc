@@ -193,5 +193,52 @@ TEST(LearnerEvaluation, EvaluatesEveryEvalEveryUpdatesAndAtTheEnd) {
   EXPECT_TRUE(fs::exists(run / "eval" / "learning_curve.png"));
 }
 
+TEST(LearnerEvaluation, EvaluatesEachTimeTheEnvStepsPassAMultipleAndStopsAtTheBudget) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_learner()->set_eval_every(0);
+  cfg.mutable_learner()->set_eval_every_env_steps(250);
+  cfg.mutable_learner()->set_max_env_steps(600);
+  cfg.mutable_learner()->set_eval_rounds(1);
+  const fs::path run = FreshDir("learner", "learner_eval_env_steps");
+  Learner learner(cfg, {run.string(), false, false}, torch::kCPU,
+                  [](const common::PolicyActor&, uint64_t) {});
+  learner.Start();
+  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
+  uint64_t updates = 0;
+  for (const uint64_t env : {100, 200, 300, 400, 500, 550, 600, 700}) {
+    if (learner.done()) break;
+    learner.Train(real, {}, env);
+    ++updates;
+  }
+  EXPECT_EQ(updates, 7u);  // done once 600 env steps were stored
+  learner.Finish();
+  const std::vector<CurvePoint> curve = ReadCurve((run / "eval" / "curve.csv").string());
+  std::vector<uint64_t> at;
+  for (const CurvePoint& p : curve) {
+    if (at.empty() || at.back() != *p.env_steps) at.push_back(*p.env_steps);
+  }
+  // Past 250 (at 300) and 500 (at 500); the final evaluation at 600.
+  EXPECT_EQ(at, (std::vector<uint64_t>{300, 500, 600}));
+}
+
+TEST(LearnerEvaluation, UnderStrictTheBudgetIsTheUpdatesItsEnvStepsGive) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_learner()->set_eval_every(0);
+  cfg.mutable_learner()->set_max_env_steps(104);
+  cfg.mutable_replay()->set_min_size_to_sample(100);
+  cfg.mutable_mbpo()->set_schedule(config::STRICT);
+  cfg.mutable_mbpo()->set_updates_per_step(3);
+  Learner learner(cfg, {FreshDir("learner", "learner_strict_budget").string(), false, false},
+                  torch::kCPU, [](const common::PolicyActor&, uint64_t) {});
+  learner.Start();
+  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
+  uint64_t updates = 0;
+  while (!learner.done() && updates < 100) {
+    learner.Train(real, {}, 500);  // the replay holds more than the budget: updates decide
+    ++updates;
+  }
+  EXPECT_EQ(updates, 12u);  // 3 x (104 - 100)
+}
+
 }  // namespace
 }  // namespace socnav::learner
