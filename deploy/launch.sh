@@ -4,7 +4,8 @@
 #
 # Usage: deploy/launch.sh [--config F] [--method NAME] [--actors N] [--learner] [--modelserver]
 #          [--robot] [--all] [--build-dir D] [--run-dir D] [--duration-s S] [--domain N]
-#          [--no-monitor] [--max-restarts K] [--grace-s S] [--secure [DIR]] [--dry-run]
+#          [--no-monitor] [--max-restarts K] [--grace-s S] [--hang-timeout-s S] [--secure [DIR]]
+#          [--dry-run]
 #
 # --method NAME picks one of the paper's methods on top of --config (the base preset): ours,
 # ours-wo-1, ours-wo-20, fdmca or mnds, from deploy/configs/methods/NAME.textproto. The run's
@@ -26,13 +27,16 @@
 # A crashed process (any of them) is restarted, at most --max-restarts times each, 1 s, 2 s, ...
 # later: the replay recovers its log and the actors send again what it had not acknowledged; the
 # learner resumes from its newest checkpoint (policy versions keep increasing) and the model
-# server reloads its ensemble. A process that fails to start, exits 2 (bad config) or 3 (no DDS
-# domain), or dies with no restarts left stops the cluster, and launch.sh exits non-zero naming
-# it (2 or 3 for those exits; else 1). --run-dir naming a directory of an earlier launch
-# continues that run the same way: its replay log, checkpoints and ensemble are reused. --duration-s (0: until
-# Ctrl-C) and Ctrl-C / SIGTERM stop everything: SIGTERM to each child by PID (actors, learner,
-# modelserver and robot first, then the replay, the monitor last), SIGKILL to what is left after
-# --grace-s. Exit status 0 after such a stop.
+# server reloads its ensemble. A hung process (one whose once-a-second stats the monitor has not
+# seen for --hang-timeout-s, default 30, 0: off; the monitor shows it STALE after 2 s) is
+# SIGKILLed and restarted the same way. A process that fails to start, exits 2 (bad config) or 3
+# (no DDS domain), or dies with no restarts left stops the cluster, and launch.sh exits non-zero
+# naming it (2 or 3 for those exits; else 1). --run-dir naming a directory of an earlier launch
+# continues that run the same way: its replay log, checkpoints and ensemble are reused.
+# --duration-s (0: until Ctrl-C), Ctrl-C / SIGTERM and a learner that finished (exit 0 at
+# learner.max_updates or max_env_steps) stop everything: SIGTERM to each child by PID (actors,
+# learner, modelserver and robot first, then the replay, the monitor last), SIGKILL to what is
+# left after --grace-s. Exit status 0 after such a stop.
 set -euo pipefail
 export LC_NUMERIC=C  # $EPOCHREALTIME with a '.'
 
@@ -57,6 +61,7 @@ secure=0
 identities=""
 max_restarts=3
 grace_s=10
+hang_timeout_s=30
 ready_timeout_s=60
 
 usage() {
@@ -87,6 +92,7 @@ while [[ $# -gt 0 ]]; do
     --domain) domain="$(need_value "$@")"; shift 2 ;;
     --max-restarts) max_restarts="$(need_value "$@")"; shift 2 ;;
     --grace-s) grace_s="$(need_value "$@")"; shift 2 ;;
+    --hang-timeout-s) hang_timeout_s="$(need_value "$@")"; shift 2 ;;
     --learner) with_learner=1; shift ;;
     --modelserver) with_modelserver=1; shift ;;
     --robot) with_robot=1; shift ;;
@@ -109,6 +115,8 @@ done
 [[ -z "$domain" || ("$domain" =~ ^[0-9]+$ && "$domain" -le 232) ]] ||
   bad_usage "--domain must be a DDS domain id from 0 to 232, not '$domain'"
 [[ "$max_restarts" =~ ^[0-9]+$ ]] || bad_usage "--max-restarts must be a whole number"
+[[ "$hang_timeout_s" =~ ^[0-9]+$ ]] ||
+  bad_usage "--hang-timeout-s must be a whole number of seconds (0: off), not '$hang_timeout_s'"
 [[ "$grace_s" =~ ^[0-9]+$ && "$grace_s" -ge 1 ]] ||
   bad_usage "--grace-s must be a whole number of seconds, at least 1"
 [[ -f "$config" ]] || bad_usage "no config file '$config'"
@@ -220,6 +228,8 @@ describe_status() {
 declare -A pid=()          # process name -> PID ("" while an actor waits for its restart)
 declare -A restarts=()     # actor name -> restarts so far
 declare -A restart_due=()  # actor name -> when to restart it (ms)
+declare -A started_ms=()   # process name -> when it was last started (ms)
+declare -A published=()    # process name -> 1 once its stats since that start were seen
 names=()                   # every process name, in start order
 
 # Starts process $1 (replay, monitor, actor-<id>, learner, modelserver or robot) in a session of
@@ -249,7 +259,50 @@ start() {
     setsid "${argv[@]}" >>"$log" 2>&1 3>&- &
   fi
   pid[$name]=$!
+  tick
+  started_ms[$name]=$now_ms
+  unset "published[$name]"
   echo "$name $!" >>"$run_dir/pids"
+}
+
+# SIGKILLs every process (the supervision then restarts it) whose stats the monitor's liveness
+# file says are older than --hang-timeout-s after it had published since its start, or that has
+# published nothing 4 x that long after its start; and the monitor when its liveness file is
+# that old. A stopped (SIGSTOP) or hung process stops
+# publishing its once-a-second stats; the monitor marks it STALE after 2 s.
+kill_hung() {
+  local name age age_ms p file="$run_dir/liveness" limit_ms=$((hang_timeout_s * 1000))
+  [[ "$hang_timeout_s" != 0 && -f "$file" ]] || return 0
+  tick
+  p="${pid[monitor]:-}"
+  if [[ -n "$p" ]] && ((now_ms - ${started_ms[monitor]:-$now_ms} > limit_ms)) &&
+    (($(date +%s) - $(stat -c %Y "$file") > hang_timeout_s)); then
+    say "monitor (pid $p) hung: its liveness file is older than ${hang_timeout_s} s; SIGKILL"
+    kill -KILL "$p" 2>/dev/null || true
+    return 0
+  fi
+  while read -r name age; do
+    [[ "$name" != "#" && "$name" != monitor ]] || continue
+    p="${pid[$name]:-}"
+    [[ -n "$p" && "$age" =~ ^([0-9]+)[.]([0-9]) ]] || continue
+    age_ms=$((10#${BASH_REMATCH[1]} * 1000 + 10#${BASH_REMATCH[2]} * 100))
+    # Stats younger than the process: this run of it has published (an older run's stats stay
+    # listed until then, and a slow start is not a hang).
+    ((age_ms >= now_ms - ${started_ms[$name]:-$now_ms})) || published[$name]=1
+    if [[ -n "${published[$name]:-}" ]] && ((age_ms >= limit_ms)); then
+      say "$name (pid $p) hung: no stats for $age s (--hang-timeout-s $hang_timeout_s); SIGKILL"
+      kill -KILL "$p" 2>/dev/null || true
+    fi
+  done <"$file"
+  # One that has not published at all within 4 x the timeout of its start hung while starting.
+  for name in "${names[@]}"; do
+    p="${pid[$name]:-}"
+    [[ -n "$p" && "$name" != monitor && -z "${published[$name]:-}" ]] || continue
+    if ((now_ms - ${started_ms[$name]:-$now_ms} > 4 * limit_ms)); then
+      say "$name (pid $p) hung: no stats $((4 * hang_timeout_s)) s after its start; SIGKILL"
+      kill -KILL "$p" 2>/dev/null || true
+    fi
+  done
 }
 
 # Sends SIGTERM to the running processes named in $@, waits up to --grace-s for them to exit,
@@ -395,9 +448,15 @@ tick
 end_ms=0
 [[ "$duration_ms" == 0 ]] || end_ms=$((now_ms + duration_ms))
 
-# Supervision: restarts crashed processes, stops on a failure, the duration or a signal.
+# Supervision: restarts crashed (and hung) processes, stops on a failure, the duration or a
+# signal.
+next_hang_check_ms=0
 while [[ -z "$stop_reason" && -z "$failed" ]]; do
   tick
+  if [[ "$now_ms" -ge "$next_hang_check_ms" ]]; then
+    kill_hung
+    next_hang_check_ms=$((now_ms + 1000))
+  fi
   if [[ "$end_ms" -gt 0 && "$now_ms" -ge "$end_ms" ]]; then
     stop_reason="--duration-s $duration_s reached"
     break
@@ -417,6 +476,11 @@ while [[ -z "$stop_reason" && -z "$failed" ]]; do
     wait "$p" 2>/dev/null || status=$?
     pid[$name]=""
     how="$(describe_status "$status")"
+    if [[ "$name" == learner && "$status" == 0 ]]; then
+      say "learner (pid $p) finished (learner.max_updates or max_env_steps reached)"
+      stop_reason="the learner finished"
+      break
+    fi
     if [[ "$status" == 2 || "$status" == 3 ]]; then
       fail "$name" "$status" "$name (pid $p) could not start: $how"
       break

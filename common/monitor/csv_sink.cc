@@ -49,7 +49,7 @@ std::string EpisodeCsvRow(const EpisodeRecord& e, int64_t time_ns) {
                      e.min_separation_m, e.jerk, e.episode_return, e.policy_version);
 }
 
-CsvSink::CsvSink(const std::string& dir) {
+CsvSink::CsvSink(const std::string& dir) : dir_(dir) {
   std::filesystem::create_directories(dir);
   OpenCsv(std::filesystem::path(dir) / "monitor.csv", kStatsCsvHeader, &stats_);
   OpenCsv(std::filesystem::path(dir) / "episodes.csv", kEpisodesCsvHeader, &episodes_);
@@ -64,6 +64,20 @@ void CsvSink::Write(const EpisodeRecord& episode, int64_t time_ns) {
 void CsvSink::Flush() {
   stats_.flush();
   episodes_.flush();
+}
+
+bool CsvSink::ReplaceLiveness(const std::string& text) const {
+  const std::filesystem::path path = dir_ / "liveness";
+  const std::filesystem::path temp = dir_ / "liveness.tmp";
+  {
+    std::ofstream out(temp, std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  return !ec;
 }
 
 }  // namespace socnav::common::monitor

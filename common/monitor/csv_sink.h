@@ -1,8 +1,10 @@
 #pragma once
-// socnav-monitor's CSV files (DDS-free): monitor.csv with one row per reported value and
-// episodes.csv with one row per episode result. Headers are written when a file is new.
+// socnav-monitor's files (DDS-free): monitor.csv with one row per reported value and
+// episodes.csv with one row per episode result (headers are written when a file is new), and
+// `liveness`, the age of every process's stats, replaced whole at each refresh.
 
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -37,8 +39,12 @@ class CsvSink {
   void Write(const EpisodeRecord& episode, int64_t time_ns);
   // Pushes both files' buffered rows to the OS.
   void Flush();
+  // Replaces `dir`/liveness with `text` (through a temporary file and a rename, so a reader never
+  // sees half of it); false when it cannot be written.
+  bool ReplaceLiveness(const std::string& text) const;
 
  private:
+  std::filesystem::path dir_;
   std::ofstream stats_;
   std::ofstream episodes_;
 };

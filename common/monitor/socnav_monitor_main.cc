@@ -1,5 +1,6 @@
 // socnav-monitor: subscribes to every process's Stats and the actors' EpisodeResults, prints a
-// live table every --interval-s and appends monitor.csv / episodes.csv under --run-dir.
+// live table every --interval-s, appends monitor.csv / episodes.csv under --run-dir and replaces
+// its `liveness` file (each process's stats age, read by deploy/launch.sh) at every refresh.
 // Exit codes: 0 clean stop, 1 runtime failure, 2 bad config or arguments, 3 no DDS domain.
 
 #include <spdlog/spdlog.h>
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
 
     const auto interval = std::chrono::duration<double>(interval_s);
     auto next_render = std::chrono::steady_clock::now() + interval;
+    bool liveness_warned = false;
     while (!stop()) {
       stats.WaitForData(std::chrono::milliseconds(50));
       {
@@ -85,7 +87,13 @@ int main(int argc, char** argv) {
       if (std::chrono::steady_clock::now() >= next_render) {
         next_render += interval;
         csv.Flush();
-        const std::string table = monitor::RenderTable(state, WallClockNs());
+        const int64_t now = WallClockNs();
+        if (!csv.ReplaceLiveness(monitor::RenderLiveness(state, now)) && !liveness_warned) {
+          spdlog::warn("cannot write {}/liveness: launch.sh cannot see hung processes",
+                       options.run_dir);
+          liveness_warned = true;
+        }
+        const std::string table = monitor::RenderTable(state, now);
         std::fputs(plain ? "\n" : monitor::kClearScreen, stdout);
         std::fputs(table.c_str(), stdout);
         std::fflush(stdout);

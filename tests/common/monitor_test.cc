@@ -95,17 +95,29 @@ TEST(MonitorRender, OneRowPerProcessAndPerScenario) {
   EXPECT_EQ(lines[0].find("PROCESS"), 0u);
   EXPECT_EQ(lines[1],
             "actor-1          actor              1234          -          -          -        -  "
-            "     12      2    1.0  pending=3");
+            "     12      2    1.0 up     pending=3");
   EXPECT_EQ(lines[2],
             "learner          learner               -          -          -       24.5     0.99  "
-            "      7      -    0.0  -");
+            "      7      -    0.0 up     -");
   EXPECT_EQ(lines[3],
             "replay           replay                -       80.2       32.0          -        -  "
-            "      -      -    0.0  -");
+            "      -      -    0.0 up     -");
   EXPECT_TRUE(lines[4].empty());
   EXPECT_EQ(lines[5].find("SCENARIO"), 0u);
   EXPECT_NE(lines[5].find("(last 10 episodes)"), std::string::npos);
   EXPECT_EQ(lines[6], "towards                 2      50.0       50.0       0.0       5.50");
+}
+
+TEST(MonitorRender, AProcessSilentForMoreThanTwoSecondsIsStaleAndItsAgeIsListed) {
+  MonitorState state(10);
+  state.Update(Actor("actor-1", 10.0, 7 * kSecond));
+  state.Update({"learner", "learner", 9 * kSecond, {}});
+  const std::vector<std::string> lines = Lines(RenderTable(state, 10 * kSecond));
+  ASSERT_GE(lines.size(), 3u);
+  EXPECT_NE(lines[0].find("AGE_S STATE"), std::string::npos) << lines[0];
+  EXPECT_NE(lines[1].find("    3.0 STALE  "), std::string::npos) << lines[1];
+  EXPECT_NE(lines[2].find("    1.0 up     "), std::string::npos) << lines[2];
+  EXPECT_EQ(RenderLiveness(state, 10 * kSecond), "# process age_s\nactor-1 3.0\nlearner 1.0\n");
 }
 
 TEST(MonitorCsv, StatsRowsAndEpisodeRowsWithQuoting) {
@@ -134,6 +146,15 @@ TEST(MonitorCsv, SinkWritesHeadersOnceAndAppends) {
   const std::vector<std::string> episodes = Lines(ReadFile(dir + "/episodes.csv"));
   ASSERT_EQ(episodes.size(), 3u);
   EXPECT_EQ(episodes[0] + "\n", kEpisodesCsvHeader);
+}
+
+TEST(MonitorCsv, LivenessIsReplacedWhole) {
+  const std::string dir = test_support::ClearedDir("monitor", "liveness");
+  const CsvSink sink(dir);
+  EXPECT_TRUE(sink.ReplaceLiveness("# process age_s\nactor-0 0.5\n"));
+  EXPECT_TRUE(sink.ReplaceLiveness("# process age_s\nactor-0 1.5\n"));
+  EXPECT_EQ(ReadFile(dir + "/liveness"), "# process age_s\nactor-0 1.5\n");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/liveness.tmp"));
 }
 
 TEST(MonitorFromWire, CopiesStatsAndEpisodeResults) {

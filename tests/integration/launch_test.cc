@@ -1,9 +1,10 @@
-// deploy/launch.sh over the built binaries (SOCNAV_BUILD_DIR), on domains 60-63, 65 and 66 with
-// the smoke config: a timed run writes the run directory, a kill -9'd actor is restarted, so are a
-// kill -9'd learner (from its checkpoint) and replay, a relaunch continues the run, a --secure
-// cluster trains under DDS Security, a replay that
-// cannot start fails the launch naming it, SIGTERM leaves none of its children running, and
-// --method writes a config that merges each of the paper's methods over the base preset.
+// deploy/launch.sh over the built binaries (SOCNAV_BUILD_DIR), on domains 60-63, 65, 66 and 68
+// with the smoke config: a timed run writes the run directory, a kill -9'd actor is restarted, a
+// SIGSTOPped one is shown STALE and restarted, so are a kill -9'd learner (from its checkpoint)
+// and replay, a relaunch continues the run, a --secure cluster trains under DDS Security, a
+// replay that cannot start fails the launch naming it, SIGTERM leaves none of its children
+// running, and --method writes a config that merges each of the paper's methods over the base
+// preset.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -159,6 +160,39 @@ TEST(Launch, KilledActorIsRestarted) {
   EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();
 }
 
+TEST(Launch, AStoppedActorIsShownStaleAndRestartedAfterTheHangTimeout) {
+  const std::string dir = FreshDir("integration", "launch_hang");
+  const std::string run_dir = dir + "/run";
+  Launch launch(dir, run_dir, 68, {"--hang-timeout-s", "3"});
+  ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); })) << launch.output();
+  ASSERT_TRUE(WaitUntil([&] {  // the monitor has seen it publish
+    return ReadFile(run_dir + "/liveness").find("\nactor-1 ") != std::string::npos;
+  })) << ReadFile(run_dir + "/liveness");
+  const pid_t stopped = PidsOf(run_dir, "actor-1").at(0);
+  ASSERT_EQ(kill(stopped, SIGSTOP), 0);  // hung: alive, silent
+  ASSERT_TRUE(WaitUntil([&] { return PidsOf(run_dir, "actor-1").size() == 2; }, seconds(60)))
+      << launch.output();
+  const std::string log = ReadFile(run_dir + "/logs/launch.log");
+  EXPECT_NE(log.find("actor-1 (pid " + std::to_string(stopped) + ") hung: no stats for "),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("actor-1 (pid " + std::to_string(stopped) + ") died: killed by signal 9"),
+            std::string::npos)
+      << log;
+  EXPECT_FALSE(Alive(stopped));
+  EXPECT_NE(ReadFile(run_dir + "/logs/monitor.log").find(" STALE "), std::string::npos);
+  EXPECT_EQ(PidsOf(run_dir, "actor-0").size(), 1u);  // the running one is left alone
+  launch.child().Signal(SIGTERM);
+  EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();
+}
+
+// Small maps, networks and batches for the tests that train: the smoke world's default networks
+// on full-size maps take seconds per update under the sanitizers, more on a loaded machine.
+constexpr char kSmallNetworks[] =
+    "map { rows: 20 cols: 40 resolution_m: 0.2 frames: 4 dilation_px: 1 }\n"
+    "policy { conv_channels: [4, 8] trunk_hidden: 32 embed: 8 head_hidden: 16 }\n"
+    "td3 { batch_size: 8 }\n";
+
 // How many times `text` occurs in `log`.
 std::size_t Count(const std::string& log, const std::string& text) {
   std::size_t n = 0;
@@ -171,6 +205,7 @@ TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
   const std::string run_dir = dir + "/run";
   const std::string learner_log = run_dir + "/logs/learner.log";
   const std::string fast_checkpoints =
+      std::string(kSmallNetworks) +
       "learner { publish_every: 5 checkpoint_every: 10 }\nreplay { min_size_to_sample: 64 }\n"
       "mbpo { real_ratio: 1.0 }\n";  // model-free: no waits for imagined data
   {
@@ -185,7 +220,8 @@ TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
       }
       return false;
     };
-    ASSERT_TRUE(WaitUntil(checkpoint, seconds(120))) << ReadFile(learner_log);
+    ASSERT_TRUE(WaitUntil(checkpoint, seconds(120)))
+        << ReadFile(learner_log) << ReadFile(run_dir + "/logs/replay.log") << launch.output();
 
     ASSERT_EQ(kill(PidsOf(run_dir, "learner").at(0), SIGKILL), 0);
     ASSERT_TRUE(
@@ -217,7 +253,8 @@ TEST(Launch, SecureClusterTrainsAndItsWeightsReachActorsAndTheRobot) {
   const std::string dir = FreshDir("integration", "launch_secure");
   const std::string run_dir = dir + "/run";
   Launch launch(dir, run_dir, 66, {"--secure", "--learner", "--robot"},
-                "learner { publish_every: 5 }\nreplay { min_size_to_sample: 64 }\n");
+                std::string(kSmallNetworks) +
+                    "learner { publish_every: 5 }\nreplay { min_size_to_sample: 64 }\n");
   // Every role at work under its permissions: the monitor reads stats, the actors' transitions
   // are stored and sampled (the learner publishes a trained version), weights reach everyone.
   ASSERT_TRUE(WaitUntil([&] { return ClusterUp(run_dir); }, seconds(120))) << launch.output();
