@@ -93,14 +93,34 @@ struct ReplayClient::Endpoints {
   }
 
   // A replay that went away will not answer what it was asked: while none is matched, nothing
-  // is in flight (SampleStream asks again once one is).
+  // is in flight (SampleStream asks again once one is). Nor will one whose reply was lost: a
+  // request unanswered for options.reply_timeout is forgotten too (a late reply is dropped).
   void ForgetLostRequests() {
-    if (requests.MatchedReaders() > 0) return;
+    const bool matched = requests.MatchedReaders() > 0;
     std::lock_guard<std::mutex> lock(mu);
     if (in_flight.empty()) return;
-    spdlog::warn("replay client '{}': the replay went away; {} requests in flight are lost",
-                 client_id, in_flight.size());
-    in_flight.clear();
+    if (!matched) {
+      spdlog::warn("replay client '{}': the replay went away; {} requests in flight are lost",
+                   client_id, in_flight.size());
+      in_flight.clear();
+      return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    std::size_t expired = 0;
+    for (auto it = in_flight.begin(); it != in_flight.end();) {
+      if (now - it->second.sent < options.reply_timeout) {
+        ++it;
+        continue;
+      }
+      it = in_flight.erase(it);
+      ++expired;
+    }
+    if (expired > 0) {
+      spdlog::warn(
+          "replay client '{}': {} requests unanswered after {} ms are no longer in flight",
+          client_id, expired,
+          std::chrono::duration_cast<std::chrono::milliseconds>(options.reply_timeout).count());
+    }
   }
 
   // The request stays in flight until its reply is queued, so that in flight plus queued never
@@ -112,7 +132,7 @@ struct ReplayClient::Endpoints {
       std::lock_guard<std::mutex> lock(mu);
       const auto it = in_flight.find(id);
       if (it == in_flight.end()) return;
-      table = it->second;
+      table = it->second.table;
     }
     SampleBatch batch = FromWire(reply, table);
     if (const std::optional<std::string> reason = ValidateSampleBatch(batch, limits)) {
@@ -135,7 +155,7 @@ struct ReplayClient::Endpoints {
   std::size_t InFlightLocked(const std::string& table) const {
     return static_cast<std::size_t>(
         std::count_if(in_flight.begin(), in_flight.end(),
-                      [&](const auto& entry) { return entry.second == table; }));
+                      [&](const auto& entry) { return entry.second.table == table; }));
   }
 
   std::string client_id;
@@ -152,8 +172,13 @@ struct ReplayClient::Endpoints {
 
   mutable std::mutex mu;
   std::condition_variable cv;
-  uint64_t next_correlation;                             // mu
-  std::map<uint64_t, std::string> in_flight;             // mu: correlation id -> table
+  uint64_t next_correlation;  // mu
+  // A request sent and not yet answered.
+  struct InFlight {
+    std::string table;
+    std::chrono::steady_clock::time_point sent;
+  };
+  std::map<uint64_t, InFlight> in_flight;                // mu: by correlation id
   std::map<std::string, std::deque<SampleBatch>> ready;  // mu: replies not yet handed out
 
   std::mutex insert_mu;            // serializes InsertImagined
@@ -190,7 +215,7 @@ uint64_t ReplayClient::Request(const std::string& table, uint32_t batch_size) {
   {
     std::lock_guard<std::mutex> lock(e.mu);
     id = e.next_correlation++;
-    e.in_flight.emplace(id, table);
+    e.in_flight.emplace(id, Endpoints::InFlight{table, std::chrono::steady_clock::now()});
   }
   wire::SampleRequest request{};
   request.header.client_id = CString(e.client_id);

@@ -32,6 +32,10 @@ struct ReplayClientOptions {
   // Whether this client writes imagined items (InsertImagined): only then does it create the
   // imagined writer (under DDS Security only the model server's role may have one).
   bool inserts_imagined = false;
+  // How long a request may stay unanswered while the replay is matched before it no longer
+  // counts as in flight (SampleStream then asks again): a reply lost on the way would otherwise
+  // hold its slot for ever. The replay answers within its sample timeout (1 s), errors included.
+  std::chrono::nanoseconds reply_timeout = std::chrono::seconds(60);
 };
 
 class ReplayClient {

@@ -1,6 +1,6 @@
 // ReplayClient and SampleStream against a DdsReplayServer in this process, plus the server's
 // imagined ingest, reorder buffer and policy-version check. Every test runs on a domain id of
-// its own (120-130, 132), loopback only.
+// its own (120-130, 132, 133, 138, 144), loopback only.
 
 #include "replay/replay_client.h"
 
@@ -444,6 +444,31 @@ TEST(ReplayClient, RequestsOfAReplayThatWentAwayAreNoLongerInFlight) {
   ASSERT_TRUE(WaitUntil([&] { return client.in_flight(kEnvTable) == 0; }));
   EXPECT_FALSE(stream.Next(milliseconds(50)));
   EXPECT_EQ(client.in_flight(kEnvTable), 0u);  // no replay: nothing is sent
+}
+
+TEST(ReplayClient, ARequestWhoseReplyNeverComesIsAskedAgainAfterTheReplyTimeout) {
+  dds::Domain domain(testing_dds::TestOptions(144));
+  dds::Participant participant(domain);
+  ReplayClientOptions quick;
+  quick.reply_timeout = milliseconds(400);
+  ReplayClient client(TestConfig(), participant, "learner", quick);
+  // A replay that stays matched and never answers (as if every reply were lost).
+  dds::Topic<wire::SampleRequest> topic(participant);
+  dds::Reader<wire::SampleRequest> silent(participant, topic,
+                                          dds::qos::RequestReply(dds::qos::kAllClientsPartition));
+  ASSERT_TRUE(WaitUntil([&] { return client.connected(); }));
+  SampleStream stream(&client, kEnvTable, 4, 2);
+  EXPECT_EQ(client.in_flight(kEnvTable), 2u);
+  EXPECT_FALSE(stream.Next(milliseconds(100)));
+  EXPECT_EQ(client.in_flight(kEnvTable), 2u);  // not yet expired
+  ASSERT_TRUE(WaitUntil([&] { return client.in_flight(kEnvTable) == 0; }, seconds(5)));
+  EXPECT_FALSE(stream.Next(milliseconds(10)));
+  EXPECT_EQ(client.in_flight(kEnvTable), 2u);  // asked again
+  std::size_t received = 0;
+  ASSERT_TRUE(WaitUntil([&] {
+    received += silent.TakeLoan(16).size();
+    return received >= 4;
+  }));
 }
 
 TEST(DdsReplayServerClients, AStreamOfNewClientIdsDoesNotStallARealClient) {
