@@ -206,6 +206,32 @@ void CheckSchedule(const std::string& source, const config::Config& cfg, const F
   }
 }
 
+// run.name names a folder under run.output_dir, and the folders a run keeps under its run
+// directory stay there: a plain name, and relative paths without "..".
+void CheckPaths(const std::string& source, const config::Config& cfg, const FieldSite& root) {
+  const std::string& name = cfg.run().name();
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
+    FailAt(source, Nested(root, cfg, "run"), "name",
+           fmt::format("\"{}\" must be a plain folder name (no '/', not \".\" or \"..\"): the "
+                       "run directory is run.output_dir/run.name",
+                       name));
+  }
+  const auto check_under_run_dir = [&](const char* parent, const char* field,
+                                       const std::string& path) {
+    const std::filesystem::path p(path);
+    const bool escapes = std::any_of(p.begin(), p.end(), [](const auto& c) { return c == ".."; });
+    if (path.empty() || (p.is_relative() && escapes)) {
+      FailAt(source, Nested(root, cfg, parent), field,
+             fmt::format("\"{}\" must name a folder under the run directory (relative, without "
+                         "\"..\") or be absolute",
+                         path));
+    }
+  };
+  check_under_run_dir("replay", "directory", cfg.replay().directory());
+  check_under_run_dir("learner", "checkpoint_dir", cfg.learner().checkpoint_dir());
+  check_under_run_dir("modelserver", "checkpoint_dir", cfg.modelserver().checkpoint_dir());
+}
+
 // Rules that span fields.
 void CheckConsistency(const std::string& source, const config::Config& cfg,
                       const pb::TextFormat::ParseInfoTree* tree) {
@@ -231,6 +257,7 @@ void CheckConsistency(const std::string& source, const config::Config& cfg,
         cfg.sim().agent_radius_max_m(), min_side));
   }
   CheckSchedule(source, cfg, root);
+  CheckPaths(source, cfg, root);
 }
 
 // The text's layers: the base, then one per overlay marker line, each the whole text with the

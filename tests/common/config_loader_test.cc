@@ -31,7 +31,7 @@ TEST(ConfigLoader, DefaultsAreTheSeedSettings) {
 }
 
 TEST(ConfigLoader, PresetsLoad) {
-  for (const char* name : {"smoke", "quickstart", "paper"}) {
+  for (const char* name : {"smoke", "quickstart", "lite", "paper"}) {
     const std::string path =
         std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/" + name + ".textproto";
     EXPECT_NO_THROW(LoadConfig(path)) << path;
@@ -40,6 +40,11 @@ TEST(ConfigLoader, PresetsLoad) {
                 .scenario()
                 .kinds_size(),
             4);
+  // The harness preset ends every run on the same real-data budget.
+  EXPECT_GT(LoadConfig(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/lite.textproto")
+                .learner()
+                .max_env_steps(),
+            0u);
 }
 
 TEST(ConfigLoader, UnknownFieldNamesLineAndField) {
@@ -62,6 +67,21 @@ TEST(ConfigLoader, WrongTypeIsAParseError) {
 
 TEST(ConfigLoader, NonFiniteValuesRejected) {
   EXPECT_THAT(ErrorOf("reward { w1: nan }"), HasSubstr("reward.w1: must be a finite number"));
+}
+
+TEST(ConfigLoader, RunNameAndRunFoldersCannotLeaveTheirDirectory) {
+  EXPECT_THAT(ErrorOf("run {\n name: \"../elsewhere\"\n}"),
+              HasSubstr("test.textproto:2:2: run.name: \"../elsewhere\" must be a plain folder"));
+  EXPECT_THAT(ErrorOf("run { name: \"..\" }"), HasSubstr("run.name"));
+  EXPECT_THAT(ErrorOf("run { name: \"\" }"), HasSubstr("run.name"));
+  EXPECT_THAT(ErrorOf("replay { directory: \"log/../../x\" }"),
+              HasSubstr("replay.directory: \"log/../../x\" must name a folder under the run"));
+  EXPECT_THAT(ErrorOf("learner { checkpoint_dir: \"../ckpt\" }"),
+              HasSubstr("learner.checkpoint_dir"));
+  EXPECT_THAT(ErrorOf("modelserver { checkpoint_dir: \"\" }"),
+              HasSubstr("modelserver.checkpoint_dir"));
+  // Absolute folders are the user's explicit choice; ".." inside a name is just a name.
+  EXPECT_EQ(ErrorOf("replay { directory: \"/data/replay\" }\nrun { name: \"a..b\" }"), "");
 }
 
 TEST(ConfigLoader, CrossFieldRules) {
