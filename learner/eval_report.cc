@@ -5,13 +5,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <opencv2/core.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "fmt/format.h"
+#include "learner/plot.h"
 #include "sim/render.h"
 
 namespace socnav::learner {
@@ -30,69 +30,6 @@ void WriteFile(const fs::path& path, const std::string& text, std::ios::openmode
   out << text;
   out.close();
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
-}
-
-// Per scenario: (x, value) in file order.
-using Series = std::map<std::string, std::vector<cv::Point2d>>;
-
-// The x axis: its label, its upper end and text to write at some x (the update counts).
-struct XAxis {
-  std::string label;
-  double hi = 1.0;
-  std::vector<std::pair<double, std::string>> notes;
-};
-
-// One panel: axes from (0, y_lo) to (x.hi, y_hi), a line per scenario in `colors` order.
-void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title, const Series& series,
-               const XAxis& x, double y_lo, double y_hi, const std::vector<cv::Scalar>& colors) {
-  const double x_hi = x.hi;
-  const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
-  const int left = area.x + 60, right = area.x + area.width - 20;
-  const int top = area.y + 40, bottom = area.y + area.height - 50;
-  const auto to_px = [&](double x, double y) {
-    const double fx = x_hi > 0 ? x / x_hi : 0.0;
-    const double fy = y_hi > y_lo ? (y - y_lo) / (y_hi - y_lo) : 0.0;
-    return cv::Point(static_cast<int>(std::lround(left + fx * (right - left))),
-                     static_cast<int>(std::lround(bottom - fy * (bottom - top))));
-  };
-  for (int k = 0; k <= 4; ++k) {
-    const double y = y_lo + (y_hi - y_lo) * k / 4.0;
-    const cv::Point p = to_px(0.0, y);
-    cv::line(*img, {left, p.y}, {right, p.y}, grey, 1);
-    cv::putText(*img, fmt::format("{:.4g}", y), {area.x + 4, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX,
-                0.4, black, 1, cv::LINE_AA);
-    const cv::Point q = to_px(x_hi * k / 4.0, y_lo);
-    cv::putText(*img, fmt::format("{:.0f}", x_hi * k / 4.0), {q.x - 10, bottom + 18},
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
-  }
-  cv::rectangle(*img, {left, top}, {right, bottom}, black, 1);
-  cv::putText(*img, title, {left, area.y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1,
-              cv::LINE_AA);
-  cv::putText(*img, x.label, {(left + right) / 2 - 60, bottom + 40}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              black, 1, cv::LINE_AA);
-  int last_note = -1000;
-  for (const auto& [at, text] : x.notes) {
-    const cv::Point p = to_px(at, y_lo);
-    if (p.x - last_note < 45) continue;  // no overlapping notes
-    cv::line(*img, {p.x, bottom}, {p.x, bottom - 4}, black, 1);
-    cv::putText(*img, text, {p.x - 12, bottom - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.33,
-                cv::Scalar(110, 110, 110), 1, cv::LINE_AA);
-    last_note = p.x;
-  }
-  std::size_t c = 0;
-  for (const auto& [scenario, points] : series) {
-    const cv::Scalar& color = colors[c % colors.size()];
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      const cv::Point p = to_px(points[i].x, points[i].y);
-      cv::circle(*img, p, 3, color, cv::FILLED, cv::LINE_AA);
-      if (i > 0) cv::line(*img, to_px(points[i - 1].x, points[i - 1].y), p, color, 2, cv::LINE_AA);
-    }
-    const int ly = top + 10 + 18 * static_cast<int>(c);
-    cv::line(*img, {right - 110, ly}, {right - 90, ly}, color, 2);
-    cv::putText(*img, scenario, {right - 85, ly + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1,
-                cv::LINE_AA);
-    ++c;
-  }
 }
 
 }  // namespace
@@ -217,13 +154,13 @@ std::vector<CurvePoint> ReadCurve(const std::string& path) {
 void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string& path) {
   const bool by_env_steps =
       std::all_of(points.begin(), points.end(), [](const CurvePoint& p) { return p.env_steps; });
-  XAxis x{by_env_steps ? "env steps (updates noted)" : "updates", 1.0, {}};
-  Series success, returns;
+  PlotAxis x{by_env_steps ? "env steps (updates noted)" : "updates", 1.0, {}};
+  std::map<std::string, PlotSeries> success, returns;  // per scenario, in name order
   double r_lo = 0.0, r_hi = 0.0;
   for (const CurvePoint& p : points) {
     const double at = static_cast<double>(by_env_steps ? *p.env_steps : p.updates);
-    success[p.scenario].emplace_back(at, p.success_rate);
-    returns[p.scenario].emplace_back(at, p.mean_return);
+    success[p.scenario].points.emplace_back(at, p.success_rate);
+    returns[p.scenario].points.emplace_back(at, p.mean_return);
     if (by_env_steps && (x.notes.empty() || x.notes.back().first != at)) {
       x.notes.emplace_back(at, fmt::format("{}u", p.updates));
     }
@@ -232,18 +169,18 @@ void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string&
     r_hi = std::max(r_hi, p.mean_return);
   }
   if (r_hi - r_lo < 1e-9) r_hi = r_lo + 1.0;
-  const std::vector<cv::Scalar> colors = {{200, 80, 30},  {40, 160, 40}, {30, 30, 220},
-                                          {160, 40, 160}, {0, 160, 200}, {90, 90, 90}};
+  const auto lines = [](std::map<std::string, PlotSeries>& by_scenario) {
+    std::vector<PlotSeries> out;
+    for (auto& [scenario, series] : by_scenario) {
+      series.name = scenario;
+      out.push_back(std::move(series));
+    }
+    return out;
+  };
   cv::Mat img(400, 1000, CV_8UC3, cv::Scalar(255, 255, 255));
-  DrawPanel(&img, {0, 0, 500, 400}, "success rate (%)", success, x, 0.0, 100.0, colors);
-  DrawPanel(&img, {500, 0, 500, 400}, "mean return", returns, x, r_lo, r_hi, colors);
-  bool written = false;
-  try {
-    written = cv::imwrite(path, img);
-  } catch (const cv::Exception&) {
-    written = false;
-  }
-  if (!written) throw std::runtime_error(fmt::format("{}: cannot write", path));
+  DrawPanel(&img, {0, 0, 500, 400}, "success rate (%)", lines(success), x, 0.0, 100.0);
+  DrawPanel(&img, {500, 0, 500, 400}, "mean return", lines(returns), x, r_lo, r_hi);
+  WritePng(img, path);
 }
 
 }  // namespace socnav::learner

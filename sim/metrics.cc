@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
+#include <sstream>
+#include <stdexcept>
 
 namespace socnav::sim {
 namespace {
@@ -34,6 +37,10 @@ std::string Cell(double v, int width, int decimals) {
   if (std::isnan(v) || v >= kNone) return fmt::format("{:>{}}", "-", width);
   return fmt::format("{:>{}.{}f}", v, width, decimals);
 }
+
+constexpr char kCsvHeader[] =
+    "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
+    "social_score,path_length_m,min_separation_m,jerk";
 
 // A CSV field: empty for NaN and for the no-measurement value, else the shortest exact form.
 std::string Field(double v) {
@@ -160,9 +167,7 @@ std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows) {
 }
 
 std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
-  std::string out =
-      "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
-      "social_score,path_length_m,min_separation_m,jerk\n";
+  std::string out = std::string(kCsvHeader) + "\n";
   for (const ScenarioSummary& r : rows) {
     out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", r.scenario, r.episodes,
                        Field(r.success_rate), Field(r.collision_rate), Field(r.timeout_rate),
@@ -170,6 +175,48 @@ std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
                        Field(r.path_length_m), Field(r.min_separation_m), Field(r.jerk));
   }
   return out;
+}
+
+std::vector<ScenarioSummary> ParseCsv(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || line != kCsvHeader) {
+    throw std::runtime_error(
+        fmt::format("{}:1: not a results table: the header is not \"{}\"", source, kCsvHeader));
+  }
+  std::vector<ScenarioSummary> rows;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::vector<std::string> fields;
+    std::stringstream ss(line + ",");
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    const auto number_at = [&](std::size_t i) {
+      if (fields[i].empty()) return kNaN;
+      std::size_t used = 0;
+      const double v = std::stod(fields[i], &used);
+      if (used != fields[i].size()) throw std::invalid_argument("trailing text");
+      return v;
+    };
+    ScenarioSummary r;
+    try {
+      if (fields.size() != 11 || fields[0].empty()) throw std::invalid_argument("fields");
+      r.scenario = fields[0];
+      const double episodes = number_at(1);
+      if (!(episodes >= 0) || episodes != std::floor(episodes)) {
+        throw std::invalid_argument("episodes");
+      }
+      r.episodes = static_cast<std::size_t>(episodes);
+      double* const values[] = {&r.success_rate,    &r.collision_rate,   &r.timeout_rate,
+                                &r.arriving_time_s, &r.ego_score,        &r.social_score,
+                                &r.path_length_m,   &r.min_separation_m, &r.jerk};
+      for (std::size_t i = 0; i < std::size(values); ++i) *values[i] = number_at(i + 2);
+    } catch (const std::exception&) {
+      throw std::runtime_error(fmt::format("{}:{}: not a results row (11 fields: {}): \"{}\"",
+                                           source, number, kCsvHeader, line));
+    }
+    rows.push_back(r);
+  }
+  return rows;
 }
 
 }  // namespace socnav::sim

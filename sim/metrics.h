@@ -79,4 +79,8 @@ std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows);
 // The same rows as CSV with a header line.
 std::string FormatCsv(const std::vector<ScenarioSummary>& rows);
 
+// The rows of FormatCsv's text (empty fields read as NaN). Throws std::runtime_error naming
+// `source`, the line and what is wrong for a missing or different header or a bad row.
+std::vector<ScenarioSummary> ParseCsv(const std::string& text, const std::string& source);
+
 }  // namespace socnav::sim

@@ -186,6 +186,35 @@ TEST(Metrics, CsvHasHeaderAndOneRowPerScenario) {
   EXPECT_THAT(lines[2], HasSubstr(",10,"));
 }
 
+TEST(Metrics, CsvParsesBackWithNoValueAsNaN) {
+  const std::vector<ScenarioSummary> rows = ParseCsv(FormatCsv(Summarize(Mix())), "table.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].scenario, "crossing");
+  EXPECT_EQ(rows[0].episodes, 2u);
+  EXPECT_DOUBLE_EQ(rows[0].collision_rate, 50.0);
+  EXPECT_TRUE(std::isnan(rows[0].arriving_time_s));
+  EXPECT_DOUBLE_EQ(rows[0].jerk, 2.0);
+  EXPECT_NEAR(rows[1].success_rate, 100.0 / 3.0, 1e-9);
+  EXPECT_DOUBLE_EQ(rows[1].arriving_time_s, 10.0);
+}
+
+TEST(Metrics, CsvThatIsNotATableIsNamedWithItsLine) {
+  const auto error_of = [](const std::string& text) {
+    try {
+      ParseCsv(text, "run/table.csv");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error_of("a,b\n"), HasSubstr("run/table.csv:1: not a results table"));
+  const std::string header = Lines(FormatCsv({}))[0] + "\n";
+  EXPECT_THAT(error_of(header + "passing,2,50\n"), HasSubstr("run/table.csv:2: not a results row"));
+  EXPECT_THAT(error_of(header + "passing,2,5x,0,0,,,,,,\n"), HasSubstr("run/table.csv:2:"));
+  EXPECT_THAT(error_of(header + "passing,-1,0,0,0,,,,,,\n"), HasSubstr("run/table.csv:2:"));
+  EXPECT_EQ(error_of(header + "passing,2,0,0,100,,,,,,\n"), "no error");
+}
+
 TEST(Metrics, MarkdownIsTableIIOrderWithDashesForNoValue) {
   const std::vector<std::string> lines = Lines(FormatMarkdown(Summarize(Mix())));
   ASSERT_EQ(lines.size(), 4u);  // header, rule, crossing, towards

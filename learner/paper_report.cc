@@ -1,0 +1,290 @@
+#include "learner/paper_report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+#include "learner/plot.h"
+
+namespace socnav::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The methods in the paper's order, with the names its figures give them.
+struct MethodName {
+  const char* method;
+  const char* label;
+};
+constexpr MethodName kMethods[] = {{"ours", "Ours"},
+                                   {"ours-wo-1", "Ours w/o-1"},
+                                   {"ours-wo-20", "Ours w/o-20"},
+                                   {"fdmca", "FDMCA"},
+                                   {"mnds", "MNDS"}};
+
+// Position of `method` in kMethods (unknown methods after them).
+std::size_t Rank(const std::string& method) {
+  for (std::size_t i = 0; i < std::size(kMethods); ++i) {
+    if (method == kMethods[i].method) return i;
+  }
+  return std::size(kMethods);
+}
+
+std::string Label(const std::string& method) {
+  const std::size_t rank = Rank(method);
+  return rank < std::size(kMethods) ? kMethods[rank].label : method;
+}
+
+bool PaperOrder(const std::string& a, const std::string& b) {
+  return Rank(a) != Rank(b) ? Rank(a) < Rank(b) : a < b;
+}
+
+// Table II's scenarios in the paper's column order, and the paper's values for them: success %,
+// arriving time (s), ego score, social score.
+constexpr const char* kScenarios[] = {"passing", "towards", "crossing", "random"};
+struct PaperRow {
+  const char* label;
+  double cells[4][4];
+};
+constexpr PaperRow kPaperRows[] = {
+    {"FDMCA", {{100, 17.6, 97, 95}, {95, 18.0, 94, 93}, {70, 15.1, 75, 73}, {85, 21.3, 89, 86}}},
+    {"MNDS", {{80, 18.6, 93, 91}, {90, 16.3, 89, 88}, {70, 13.2, 88, 86}, {80, 19.5, 90, 89}}},
+    {"OURS",
+     {{100, 18.1, 100, 100}, {100, 16.5, 96, 96}, {85, 15.9, 93, 93}, {100, 19.1, 99, 98}}}};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot read", path.string()));
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
+}
+
+// Mean and sample standard deviation of the finite values (NaN mean when there are none).
+std::pair<double, double> MeanStd(const std::vector<double>& values) {
+  double sum = 0.0, squares = 0.0;
+  std::size_t n = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v;
+    squares += v * v;
+    ++n;
+  }
+  if (n == 0) return {std::nan(""), 0.0};
+  const double mean = sum / static_cast<double>(n);
+  if (n == 1) return {mean, 0.0};
+  const double var = (squares - static_cast<double>(n) * mean * mean) / static_cast<double>(n - 1);
+  return {mean, var > 0.0 ? std::sqrt(var) : 0.0};
+}
+
+// "mean ± std" with `decimals`, "mean" for one seed, "-" when nothing was measured.
+std::string Cell(const std::vector<double>& values, int decimals) {
+  const auto [mean, std] = MeanStd(values);
+  if (std::isnan(mean)) return "-";
+  std::size_t finite = 0;
+  for (double v : values) finite += std::isfinite(v) ? 1 : 0;
+  if (finite == 1) return fmt::format("{:.{}f}", mean, decimals);
+  return fmt::format("{:.{}f} ± {:.{}f}", mean, decimals, std, decimals);
+}
+
+// The "seed-<n>" folder's seed, or nothing for another name.
+std::optional<uint64_t> SeedOf(const std::string& name) {
+  if (name.rfind("seed-", 0) != 0 || name.size() == 5) return std::nullopt;
+  const std::string digits = name.substr(5);
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+      digits.size() > 18) {
+    return std::nullopt;
+  }
+  return std::stoull(digits);
+}
+
+}  // namespace
+
+PaperRuns ReadPaperRuns(const std::string& root) {
+  if (!fs::is_directory(root)) {
+    throw std::runtime_error(fmt::format("{}: not a folder of harness runs", root));
+  }
+  PaperRuns found;
+  for (const fs::directory_entry& method : fs::directory_iterator(root)) {
+    if (!method.is_directory()) continue;
+    for (const fs::directory_entry& run : fs::directory_iterator(method.path())) {
+      const std::optional<uint64_t> seed = SeedOf(run.path().filename().string());
+      if (!run.is_directory() || !seed) continue;
+      const fs::path table = run.path() / "final" / "table.csv";
+      if (!fs::exists(table)) {
+        found.unfinished.push_back(run.path().string());
+        continue;
+      }
+      PaperRun r;
+      r.method = method.path().filename().string();
+      r.seed = *seed;
+      r.table = sim::ParseCsv(ReadText(table), table.string());
+      const fs::path curve = run.path() / "eval" / "curve.csv";
+      if (fs::exists(curve)) r.curve = ReadCurve(curve.string());
+      found.runs.push_back(std::move(r));
+    }
+  }
+  std::sort(found.runs.begin(), found.runs.end(), [](const PaperRun& a, const PaperRun& b) {
+    return a.method != b.method ? PaperOrder(a.method, b.method) : a.seed < b.seed;
+  });
+  std::sort(found.unfinished.begin(), found.unfinished.end());
+  return found;
+}
+
+std::string FormatTable2(const std::vector<PaperRun>& runs) {
+  std::string header = "| method | seeds |", rule = "|---|---|";
+  for (const char* scenario : kScenarios) {
+    header += fmt::format(
+        " {0} success % | {0} arriving time (s) | {0} ego score | {0} social "
+        "score |",
+        scenario);
+    rule += "---|---|---|---|";
+  }
+  std::string md = header + "\n" + rule + "\n";
+  std::vector<std::string> methods;
+  for (const PaperRun& r : runs) {
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
+      methods.push_back(r.method);
+    }
+  }
+  for (const std::string& method : methods) {
+    std::vector<const PaperRun*> of;
+    for (const PaperRun& r : runs) {
+      if (r.method == method) of.push_back(&r);
+    }
+    std::string line = fmt::format("| {} (this repo) | {} |", Label(method), of.size());
+    for (const char* scenario : kScenarios) {
+      std::vector<double> cells[4];
+      for (const PaperRun* r : of) {
+        for (const sim::ScenarioSummary& s : r->table) {
+          if (s.scenario != scenario) continue;
+          cells[0].push_back(s.success_rate);
+          cells[1].push_back(s.arriving_time_s);
+          cells[2].push_back(s.ego_score);
+          cells[3].push_back(s.social_score);
+        }
+      }
+      line += fmt::format(" {} | {} | {} | {} |", Cell(cells[0], 1), Cell(cells[1], 1),
+                          Cell(cells[2], 1), Cell(cells[3], 1));
+    }
+    md += line + "\n";
+  }
+  for (const PaperRow& row : kPaperRows) {
+    std::string line = fmt::format("| {} (paper) | - |", row.label);
+    for (const auto& c : row.cells) {
+      line += fmt::format(" {:g} | {:g} | {:g} | {:g} |", c[0], c[1], c[2], c[3]);
+    }
+    md += line + "\n";
+  }
+  return md;
+}
+
+std::vector<RewardPoint> AverageRewardCurves(const std::vector<PaperRun>& runs) {
+  // (method, updates) -> per seed: env steps and the mean return over its scenarios.
+  struct PerSeed {
+    std::vector<double> env_steps, rewards;
+  };
+  std::map<std::pair<std::string, uint64_t>, PerSeed> at;
+  for (const PaperRun& r : runs) {
+    std::map<uint64_t, std::pair<double, std::size_t>> sums;  // updates -> (sum, scenarios)
+    std::map<uint64_t, double> steps;
+    for (const CurvePoint& p : r.curve) {
+      auto& [sum, n] = sums[p.updates];
+      sum += p.mean_return;
+      ++n;
+      steps[p.updates] = static_cast<double>(p.env_steps.value_or(0));
+    }
+    for (const auto& [updates, sum_n] : sums) {
+      PerSeed& s = at[{r.method, updates}];
+      s.env_steps.push_back(steps[updates]);
+      s.rewards.push_back(sum_n.first / static_cast<double>(sum_n.second));
+    }
+  }
+  std::vector<RewardPoint> points;
+  for (const auto& [key, s] : at) {
+    RewardPoint p;
+    p.method = key.first;
+    p.updates = key.second;
+    p.env_steps = MeanStd(s.env_steps).first;
+    std::tie(p.mean_reward, p.std_reward) = MeanStd(s.rewards);
+    p.seeds = s.rewards.size();
+    points.push_back(p);
+  }
+  std::stable_sort(points.begin(), points.end(), [](const RewardPoint& a, const RewardPoint& b) {
+    return a.method != b.method ? PaperOrder(a.method, b.method) : a.updates < b.updates;
+  });
+  return points;
+}
+
+std::string FormatRewardCsv(const std::vector<RewardPoint>& points) {
+  std::string csv = "method,updates,env_steps,mean_reward,std_reward,seeds\n";
+  for (const RewardPoint& p : points) {
+    csv += fmt::format("{},{},{:.0f},{:.6g},{:.6g},{}\n", p.method, p.updates, p.env_steps,
+                       p.mean_reward, p.std_reward, p.seeds);
+  }
+  return csv;
+}
+
+void DrawRewardFigure(const std::vector<RewardPoint>& points, const std::string& path) {
+  std::vector<PlotSeries> series;
+  PlotAxis x{"env steps", 1.0, {}};
+  double lo = 0.0, hi = 0.0;
+  for (const RewardPoint& p : points) {
+    if (series.empty() || series.back().name != Label(p.method)) {
+      series.push_back({Label(p.method), {}, {}});
+    }
+    series.back().points.emplace_back(p.env_steps, p.mean_reward);
+    series.back().spread.push_back(p.std_reward);
+    x.hi = std::max(x.hi, p.env_steps);
+    lo = std::min(lo, p.mean_reward - p.std_reward);
+    hi = std::max(hi, p.mean_reward + p.std_reward);
+  }
+  if (hi - lo < 1e-9) hi = lo + 1.0;
+  cv::Mat img(450, 700, CV_8UC3, cv::Scalar(255, 255, 255));
+  DrawPanel(&img, {0, 0, 700, 450}, "average reward (mean +- std over seeds)", series, x, lo, hi);
+  WritePng(img, path);
+}
+
+std::vector<std::string> WritePaperReport(const std::string& root, const std::string& out_dir) {
+  const PaperRuns found = ReadPaperRuns(root);
+  if (found.runs.empty()) {
+    throw std::runtime_error(
+        fmt::format("{}: no finished run (<method>/seed-<n>/final/table.csv) to report", root));
+  }
+  const fs::path out(out_dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", out_dir, ec.message()));
+  std::string md = "# Table II: navigation (final checkpoint of each run, socnav-eval)\n\n" +
+                   FormatTable2(found.runs);
+  if (!found.unfinished.empty()) {
+    md += "\nNot finished yet (left out):\n";
+    for (const std::string& run : found.unfinished) md += "- " + run + "\n";
+  }
+  const std::vector<RewardPoint> points = AverageRewardCurves(found.runs);
+  std::vector<std::string> files = {(out / "table2.md").string(), (out / "fig6.csv").string(),
+                                    (out / "fig6.png").string()};
+  WriteText(files[0], md);
+  WriteText(files[1], FormatRewardCsv(points));
+  DrawRewardFigure(points, files[2]);
+  return files;
+}
+
+}  // namespace socnav::learner
