@@ -1,14 +1,18 @@
-# GoogleTest suites. socnav_add_test(NAME src... LIBS lib...) builds one executable per area and
-# registers its tests with ctest; each test runs from the build folder with the source tree in
-# SOCNAV_SOURCE_DIR (for presets and fixtures).
+# GoogleTest suites. socnav_add_test(NAME src... LIBS lib... [TIMEOUT s]) builds one executable
+# per area and registers its tests with ctest (each may take TIMEOUT seconds, 300 by default);
+# each test runs from the build folder with the source tree in SOCNAV_SOURCE_DIR (for presets and
+# fixtures).
 include(GoogleTest)
 
 function(socnav_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "LIBS" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE SOCNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
 socnav_add_test(socnav_test_config common/config_loader_test.cc LIBS socnav_common)
@@ -150,8 +154,9 @@ endif()
 # --- end learner process ---
 
 # --- integration ---
-# Multi-process tests over the built binaries (domains 60-79): deploy/launch.sh, and actors
-# streaming into a replay whose log is then checked offline.
+# Multi-process tests over the built binaries (domains 60-79): deploy/launch.sh, actors
+# streaming into a replay whose log is then checked offline, and the paper harness
+# (bench/paper/run_all.sh).
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
 socnav_add_test(socnav_test_launch integration/launch_test.cc LIBS socnav_common)
@@ -164,6 +169,13 @@ target_compile_definitions(socnav_test_actor_replay
                            PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
                                    SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>")
 add_dependencies(socnav_test_actor_replay socnav-replay socnav-actor)
+# Six whole trainings one after the other (Ours w/o-20 makes 800 updates): more than 300 s.
+socnav_add_test(socnav_test_paper_harness integration/paper_harness_test.cc LIBS socnav_common
+                TIMEOUT 600)
+target_include_directories(socnav_test_paper_harness PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(socnav_test_paper_harness PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(socnav_test_paper_harness socnav-replay socnav-actor socnav-monitor socnav-learner
+                 socnav-modelserver socnav-eval socnav-paper-report)
 endif()
 # --- end integration ---
 

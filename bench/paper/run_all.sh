@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The paper's Table II and Fig. 6 (not a CI test at the default preset): every method in METHODS
+# trained once per seed in SEEDS on the base preset CONFIG, each run a whole training cluster
+# (deploy/launch.sh --learner --modelserver --method M; no robot) that stops when the learner
+# has trained on the preset's learner.max_env_steps stored env steps (the same real-data budget
+# for every method, as Fig. 6 compares them), then its final checkpoint evaluated by socnav-eval
+# (EVAL_ROUNDS rounds per scenario, 4 policy-sharing agents). socnav-paper-report then writes
+# table2.md (mean ± std over the seeds beside the paper's rows), fig6.csv and fig6.png (average
+# reward against env steps, mean ± std over the seeds, from the learner's periodic evaluations)
+# and provenance.md (the commands, the commit and the machine) under OUT.
+#
+# Resumable: a run whose final/table.csv exists is skipped; a run stopped part-way (Ctrl-C, a
+# session's end) is continued from its checkpoints and replay log by the next call, so the set
+# can be run in pieces. Ctrl-C stops the current run cleanly.
+#
+# usage: bench/paper/run_all.sh [BUILD_DIR]   (default build/release)
+#   CONFIG=base preset (deploy/configs/lite.textproto; deploy/configs/paper.textproto for big
+#   machines), METHODS="ours ours-wo-1 ours-wo-20 fdmca mnds", SEEDS="1 2 3", EVAL_ROUNDS=20,
+#   ACTORS=actor processes (2), OUT=folder (runs/paper-<preset name>), DOMAIN=DDS domain (the
+#   config's), GRACE_S=seconds a process gets to stop (60)
+set -euo pipefail
+cd "$(dirname "$(readlink -f "$0")")/../.."
+# shellcheck source=deploy/lib.sh
+source deploy/lib.sh
+build=${1:-build/release}
+config=${CONFIG:-deploy/configs/lite.textproto}
+methods=${METHODS:-ours ours-wo-1 ours-wo-20 fdmca mnds}
+seeds=${SEEDS:-1 2 3}
+rounds=${EVAL_ROUNDS:-20}
+actors=${ACTORS:-2}
+out=${OUT:-runs/paper-$(basename "$config" .textproto)}
+grace_s=${GRACE_S:-60}
+
+for tool in learner/socnav-learner learner/socnav-eval learner/socnav-paper-report; do
+  [[ -x "$build/$tool" ]] || { echo "run_all: $build/$tool is not built" >&2; exit 2; }
+done
+if ! grep -q "max_env_steps" "$config"; then
+  echo "run_all: $config sets no learner.max_env_steps: the runs would not end" >&2
+  exit 2
+fi
+mkdir -p "$out"
+started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+
+# The newest learner checkpoint of run folder $1 (the update count in its name is zero-padded).
+newest_checkpoint() { find "$1/checkpoints" -name 'ckpt-*.bundle' 2> /dev/null | sort | tail -1; }
+
+for method in $methods; do
+  for seed in $seeds; do
+    run="$out/$method/seed-$seed"
+    if [[ -s "$run/final/table.csv" ]]; then
+      echo "run_all: $method seed $seed: done before (skipped; $run)"
+      continue
+    fi
+    mkdir -p "$run"
+    with_overlay "$config" "the harness's seed" "run { seed: $seed }" > "$run/preset.textproto"
+    begin=$SECONDS
+    launch=(deploy/launch.sh --learner --modelserver --no-monitor --method "$method"
+            --config "$run/preset.textproto"
+            --actors "$actors" --build-dir "$build" --run-dir "$run" --grace-s "$grace_s")
+    [[ -z "${DOMAIN:-}" ]] || launch+=(--domain "$DOMAIN")
+    echo "run_all: $method seed $seed: training ($run/logs)"
+    "${launch[@]}" >> "$run/launch.out" 2>&1 || {
+      echo "run_all: $method seed $seed: the launch failed; see $run/launch.out" >&2
+      tail -n 5 "$run/launch.out" >&2
+      exit 1
+    }
+    if ! grep -q "cluster stopped (the learner finished)" "$run/logs/launch.log"; then
+      echo "run_all: $method seed $seed: stopped before the learner finished; run again to" \
+        "continue it" >&2
+      exit 1
+    fi
+    checkpoint=$(newest_checkpoint "$run")
+    "$build/learner/socnav-eval" --config "$run/config.textproto" --checkpoint "$checkpoint" \
+      --rounds "$rounds" --out "$run/final.tmp" > "$run/eval.out" 2>&1 || {
+      echo "run_all: $method seed $seed: socnav-eval failed; see $run/eval.out" >&2
+      exit 1
+    }
+    rm -rf "$run/final"
+    mv "$run/final.tmp" "$run/final"
+    echo "run_all: $method seed $seed: $(head -1 "$run/eval.out") in $((SECONDS - begin)) s;" \
+      "mean success $(mean_success "$run/final/table.csv") %"
+  done
+done
+
+"$build/learner/socnav-paper-report" --root "$out" --out "$out"
+{
+  echo "# Provenance"
+  echo
+  echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
+    "ACTORS=$actors bench/paper/run_all.sh $build\`"
+  echo
+  echo "- commit: $(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet \
+    2> /dev/null || echo ' (with uncommitted changes)')"
+  echo "- this call: $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+  echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
+    head -1)"
+  echo "- budget: $(grep -o 'max_env_steps: *[0-9]*' "$config" | head -1) stored env steps per run"
+} > "$out/provenance.md"
+echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png and $out/provenance.md"
