@@ -13,6 +13,7 @@ PACKAGES=(
   libbenchmark-dev libgtest-dev libgmock-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev zlib1g-dev
   procps iproute2 openssl libssl-dev
+  slurm-wlm munge
 )
 
 build=1

@@ -223,3 +223,25 @@ add_dependencies(socnav_test_methods socnav-replay socnav-actor socnav-modelserv
                  socnav-eval)
 endif()
 # --- end methods e2e ---
+
+# --- slurm ---
+# The smoke cluster as one Slurm job (deploy/slurm/socnav.sbatch) under a munged, slurmctld and
+# slurmd the test starts on loopback (domain 90). Needs Debian's slurm-wlm and munge, which
+# deploy/setup.sh installs; without them the test is left out, saying so. Exit 77 (not root:
+# slurmd runs jobs as their user) shows as skipped.
+if(Torch_FOUND)
+find_program(SLURMCTLD slurmctld PATHS /usr/sbin)
+find_program(SLURMD slurmd PATHS /usr/sbin)
+find_program(MUNGED munged PATHS /usr/sbin)
+find_program(SBATCH sbatch)
+if(SLURMCTLD AND SLURMD AND MUNGED AND SBATCH)
+  add_test(NAME Slurm.SmokeClusterRunsAsOneJob
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_job_test.sh ${CMAKE_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Slurm.SmokeClusterRunsAsOneJob PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+else()
+  message(STATUS "Slurm.SmokeClusterRunsAsOneJob left out: no slurmctld, slurmd, munged or "
+                 "sbatch (apt-get install slurm-wlm munge, as deploy/setup.sh does)")
+endif()
+endif()
+# --- end slurm ---
