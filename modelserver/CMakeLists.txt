@@ -2,7 +2,7 @@
 if(Torch_FOUND)
 # --- world model ---
 add_library(socnav_world_model STATIC ego_motion.cc world_model.cc lean_map_net.cc seed_map_net.cc
-                                      ensemble.cc rollout.cc angle_range_lstm.cc)
+                                      early_stop.cc ensemble.cc rollout.cc angle_range_lstm.cc)
 target_include_directories(socnav_world_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_world_model PUBLIC socnav_sim_core socnav_sim_encoders
                                                 ${TORCH_LIBRARIES})
@@ -32,3 +32,16 @@ add_executable(socnav-modelserver socnav_modelserver_main.cc)
 target_link_libraries(socnav-modelserver PRIVATE socnav_modelserver_dds socnav_process)
 endif()
 # --- end modelserver process ---
+
+# --- prediction study ---
+# The paper's Table I from a replay log (obstacle-map world models vs the angle-range LSTM) and
+# the socnav-predict executable.
+if(Torch_FOUND)
+add_library(socnav_prediction_study STATIC prediction_study.cc)
+target_link_libraries(socnav_prediction_study PUBLIC socnav_modelserver socnav_world_model
+                                                     socnav_replay PRIVATE fmt::fmt)
+target_precompile_headers(socnav_prediction_study PRIVATE <torch/torch.h>)
+add_executable(socnav-predict socnav_predict_main.cc)
+target_link_libraries(socnav-predict PRIVATE socnav_prediction_study socnav_process)
+endif()
+# --- end prediction study ---

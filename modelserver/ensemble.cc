@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "modelserver/early_stop.h"
+
 namespace socnav::modelserver {
 namespace {
 
@@ -22,26 +24,6 @@ EgoBatch SelectEgo(const EgoBatch& ego, const torch::Tensor& idx) {
           ego.next_velocity.index_select(0, idx), ego.next_goal.index_select(0, idx),
           ego.goal_distance.index_select(0, idx), ego.progress.index_select(0, idx)};
 }
-
-// Copies of every parameter and buffer of `module`, in its own order.
-std::vector<torch::Tensor> CloneState(const torch::nn::Module& module) {
-  torch::NoGradGuard no_grad;
-  std::vector<torch::Tensor> out;
-  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach().clone());
-  for (const torch::Tensor& b : module.buffers()) out.push_back(b.detach().clone());
-  return out;
-}
-
-// Writes a CloneState of the same module back into it.
-void LoadState(torch::nn::Module& module, const std::vector<torch::Tensor>& state) {
-  torch::NoGradGuard no_grad;
-  std::size_t i = 0;
-  for (torch::Tensor& p : module.parameters()) p.copy_(state[i++]);
-  for (torch::Tensor& b : module.buffers()) b.copy_(state[i++]);
-}
-
-// MBPO's threshold: an epoch improves on the best held-out loss when it is 1 % lower.
-constexpr double kMinRelativeImprovement = 0.01;
 
 WorldModelInput SelectInput(const WorldModelInput& in, const torch::Tensor& idx) {
   return {in.stack.index_select(0, idx), in.velocity.index_select(0, idx),

@@ -117,6 +117,11 @@ target_compile_definitions(socnav_test_modelserver_process
                            PRIVATE SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
                                    SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>")
 add_dependencies(socnav_test_modelserver_process socnav-modelserver socnav-replay)
+socnav_add_test(socnav_test_prediction modelserver/prediction_study_test.cc
+                LIBS socnav_prediction_study socnav_sim)
+target_compile_definitions(socnav_test_prediction
+                           PRIVATE SOCNAV_PREDICT_BIN="$<TARGET_FILE:socnav-predict>")
+add_dependencies(socnav_test_prediction socnav-predict)
 endif()
 # --- end modelserver process ---
 
@@ -175,7 +180,7 @@ socnav_add_test(socnav_test_paper_harness integration/paper_harness_test.cc LIBS
 target_include_directories(socnav_test_paper_harness PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(socnav_test_paper_harness PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(socnav_test_paper_harness socnav-replay socnav-actor socnav-monitor socnav-learner
-                 socnav-modelserver socnav-eval socnav-paper-report)
+                 socnav-modelserver socnav-eval socnav-paper-report socnav-predict)
 endif()
 # --- end integration ---
 
