@@ -7,7 +7,9 @@
 # (EVAL_ROUNDS rounds per scenario, 4 policy-sharing agents). socnav-paper-report then writes
 # table2.md (mean ± std over the seeds beside the paper's rows), fig6.csv and fig6.png (average
 # reward against env steps, mean ± std over the seeds, from the learner's periodic evaluations)
-# and provenance.md (the commands, the commit and the machine) under OUT.
+# and provenance.md (the commands, the commit and the machine) under OUT; socnav-predict writes
+# Table I (table1.md, table1.csv: k-step prediction error of the obstacle-map world models and
+# the angle-range LSTM) from the first seed's "ours" replay log.
 #
 # Resumable: a run whose final/table.csv exists is skipped; a run stopped part-way (Ctrl-C, a
 # session's end) is continued from its checkpoints and replay log by the next call, so the set
@@ -17,7 +19,8 @@
 #   CONFIG=base preset (deploy/configs/lite.textproto; deploy/configs/paper.textproto for big
 #   machines), METHODS="ours ours-wo-1 ours-wo-20 fdmca mnds", SEEDS="1 2 3", EVAL_ROUNDS=20,
 #   ACTORS=actor processes (2), OUT=folder (runs/paper-<preset name>), DOMAIN=DDS domain (the
-#   config's), GRACE_S=seconds a process gets to stop (60)
+#   config's), GRACE_S=seconds a process gets to stop (60), PREDICT_ARGS=more socnav-predict
+#   options (e.g. "--max-epochs 50")
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/../.."
 # shellcheck source=deploy/lib.sh
@@ -31,7 +34,8 @@ actors=${ACTORS:-2}
 out=${OUT:-runs/paper-$(basename "$config" .textproto)}
 grace_s=${GRACE_S:-60}
 
-for tool in learner/socnav-learner learner/socnav-eval learner/socnav-paper-report; do
+for tool in learner/socnav-learner learner/socnav-eval learner/socnav-paper-report \
+  modelserver/socnav-predict; do
   [[ -x "$build/$tool" ]] || { echo "run_all: $build/$tool is not built" >&2; exit 2; }
 done
 if ! grep -q "max_env_steps" "$config"; then
@@ -82,6 +86,21 @@ for method in $methods; do
   done
 done
 
+# Table I: the first seed's "ours" replay log, exported once into k-step sequences that train
+# and test both laser representations' predictors (socnav-predict).
+first_seed=${seeds%% *}
+ours_run="$out/ours/seed-$first_seed"
+if [[ " $methods " == *" ours "* && ! -s "$out/table1.md" ]]; then
+  echo "run_all: Table I from $ours_run/replay (socnav-predict)"
+  # shellcheck disable=SC2086 # PREDICT_ARGS is a list of options
+  "$build/modelserver/socnav-predict" --config "$ours_run/config.textproto" \
+    --replay-dir "$ours_run/replay" --out "$out" ${PREDICT_ARGS:-} > "$out/predict.out" 2>&1 || {
+    echo "run_all: socnav-predict failed; see $out/predict.out" >&2
+    tail -n 5 "$out/predict.out" >&2
+    exit 1
+  }
+fi
+
 "$build/learner/socnav-paper-report" --root "$out" --out "$out"
 {
   echo "# Provenance"
@@ -96,4 +115,5 @@ done
     head -1)"
   echo "- budget: $(grep -o 'max_env_steps: *[0-9]*' "$config" | head -1) stored env steps per run"
 } > "$out/provenance.md"
-echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png and $out/provenance.md"
+echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png, $out/table1.md and" \
+  "$out/provenance.md"

@@ -1,8 +1,9 @@
 // bench/paper/run_all.sh over the built binaries (SOCNAV_BUILD_DIR) on domain 67, with the smoke
 // world, small networks and a budget of 80 stored env steps (40 after the warm-up): every method
 // trains until its learner finishes (launch.sh then stops the cluster), its final checkpoint is
-// evaluated, and socnav-paper-report writes Table II, Fig. 6 (CSV and PNG) and the provenance. A
-// second call skips the finished run and adds a seed, which the report averages.
+// evaluated, socnav-predict writes Table I from the "ours" replay log and socnav-paper-report
+// Table II, Fig. 6 (CSV and PNG) and the provenance. A second call skips the finished run and
+// adds a seed, which the report averages.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -45,7 +46,8 @@ int RunHarness(const fs::path& dir, const std::string& config, const std::string
                const std::string& seeds, std::chrono::seconds timeout) {
   ChildProcess harness(
       {"/usr/bin/env", "CONFIG=" + config, "METHODS=" + methods, "SEEDS=" + seeds, "EVAL_ROUNDS=1",
-       "ACTORS=1", "OUT=" + (dir / "out").string(), "DOMAIN=67", "GRACE_S=20", "bash",
+       "ACTORS=1", "PREDICT_ARGS=--max-epochs 2 --max-sequences 200",
+       "OUT=" + (dir / "out").string(), "DOMAIN=67", "GRACE_S=20", "bash",
        std::string(SOCNAV_SOURCE_DIR) + "/bench/paper/run_all.sh", SOCNAV_BUILD_DIR},
       (dir / "harness.out").string());
   const std::optional<int> status = harness.Wait(timeout);
@@ -62,6 +64,7 @@ TEST(PaperHarness, EveryMethodTrainsToItsBudgetAndTheTablesAndFiguresAreWritten)
   const std::string config = (dir / "harness.textproto").string();
   std::ofstream(config) << test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR)
                         << "\n# socnav-overlay: the harness test's budget\n"
+                        << "sim { time_limit_s: 2 }\n"  // episodes enough for Table I's split
                         << "mbpo { schedule: STRICT updates_per_step: 1 }\n"
                         // The warm-up (as STRICT needs), and actors held close to the learner.
                         << "replay { min_size_to_sample: 40 error_buffer: 8 }\n"
@@ -97,6 +100,9 @@ TEST(PaperHarness, EveryMethodTrainsToItsBudgetAndTheTablesAndFiguresAreWritten)
   }
   EXPECT_GT(fs::file_size(out / "fig6.png"), 1000u);
   EXPECT_NE(ReadFile((out / "provenance.md").string()).find("- commit: "), std::string::npos);
+  const std::string table1 = ReadFile((out / "table1.csv").string());
+  EXPECT_NE(table1.find("step_1,step_2,step_3,step_4,step_5,mean"), std::string::npos) << table1;
+  EXPECT_NE(table1.find("angle range"), std::string::npos) << table1;
 
   // Resumed: seed 1 is not trained again, seed 2 is, and Table II averages the two.
   ASSERT_EQ(RunHarness(dir, config, "ours", "1 2", seconds(120)), 0)
