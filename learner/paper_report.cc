@@ -197,47 +197,52 @@ std::string FormatTable2(const std::vector<PaperRun>& runs) {
 }
 
 std::vector<RewardPoint> AverageRewardCurves(const std::vector<PaperRun>& runs) {
-  // (method, updates) -> per seed: env steps and the mean return over its scenarios.
+  // (method, evaluation index) -> per seed: updates, env steps and the mean return over its
+  // scenarios.
   struct PerSeed {
-    std::vector<double> env_steps, rewards;
+    std::vector<double> updates, env_steps, rewards;
   };
-  std::map<std::pair<std::string, uint64_t>, PerSeed> at;
+  std::map<std::pair<std::string, std::size_t>, PerSeed> at;
   for (const PaperRun& r : runs) {
-    std::map<uint64_t, std::pair<double, std::size_t>> sums;  // updates -> (sum, scenarios)
-    std::map<uint64_t, double> steps;
+    // updates -> (sum of returns, scenarios, env steps); rows of one update count (a resumed
+    // run's final evaluation repeated) are one evaluation.
+    std::map<uint64_t, std::tuple<double, std::size_t, double>> evaluations;
     for (const CurvePoint& p : r.curve) {
-      auto& [sum, n] = sums[p.updates];
+      auto& [sum, n, steps] = evaluations[p.updates];
       sum += p.mean_return;
       ++n;
-      steps[p.updates] = static_cast<double>(p.env_steps.value_or(0));
+      steps = static_cast<double>(p.env_steps.value_or(0));
     }
-    for (const auto& [updates, sum_n] : sums) {
-      PerSeed& s = at[{r.method, updates}];
-      s.env_steps.push_back(steps[updates]);
-      s.rewards.push_back(sum_n.first / static_cast<double>(sum_n.second));
+    std::size_t index = 0;
+    for (const auto& [updates, e] : evaluations) {
+      PerSeed& s = at[{r.method, ++index}];
+      s.updates.push_back(static_cast<double>(updates));
+      s.env_steps.push_back(std::get<2>(e));
+      s.rewards.push_back(std::get<0>(e) / static_cast<double>(std::get<1>(e)));
     }
   }
   std::vector<RewardPoint> points;
   for (const auto& [key, s] : at) {
     RewardPoint p;
     p.method = key.first;
-    p.updates = key.second;
+    p.evaluation = key.second;
+    p.updates = MeanStd(s.updates).first;
     p.env_steps = MeanStd(s.env_steps).first;
     std::tie(p.mean_reward, p.std_reward) = MeanStd(s.rewards);
     p.seeds = s.rewards.size();
     points.push_back(p);
   }
   std::stable_sort(points.begin(), points.end(), [](const RewardPoint& a, const RewardPoint& b) {
-    return a.method != b.method ? PaperOrder(a.method, b.method) : a.updates < b.updates;
+    return a.method != b.method ? PaperOrder(a.method, b.method) : a.evaluation < b.evaluation;
   });
   return points;
 }
 
 std::string FormatRewardCsv(const std::vector<RewardPoint>& points) {
-  std::string csv = "method,updates,env_steps,mean_reward,std_reward,seeds\n";
+  std::string csv = "method,evaluation,updates,env_steps,mean_reward,std_reward,seeds\n";
   for (const RewardPoint& p : points) {
-    csv += fmt::format("{},{},{:.0f},{:.6g},{:.6g},{}\n", p.method, p.updates, p.env_steps,
-                       p.mean_reward, p.std_reward, p.seeds);
+    csv += fmt::format("{},{},{:.0f},{:.0f},{:.6g},{:.6g},{}\n", p.method, p.evaluation, p.updates,
+                       p.env_steps, p.mean_reward, p.std_reward, p.seeds);
   }
   return csv;
 }

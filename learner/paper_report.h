@@ -38,17 +38,19 @@ PaperRuns ReadPaperRuns(const std::string& root);
 // FDMCA, MNDS and OURS rows beside ours.
 std::string FormatTable2(const std::vector<PaperRun>& runs);
 
-// One point of Fig. 6: a method's evaluations after the same number of updates, over seeds.
+// One point of Fig. 6: the k-th periodic evaluation of each seed of a method (the learners
+// evaluate at the same stored env steps, learner.eval_every_env_steps, whatever their speed).
 struct RewardPoint {
   std::string method;
-  uint64_t updates = 0;
-  double env_steps = 0.0;    // mean over the seeds
-  double mean_reward = 0.0;  // mean over seeds of the mean return over scenarios
-  double std_reward = 0.0;   // sample standard deviation over seeds (0 for one seed)
+  std::size_t evaluation = 0;  // k, from 1
+  double updates = 0.0;        // mean over the seeds
+  double env_steps = 0.0;      // mean over the seeds
+  double mean_reward = 0.0;    // mean over seeds of the mean return over scenarios
+  double std_reward = 0.0;     // sample standard deviation over seeds (0 for one seed)
   std::size_t seeds = 0;
 };
 
-// Fig. 6's points, per method in paper order, then by updates.
+// Fig. 6's points, per method in paper order, then by evaluation.
 std::vector<RewardPoint> AverageRewardCurves(const std::vector<PaperRun>& runs);
 
 // The points as CSV with a header line.

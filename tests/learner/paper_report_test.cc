@@ -86,12 +86,32 @@ TEST(PaperReport, TableIIHasMeanAndStdOverSeedsBesideThePapersRows) {
   EXPECT_LT(md.find("Ours (this repo)"), md.find("MNDS (this repo)"));
 }
 
+TEST(PaperReport, Fig6AlignsTheSeedsEvaluationsByTheirOrder) {
+  const fs::path root = test_support::FreshDir("learner", "paper_report_order");
+  // Two seeds evaluated at the same env steps after slightly different update counts; seed 2's
+  // last evaluation is repeated (a resumed run) and counts once.
+  WriteRun(root, "fdmca", 1, {{"passing", 0, 0}},
+           {{3, 1000, "passing", 1}, {52, 2000, "passing", 3}});
+  WriteRun(root, "fdmca", 2, {{"passing", 0, 0}},
+           {{5, 1000, "passing", 2}, {49, 2000, "passing", 5}, {49, 2000, "passing", 5}});
+  const std::vector<RewardPoint> points = AverageRewardCurves(ReadPaperRuns(root.string()).runs);
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(points[0].seeds, 2u);
+  EXPECT_DOUBLE_EQ(points[0].updates, 4.0);
+  EXPECT_DOUBLE_EQ(points[0].mean_reward, 1.5);
+  EXPECT_EQ(points[1].evaluation, 2u);
+  EXPECT_EQ(points[1].seeds, 2u);
+  EXPECT_DOUBLE_EQ(points[1].env_steps, 2000.0);
+  EXPECT_DOUBLE_EQ(points[1].mean_reward, 4.0);
+}
+
 TEST(PaperReport, Fig6AveragesTheMeanReturnOverScenariosThenSeeds) {
   const std::vector<RewardPoint> points =
       AverageRewardCurves(ReadPaperRuns(ThreeRuns().string()).runs);
   ASSERT_EQ(points.size(), 3u);
   EXPECT_EQ(points[0].method, "ours");
-  EXPECT_EQ(points[0].updates, 100u);
+  EXPECT_EQ(points[0].evaluation, 1u);
+  EXPECT_DOUBLE_EQ(points[0].updates, 100.0);
   EXPECT_DOUBLE_EQ(points[0].env_steps, 1050.0);
   EXPECT_DOUBLE_EQ(points[0].mean_reward, 3.0);  // seed 1: (1 + 3) / 2, seed 2: 4
   EXPECT_NEAR(points[0].std_reward, std::sqrt(2.0), 1e-12);
@@ -100,8 +120,8 @@ TEST(PaperReport, Fig6AveragesTheMeanReturnOverScenariosThenSeeds) {
   EXPECT_EQ(points[2].method, "mnds");
   EXPECT_DOUBLE_EQ(points[2].std_reward, 0.0);
   EXPECT_THAT(FormatRewardCsv(points),
-              HasSubstr("method,updates,env_steps,mean_reward,std_reward,seeds\n"
-                        "ours,100,1050,3,1.41421,2\n"));
+              HasSubstr("method,evaluation,updates,env_steps,mean_reward,std_reward,seeds\n"
+                        "ours,1,100,1050,3,1.41421,2\n"));
 }
 
 TEST(PaperReport, WritesTheTableTheCurveAndTheFigure) {
