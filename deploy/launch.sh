@@ -236,20 +236,8 @@ names=()                   # every process name, in start order
 # its own, so a Ctrl-C at the terminal reaches only launch.sh, which stops the children in order.
 start() {
   local name="$1" kind="${1%%-*}" log="$logs/$1.log"
-  local argv=("${binary[$kind]}" --config "$run_config")
-  case "$kind" in
-    actor) argv+=(--actor-id "${name#actor-}") ;;
-    learner)
-      argv+=(--run-dir "$run_dir")
-      # The learner resumes when the run has a checkpoint (--resume fails without one).
-      if [[ -n "$(find "$run_dir" -name 'ckpt-*.bundle' -print -quit)" ]]; then
-        argv+=(--resume)
-      fi
-      ;;
-    modelserver) argv+=(--run-dir "$run_dir" --resume) ;;  # restores its checkpoint if present
-    *) argv+=(--run-dir "$run_dir") ;;
-  esac
-  argv+=("${domain_args[@]}")
+  process_command "${binary[$kind]}" "$name" "$run_config" "$run_dir"
+  local argv=("${process_argv[@]}" "${domain_args[@]}")
   echo "=== $(date -u +%Y-%m-%dT%H:%M:%SZ) ${argv[*]}" >>"$log"
   if [[ "$kind" == monitor && "$monitor_on_terminal" == 1 ]]; then
     setsid "${argv[@]}" 2>>"$log" 3>&- &

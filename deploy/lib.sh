@@ -40,3 +40,24 @@ with_overlay() {
   cat "$1"
   printf '\n# socnav-overlay: %s\n%s\n' "$2" "$3"
 }
+
+# Sets the array process_argv to the command line every socnav process starts with (launch.sh and
+# the Slurm tasks): binary $1 for process $2 (replay, monitor, learner, modelserver, robot or
+# actor-N) with --config $3; --actor-id N for an actor, --run-dir $4 for the others, --resume for
+# a learner whose run has a checkpoint (--resume fails without one) and always for the model
+# server (it restores its ensemble when there is one).
+process_command() {
+  local binary="$1" name="$2" config="$3" run_dir="$4"
+  process_argv=("$binary" --config "$config")
+  case "${name%%-*}" in
+    actor) process_argv+=(--actor-id "${name#actor-}") ;;
+    learner)
+      process_argv+=(--run-dir "$run_dir")
+      if [[ -n "$(find "$run_dir" -name 'ckpt-*.bundle' -print -quit)" ]]; then
+        process_argv+=(--resume)
+      fi
+      ;;
+    modelserver) process_argv+=(--run-dir "$run_dir" --resume) ;;
+    *) process_argv+=(--run-dir "$run_dir") ;;
+  esac
+}

@@ -25,6 +25,8 @@
 # Exit status 0 after a stop, else the failure's (2, 3 or 1).
 set -euo pipefail
 export LC_NUMERIC=C  # $EPOCHREALTIME with a '.'
+# shellcheck source=deploy/lib.sh
+source "$(dirname "$(readlink -f "$0")")/../lib.sh"
 
 kind=${1:?usage: task.sh ROLE [ACTOR_ID]}
 name=$kind
@@ -167,19 +169,8 @@ esac
 echo "task-$name $node $$" >>"$run_dir/pids"
 restarts=0
 while :; do
-  argv=("$binary" --config "$config")
-  case "$kind" in
-    actor) argv+=(--actor-id "${name#actor-}") ;;
-    learner)
-      argv+=(--run-dir "$run_dir")
-      # The learner resumes when the run has a checkpoint (--resume fails without one).
-      if [[ -n "$(find "$run_dir" -name 'ckpt-*.bundle' -print -quit)" ]]; then
-        argv+=(--resume)
-      fi
-      ;;
-    modelserver) argv+=(--run-dir "$run_dir" --resume) ;;  # restores its checkpoint if present
-    *) argv+=(--run-dir "$run_dir") ;;
-  esac
+  process_command "$binary" "$name" "$config" "$run_dir"
+  argv=("${process_argv[@]}")
   [[ -z "$domain" ]] || argv+=(--domain "$domain")
   [[ "$kind" != monitor ]] || argv+=(--plain)
   if [[ "$end_ms" -gt 0 ]]; then

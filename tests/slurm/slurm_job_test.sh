@@ -205,27 +205,11 @@ node_idle() {
 wait_for 30 node_idle || die "node localhost not idle after 30 s: $(sinfo -h -o '%n %t' 2>&1)"
 say "slurm up (slurmctld port $ctld_port, slurmd port $slurmd_port) after $((SECONDS - started)) s"
 
-# The smoke cluster's config: tests/support/cluster_config.h's SmokeClusterConfigText, and a
+# The smoke cluster's config (tests/support/cluster_config.h's SmokeClusterConfigText), and a
 # learner.max_updates overlay per job (run_job).
 config="$tmp/smoke-cluster.textproto"
-{
-  cat "$source_dir/deploy/configs/smoke.textproto"
-  cat <<'EOF'
-map { rows: 20 cols: 40 resolution_m: 0.2 frames: 4 dilation_px: 1 }
-policy { conv_channels: [4, 8] trunk_hidden: 32 embed: 8 head_hidden: 16 }
-td3 { batch_size: 8 exploration_decay_steps: 1000 }
-world_model { ensemble_size: 2 elites: 1 convlstm_channels: 4 encoder_channels: [4, 8]
-              batch_size: 4 }
-mbpo { warmup_steps: 40 model_train_every: 60 rollout_length_min: 1 rollout_length_max: 2
-       rollout_schedule_end: 400 rollout_batch: 8 }
-replay { min_size_to_sample: 16 model_min_size_to_sample: 1 fsync: false segment_bytes: 65536 }
-learner { publish_every: 4 checkpoint_every: 20 eval_every: 0 eval_rounds: 1 }
-modelserver { dataset_size: 32 train_max_epochs: 1 train_max_steps: 4 items_per_sample: 8
-              figure_every: 1 }
-robot { rate_hz: 10 }
-dds { receive_buffer_mb: 2 }
-EOF
-} >"$config"
+cat "$source_dir/deploy/configs/smoke.textproto" "$source_dir/tests/support/smoke_cluster.textproto" \
+  >"$config"
 
 # Submits the cluster with learner.max_updates $1 (an overlay over $config), waits (bounded)
 # until it left the queue and sets job to its id.
