@@ -44,6 +44,7 @@ if ! grep -q "max_env_steps" "$config"; then
 fi
 mkdir -p "$out"
 started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+trained=()  # what this call trained, for provenance.md
 
 # The newest learner checkpoint of run folder $1 (the update count in its name is zero-padded).
 newest_checkpoint() { find "$1/checkpoints" -name 'ckpt-*.bundle' 2> /dev/null | sort | tail -1; }
@@ -81,8 +82,10 @@ for method in $methods; do
     }
     rm -rf "$run/final"
     mv "$run/final.tmp" "$run/final"
-    echo "run_all: $method seed $seed: $(head -1 "$run/eval.out") in $((SECONDS - begin)) s;" \
-      "mean success $(mean_success "$run/final/table.csv") %"
+    summary="$method seed $seed: $(head -1 "$run/eval.out") in $((SECONDS - begin)) s;"
+    summary+=" mean success $(mean_success "$run/final/table.csv") %"
+    trained+=("$summary")
+    echo "run_all: $summary"
   done
 done
 
@@ -102,18 +105,21 @@ if [[ " $methods " == *" ours "* && ! -s "$out/table1.md" ]]; then
 fi
 
 "$build/learner/socnav-paper-report" --root "$out" --out "$out"
+# provenance.md gets one section per call, so a set run in pieces keeps every piece's record.
+[[ -s "$out/provenance.md" ]] || printf '# Provenance\n' > "$out/provenance.md"
 {
-  echo "# Provenance"
+  echo
+  echo "## $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo
   echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
     "ACTORS=$actors bench/paper/run_all.sh $build\`"
   echo
   echo "- commit: $(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet \
     2> /dev/null || echo ' (with uncommitted changes)')"
-  echo "- this call: $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
     head -1)"
   echo "- budget: $(grep -o 'max_env_steps: *[0-9]*' "$config" | head -1) stored env steps per run"
-} > "$out/provenance.md"
+  for line in "${trained[@]}"; do echo "- trained $line"; done
+} >> "$out/provenance.md"
 echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png, $out/table1.md and" \
   "$out/provenance.md"
