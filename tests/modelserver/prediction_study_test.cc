@@ -32,6 +32,7 @@
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
 #include "tests/support/scratch_dir.h"
+#include "tests/support/step_records.h"
 
 namespace socnav::modelserver {
 namespace {
@@ -54,18 +55,7 @@ config::Config StudyConfig() { return common::ParseConfig(ConfigText(), "study c
 // The record an actor sends for agent `agent`'s observation `obs`.
 StepRecord ToRecord(const sim::AgentObservation& obs, const config::Config& cfg, uint32_t agent,
                     uint64_t episode, uint32_t step) {
-  StepRecord r;
-  r.actor = kActor;
-  r.world = kWorld;
-  r.agent = agent;
-  r.episode = episode;
-  r.step = step;
-  r.scan_mm = sim::ScanToMm(obs.scan, cfg.laser().range_max_m());
-  r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
-            static_cast<float>(obs.odom.yaw)};
-  r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};
-  r.goal_local = {static_cast<float>(obs.goal_local.x), static_cast<float>(obs.goal_local.y)};
-  return r;
+  return test_support::StepRecordOf(obs, cfg, kActor, kWorld, agent, episode, step);
 }
 
 // Every agent's records of `episodes` goal-seeking episodes, one vector per agent-episode.

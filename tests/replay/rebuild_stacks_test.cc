@@ -12,6 +12,7 @@
 #include "sim/crowd_env.h"
 #include "sim/scan_codec.h"
 #include "sim/scripted_policy.h"
+#include "tests/support/step_records.h"
 
 namespace socnav::replay {
 namespace {
@@ -22,20 +23,10 @@ struct Recorded {
   sim::Scan scan;
 };
 
+// The record actor 4 sends from world 2 for agent `agent`'s observation `obs`.
 StepRecord ToRecord(const sim::AgentObservation& obs, const config::Config& cfg, uint32_t agent,
                     uint64_t episode, uint32_t step) {
-  StepRecord r;
-  r.actor = 4;
-  r.world = 2;
-  r.agent = agent;
-  r.episode = episode;
-  r.step = step;
-  r.scan_mm = sim::ScanToMm(obs.scan, cfg.laser().range_max_m());
-  r.pose = {static_cast<float>(obs.odom.x), static_cast<float>(obs.odom.y),
-            static_cast<float>(obs.odom.yaw)};
-  r.velocity = {static_cast<float>(obs.velocity.v), static_cast<float>(obs.velocity.w)};
-  r.goal_local = {static_cast<float>(obs.goal_local.x), static_cast<float>(obs.goal_local.y)};
-  return r;
+  return test_support::StepRecordOf(obs, cfg, 4, 2, agent, episode, step);
 }
 
 // Every agent's records of `episodes` goal-seeking episodes, per agent-episode in step order.
