@@ -1,6 +1,6 @@
 # Config loading and validation, tensor bundles, the policy networks, DDS wrappers.
 # socnav_common: config loading and the malloc settings every process and benchmark applies.
-add_library(socnav_common STATIC config_loader.cc malloc_tuning.cc schedule.cc)
+add_library(socnav_common STATIC config_loader.cc malloc_tuning.cc schedule.cc text_file.cc)
 target_include_directories(socnav_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_common PUBLIC socnav_idl_proto fmt::fmt)
 

@@ -1,11 +1,11 @@
 #include "learner/checkpoint_eval.h"
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <utility>
 
+#include "common/text_file.h"
 #include "fmt/format.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluation.h"
@@ -14,13 +14,6 @@ namespace socnav::learner {
 namespace {
 
 namespace fs = std::filesystem;
-
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
-}
 
 }  // namespace
 
@@ -47,15 +40,16 @@ CheckpointEvalReport EvaluateCheckpoint(const config::Config& cfg,
   if (ec) {
     throw std::runtime_error(fmt::format("{}: cannot create: {}", options.out_dir, ec.message()));
   }
-  WriteText(dir / "table.csv", report.tables.csv);
+  common::WriteTextFile((dir / "table.csv").string(), report.tables.csv);
   report.files.push_back((dir / "table.csv").string());
-  WriteText(dir / "table.md",
-            fmt::format("# {} ({} updates, {} env steps, policy version {})\n\nDeterministic actor "
-                        "(no exploration noise), {} rounds per scenario x every agent, seed {}, "
-                        "encoder {}.\n\n{}",
-                        options.checkpoint, counters.updates, counters.env_inserts,
-                        counters.policy_version, options.rounds, seed,
-                        config::EncoderKind_Name(cfg.encoder().kind()), report.tables.markdown));
+  common::WriteTextFile(
+      (dir / "table.md").string(),
+      fmt::format("# {} ({} updates, {} env steps, policy version {})\n\nDeterministic actor "
+                  "(no exploration noise), {} rounds per scenario x every agent, seed {}, "
+                  "encoder {}.\n\n{}",
+                  options.checkpoint, counters.updates, counters.env_inserts,
+                  counters.policy_version, options.rounds, seed,
+                  config::EncoderKind_Name(cfg.encoder().kind()), report.tables.markdown));
   report.files.push_back((dir / "table.md").string());
   for (std::string& png : WriteTrajectoryPngs(dir.string(), "trajectories-", report.result)) {
     report.files.push_back(std::move(png));

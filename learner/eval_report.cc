@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/text_file.h"
 #include "fmt/format.h"
 #include "learner/plot.h"
 #include "sim/render.h"
@@ -24,13 +25,6 @@ constexpr char kCurveHeader[] =
 // The layout before env_steps; its rows still read.
 constexpr char kOldCurveHeader[] =
     "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return";
-
-void WriteFile(const fs::path& path, const std::string& text, std::ios::openmode mode) {
-  std::ofstream out(path, std::ios::binary | mode);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
-}
 
 }  // namespace
 
@@ -83,7 +77,7 @@ std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const Eval
   const std::string stem = fmt::format("eval-{}", result.updates);
   std::vector<std::string> files;
 
-  WriteFile(dir / (stem + ".csv"), tables.csv, std::ios::trunc);
+  common::WriteTextFile((dir / (stem + ".csv")).string(), tables.csv);
   files.push_back((dir / (stem + ".csv")).string());
 
   std::string md = fmt::format(
@@ -95,7 +89,7 @@ std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const Eval
   for (const CurvePoint& p : points)
     md += fmt::format("| {} | {:.2f} |\n", p.scenario, p.mean_return);
   md += "\n```\n" + sim::FormatTable(tables.summary, metrics) + "```\n";
-  WriteFile(dir / (stem + ".md"), md, std::ios::trunc);
+  common::WriteTextFile((dir / (stem + ".md")).string(), md);
   files.push_back((dir / (stem + ".md")).string());
 
   const fs::path curve = dir / "curve.csv";
@@ -105,7 +99,7 @@ std::vector<std::string> WriteEvalReport(const std::string& eval_dir, const Eval
                         p.episodes, p.success_rate, p.collision_rate, p.timeout_rate, p.mean_return,
                         p.env_steps.value_or(0));
   }
-  WriteFile(curve, rows, std::ios::app);
+  common::WriteTextFile(curve.string(), rows, /*append=*/true);
   files.push_back(curve.string());
 
   const fs::path png = dir / "learning_curve.png";

@@ -5,15 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <opencv2/core.hpp>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
 
+#include "common/text_file.h"
 #include "learner/plot.h"
 
 namespace socnav::learner {
@@ -61,21 +60,6 @@ constexpr PaperRow kPaperRows[] = {
     {"MNDS", {{80, 18.6, 93, 91}, {90, 16.3, 89, 88}, {70, 13.2, 88, 86}, {80, 19.5, 90, 89}}},
     {"OURS",
      {{100, 18.1, 100, 100}, {100, 16.5, 96, 96}, {85, 15.9, 93, 93}, {100, 19.1, 99, 98}}}};
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot read", path.string()));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
-}
 
 // Mean and sample standard deviation of the finite values (NaN mean when there are none).
 std::pair<double, double> MeanStd(const std::vector<double>& values) {
@@ -135,7 +119,7 @@ PaperRuns ReadPaperRuns(const std::string& root) {
       PaperRun r;
       r.method = method.path().filename().string();
       r.seed = *seed;
-      r.table = sim::ParseCsv(ReadText(table), table.string());
+      r.table = sim::ParseCsv(common::ReadTextFile(table.string()), table.string());
       const fs::path curve = run.path() / "eval" / "curve.csv";
       if (fs::exists(curve)) r.curve = ReadCurve(curve.string());
       found.runs.push_back(std::move(r));
@@ -286,8 +270,8 @@ std::vector<std::string> WritePaperReport(const std::string& root, const std::st
   const std::vector<RewardPoint> points = AverageRewardCurves(found.runs);
   std::vector<std::string> files = {(out / "table2.md").string(), (out / "fig6.csv").string(),
                                     (out / "fig6.png").string()};
-  WriteText(files[0], md);
-  WriteText(files[1], FormatRewardCsv(points));
+  common::WriteTextFile(files[0], md);
+  common::WriteTextFile(files[1], FormatRewardCsv(points));
   DrawRewardFigure(points, files[2]);
   return files;
 }

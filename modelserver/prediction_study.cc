@@ -7,7 +7,6 @@
 #include <array>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
@@ -18,6 +17,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "common/text_file.h"
 #include "modelserver/dataset.h"
 #include "modelserver/early_stop.h"
 #include "replay/sample.h"
@@ -366,14 +366,6 @@ FitReport StudyWorldModel(config::WorldModelArchitecture architecture,
 // An error as the table shows it (the paper's four decimals).
 std::string FormatMse(double value) { return fmt::format("{:.4f}", value); }
 
-// Writes `text` to `path`; throws std::runtime_error naming the file when it cannot.
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
-}
-
 // The sizes of `split`.
 SplitSize SizeOf(const SequenceSplit& split) {
   return {split.sequences(), split.episodes, split.maps.size()};
@@ -670,8 +662,8 @@ std::vector<std::string> WritePredictionTables(const PredictionStudyReport& repo
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(out_dir + ": cannot create: " + ec.message());
-  WriteText(dir / "table1.md", FormatPredictionMarkdown(report));
-  WriteText(dir / "table1.csv", FormatPredictionCsv(report));
+  common::WriteTextFile((dir / "table1.md").string(), FormatPredictionMarkdown(report));
+  common::WriteTextFile((dir / "table1.csv").string(), FormatPredictionCsv(report));
   return {(dir / "table1.md").string(), (dir / "table1.csv").string()};
 }
 

@@ -1,10 +1,10 @@
 #include "sim/episode_runner.h"
 
 #include <filesystem>
-#include <fstream>
 #include <random>
 
 #include "common/config_loader.h"
+#include "common/text_file.h"
 #include "fmt/format.h"
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
@@ -16,9 +16,7 @@ namespace {
 
 void WriteText(const std::filesystem::path& path, const std::string& text,
                std::vector<std::string>* files) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot write", path.string()));
+  common::WriteTextFile(path.string(), text);
   files->push_back(path.string());
 }
 
