@@ -256,8 +256,8 @@ start() {
 # SIGKILLs every process (the supervision then restarts it) whose stats the monitor's liveness
 # file says are older than --hang-timeout-s after it had published since its start, or that has
 # published nothing 4 x that long after its start; and the monitor when its liveness file is
-# that old. A stopped (SIGSTOP) or hung process stops
-# publishing its once-a-second stats; the monitor marks it STALE after 2 s.
+# that old. A stopped (SIGSTOP) or hung process stops publishing its once-a-second stats; the
+# monitor marks it STALE after 2 s.
 kill_hung() {
   local name age age_ms p file="$run_dir/liveness" limit_ms=$((hang_timeout_s * 1000))
   [[ "$hang_timeout_s" != 0 && -f "$file" ]] || return 0
