@@ -16,6 +16,10 @@ option(SOCNAV_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(SOCNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra)
+# Clang checks the lock annotations of common/thread_annotations.h as it compiles.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-Wthread-safety -Werror=thread-safety)
+endif()
 if(SOCNAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -46,6 +50,7 @@ add_subdirectory(actors)
 add_subdirectory(replay)
 add_subdirectory(modelserver)
 add_subdirectory(learner)
+add_subdirectory(monitor)
 
 if(SOCNAV_BUILD_TESTS)
   enable_testing()

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "learner/td3.h"
+#include "common/schedule.h"
 #include "sim/agent_state.h"
 #include "sim/scan_codec.h"
 #include "sim/split_mix.h"
@@ -73,10 +73,10 @@ void ActorLoop::StartEpisode(uint32_t w) {
   }
 }
 
-replay::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
+common::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
   const World& world = worlds_[w];
   const sim::AgentObservation& obs = world.env->observation(agent);
-  replay::StepRecord r;
+  common::StepRecord r;
   r.actor = options_.actor_id;
   r.world = w;
   r.agent = agent;
@@ -90,7 +90,7 @@ replay::StepRecord ActorLoop::MakeRecord(uint32_t w, uint32_t agent) const {
 }
 
 std::shared_ptr<Policy> ActorLoop::CurrentPolicy() const {
-  std::lock_guard<std::mutex> lock(policy_mu_);
+  common::MutexLock lock(policy_mu_);
   return policy_;
 }
 
@@ -98,7 +98,7 @@ void ActorLoop::SwapPolicy(std::shared_ptr<Policy> policy) {
   if (!policy) throw std::invalid_argument("ActorLoop::SwapPolicy: null policy");
   const uint64_t version = policy->version();
   {
-    std::lock_guard<std::mutex> lock(policy_mu_);
+    common::MutexLock lock(policy_mu_);
     policy_ = std::move(policy);
   }
   policy_version_ = version;
@@ -167,7 +167,7 @@ void ActorLoop::Step() {
     if (actions.size() != running.size()) {
       throw std::runtime_error("ActorLoop: the policy returned a wrong number of actions");
     }
-    const double noise_std = learner::ExplorationNoiseStd(cfg_.td3(), env_steps);
+    const double noise_std = common::ExplorationNoiseStd(cfg_.td3(), env_steps);
     if (noise_std > 0) {
       std::normal_distribution<float> noise(0.0f, static_cast<float>(noise_std));
       for (Action& a : actions) {
@@ -201,7 +201,7 @@ void ActorLoop::Step() {
       world.returns[i] += steps[i].reward.total();
       ++world.step[i];
       if (!Recorded(i)) continue;
-      replay::StepRecord r = MakeRecord(w, i);
+      common::StepRecord r = MakeRecord(w, i);
       r.action = taken[w][i];
       r.reward = static_cast<float>(steps[i].reward.total());
       r.terminal = steps[i].terminal;
@@ -230,11 +230,11 @@ void ActorLoop::Step() {
 void ActorLoop::Flush() {
   steps_in_batch_ = 0;
   if (pending_.empty()) return;
-  std::vector<replay::StepRecord> batch;
+  std::vector<common::StepRecord> batch;
   batch.swap(pending_);
   records_ += batch.size();
   transitions_ += std::count_if(batch.begin(), batch.end(),
-                                [](const replay::StepRecord& r) { return r.step >= 1; });
+                                [](const common::StepRecord& r) { return r.step >= 1; });
   sink_->OnBatch(std::move(batch));
 }
 

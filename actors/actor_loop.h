@@ -1,21 +1,21 @@
 #pragma once
 // The actor's stepping loop, DDS-free: W crowd worlds of the configured scenario mix, every agent
 // on one shared policy with one batched forward pass per step, TD3 exploration noise, random
-// actions during warm-up, and replay::StepRecords plus per-episode metrics for a sink.
+// actions during warm-up, and common::StepRecords plus per-episode metrics for a sink.
 
 #include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "common/step_record.h"
+#include "common/thread_annotations.h"
 #include "idl/config.pb.h"
-#include "replay/step_record.h"
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
 #include "sim/kinematics.h"
@@ -90,7 +90,7 @@ class ActorSink {
  public:
   virtual ~ActorSink() = default;
   // A batch of records in step order (k contiguous per episode across batches).
-  virtual void OnBatch(std::vector<replay::StepRecord> records) = 0;
+  virtual void OnBatch(std::vector<common::StepRecord> records) = 0;
   // One recorded agent's finished episode.
   virtual void OnEpisode(const EpisodeReport& report) = 0;
 };
@@ -140,11 +140,11 @@ class ActorLoop {
   // Resets world w for its next episode and records k = 0 of its recorded agents.
   void StartEpisode(uint32_t w);
   // The record of agent `agent` of world `w` from its current observation.
-  replay::StepRecord MakeRecord(uint32_t w, uint32_t agent) const;
+  common::StepRecord MakeRecord(uint32_t w, uint32_t agent) const;
   // Whether records and episode results are kept for `agent`.
   bool Recorded(std::size_t agent) const { return options_.all_agents || agent == 0; }
   // The policy to use now.
-  std::shared_ptr<Policy> CurrentPolicy() const;
+  std::shared_ptr<Policy> CurrentPolicy() const SOCNAV_EXCLUDES(policy_mu_);
   // Fills batch_ with the states of `running` (world, agent) pairs, in order, and shows the
   // recorded agents' stacks to the stack observer, if any. Stacks are encoded from the scans and
   // poses as the records carry them (mm, float), so the replay rebuilds exactly what acted.
@@ -158,12 +158,12 @@ class ActorLoop {
   std::vector<World> worlds_;
   std::mt19937_64 rng_;  // warm-up actions and exploration noise
   PolicyBatch batch_;
-  std::vector<replay::StepRecord> pending_;
+  std::vector<common::StepRecord> pending_;
   std::vector<sim::ScanFrame> wire_frames_;  // EncodeStates's window at the records' resolution
   uint32_t steps_in_batch_ = 0;
 
-  mutable std::mutex policy_mu_;
-  std::shared_ptr<Policy> policy_;  // guarded by policy_mu_
+  mutable common::Mutex policy_mu_;
+  std::shared_ptr<Policy> policy_ SOCNAV_GUARDED_BY(policy_mu_);
 
   std::atomic<uint64_t> loop_steps_{0};
   std::atomic<uint64_t> env_steps_{0};

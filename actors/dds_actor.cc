@@ -10,7 +10,7 @@
 #include "actors/torch_policy.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 
 namespace socnav::actors {
 namespace {
@@ -27,7 +27,7 @@ constexpr std::chrono::milliseconds kHoldPause{2};
 class DdsActor::Sink : public ActorSink {
  public:
   explicit Sink(DdsActor* owner) : owner_(owner) {}
-  void OnBatch(std::vector<replay::StepRecord> records) override {
+  void OnBatch(std::vector<common::StepRecord> records) override {
     owner_->Enqueue(std::move(records));
   }
   void OnEpisode(const EpisodeReport& report) override { owner_->PublishEpisode(report); }
@@ -56,12 +56,12 @@ DdsActor::DdsActor(const config::Config& cfg, const DdsActorOptions& options,
       last_stats_(std::chrono::steady_clock::now()) {
   const torch::Device device(cfg.compute().device());
   torch::manual_seed(DeriveSeed(cfg.run().seed(), options.actor.actor_id, kPolicyInitStream));
-  auto net = std::make_shared<common::PolicyActor>(cfg);
+  auto net = std::make_shared<common::nn::PolicyActor>(cfg);
   net->to(device);
   loop_ = std::make_unique<ActorLoop>(cfg, options.actor,
                                       std::make_shared<TorchPolicy>(net, 0, device), sink_.get());
-  weights_ = std::make_unique<common::WeightsReceiver>(
-      cfg, participant_, process_, [this, device](common::ReceivedPolicy policy) {
+  weights_ = std::make_unique<common::weights::WeightsReceiver>(
+      cfg, participant_, process_, [this, device](common::weights::ReceivedPolicy policy) {
         loop_->SwapPolicy(std::make_shared<TorchPolicy>(policy.actor, policy.version, device));
         spdlog::info("{}: running policy version {}", process_, policy.version);
       });
@@ -120,7 +120,7 @@ void DdsActor::Run(const std::atomic<bool>& stop, uint64_t max_steps,
   }
 }
 
-void DdsActor::Enqueue(std::vector<replay::StepRecord> records) {
+void DdsActor::Enqueue(std::vector<common::StepRecord> records) {
   resend_.Add(std::move(records));
   unacked_ = resend_.size();
 }
@@ -244,7 +244,7 @@ DdsActorCounters DdsActor::counters() const {
   c.unacked_batches = unacked_.load();
   c.held_steps = held_steps_.load();
   c.watermark = watermark_.load();
-  const common::WeightsReceiverCounters w = weights_->counters();
+  const common::weights::WeightsReceiverCounters w = weights_->counters();
   c.weights_accepted = w.accepted;
   c.weights_rejected = w.rejected;
   c.episode_results = episode_results_.load();

@@ -3,8 +3,8 @@
 // ResendBuffer of everything above the replay's Watermark (sent again whenever a transitions
 // reader (re)appears or actor.resend_timeout_s passes without an acknowledgement), EpisodeResult
 // per episode, Stats about once a second, and PolicyWeights
-// taken by a common::WeightsReceiver (verified and restored off this thread), then hot-swapped
-// between steps.
+// taken by a common::weights::WeightsReceiver (verified and restored off this thread), then
+// hot-swapped between steps.
 
 #include <atomic>
 #include <chrono>
@@ -18,10 +18,10 @@
 #include "common/dds/participant.h"
 #include "common/dds/reader.h"
 #include "common/dds/stats_publisher.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
-#include "common/policy_weights.h"
+#include "common/weights/policy_weights.h"
 #include "idl/config.pb.h"
 
 namespace socnav::actors {
@@ -78,7 +78,7 @@ class DdsActor {
 
  private:
   class Sink;
-  void Enqueue(std::vector<replay::StepRecord> records);
+  void Enqueue(std::vector<common::StepRecord> records);
   void PublishEpisode(const EpisodeReport& report);
   void PollWatermarks();
   void DetectNewReaders();
@@ -102,7 +102,8 @@ class DdsActor {
 
   std::unique_ptr<Sink> sink_;
   std::unique_ptr<ActorLoop> loop_;
-  std::unique_ptr<common::WeightsReceiver> weights_;  // after loop_: its callback swaps into it
+  std::unique_ptr<common::weights::WeightsReceiver>
+      weights_;  // after loop_: its callback swaps into it
 
   // Stepping thread only.
   ResendBuffer resend_;

@@ -10,7 +10,7 @@ ResendBuffer::ResendBuffer(std::chrono::nanoseconds timeout) : timeout_(timeout)
   if (timeout.count() <= 0) throw std::invalid_argument("ResendBuffer: the timeout must be > 0");
 }
 
-uint64_t ResendBuffer::Add(std::vector<replay::StepRecord> records) {
+uint64_t ResendBuffer::Add(std::vector<common::StepRecord> records) {
   buffer_.push_back({next_sequence_++, std::move(records)});
   return buffer_.back().sequence;
 }

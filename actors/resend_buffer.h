@@ -14,7 +14,7 @@
 #include <deque>
 #include <vector>
 
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::actors {
 
@@ -22,7 +22,7 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 
 struct PendingBatch {
   uint64_t sequence = 0;
-  std::vector<replay::StepRecord> records;
+  std::vector<common::StepRecord> records;
 };
 
 enum class WatermarkOutcome {
@@ -47,7 +47,7 @@ class ResendBuffer {
   static constexpr int kMaxBackoff = 8;
 
   // Buffers `records` under the next sequence number (from 1) and returns that number.
-  uint64_t Add(std::vector<replay::StepRecord> records);
+  uint64_t Add(std::vector<common::StepRecord> records);
 
   // Applies the replay's watermark `mark` received at `now` (see the file comment).
   WatermarkOutcome Acknowledge(uint64_t mark, SteadyTime now);

@@ -34,14 +34,14 @@ RobotController::RobotController(const config::Config& cfg, std::unique_ptr<Robo
 void RobotController::Offer(std::shared_ptr<Policy> policy, int64_t received_ns) {
   if (!policy) throw std::invalid_argument("RobotController::Offer: null policy");
   policy->Act(blank_);
-  std::lock_guard<std::mutex> lock(standby_mu_);
+  common::MutexLock lock(standby_mu_);
   standby_ = {std::move(policy), received_ns};
 }
 
 std::optional<RobotSwap> RobotController::TakeStandby() {
   Standby next;
   {
-    std::lock_guard<std::mutex> lock(standby_mu_);
+    common::MutexLock lock(standby_mu_);
     if (!standby_.policy) return std::nullopt;
     std::swap(next, standby_);
   }

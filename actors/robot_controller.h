@@ -8,12 +8,12 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 #include "actors/actor_loop.h"
 #include "actors/robot_driver.h"
 #include "actors/robot_observation.h"
+#include "common/thread_annotations.h"
 #include "idl/config.pb.h"
 #include "sim/kinematics.h"
 
@@ -67,7 +67,7 @@ class RobotController {
   };
 
   // Puts the standby policy in charge if there is one.
-  std::optional<RobotSwap> TakeStandby();
+  std::optional<RobotSwap> TakeStandby() SOCNAV_EXCLUDES(standby_mu_);
 
   std::unique_ptr<RobotDriver> driver_;
   sim::VelocityLimits limits_;
@@ -75,8 +75,8 @@ class RobotController {
   const PolicyBatch blank_;         // an all-zero state of the encoder's shape (warm-up runs)
   std::shared_ptr<Policy> policy_;  // control thread only
 
-  std::mutex standby_mu_;
-  Standby standby_;  // guarded by standby_mu_
+  common::Mutex standby_mu_;
+  Standby standby_ SOCNAV_GUARDED_BY(standby_mu_);
 
   std::atomic<uint64_t> ticks_{0}, episodes_{0}, swaps_{0}, policy_version_{0};
   std::atomic<double> last_swap_ms_{0.0}, max_swap_ms_{0.0};

@@ -17,7 +17,7 @@
 
 #include "actors/torch_policy.h"
 #include "common/dds/qos.h"
-#include "common/policy_weights.h"
+#include "common/weights/policy_weights.h"
 
 namespace socnav::actors {
 namespace {
@@ -63,8 +63,9 @@ RobotNode::RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> dri
                    options_.process, std::strerror(errno));
     }
     try {
-      weights_ = std::make_unique<common::WeightsReceiver>(
-          cfg, participant_, options_.process, [this, device](common::ReceivedPolicy policy) {
+      weights_ = std::make_unique<common::weights::WeightsReceiver>(
+          cfg, participant_, options_.process,
+          [this, device](common::weights::ReceivedPolicy policy) {
             controller_.Offer(std::make_shared<TorchPolicy>(policy.actor, policy.version, device),
                               policy.received_ns);
           });
@@ -135,7 +136,7 @@ RobotNodeCounters RobotNode::counters() const {
   c.control = controller_.counters();
   c.missed_deadlines = missed_.load();
   c.max_tick_ms = max_tick_ms_.load();
-  const common::WeightsReceiverCounters w = weights_->counters();
+  const common::weights::WeightsReceiverCounters w = weights_->counters();
   c.weights_rejected = w.rejected;
   c.weights_stale = w.stale;
   return c;

@@ -21,9 +21,9 @@
 #include "common/dds/writer.h"
 #include "idl/config.pb.h"
 
-namespace socnav::common {
+namespace socnav::common::weights {
 class WeightsReceiver;
-}  // namespace socnav::common
+}  // namespace socnav::common::weights
 
 namespace socnav::actors {
 
@@ -69,7 +69,8 @@ class RobotNode {
   common::dds::Participant participant_;
   common::dds::StatsPublisher stats_;
   RobotController controller_;
-  std::unique_ptr<common::WeightsReceiver> weights_;  // after controller_: it offers into it
+  std::unique_ptr<common::weights::WeightsReceiver>
+      weights_;  // after controller_: it offers into it
 
   std::atomic<uint64_t> missed_{0};
   std::atomic<double> max_tick_ms_{0.0};

@@ -16,7 +16,7 @@
 #include <string>
 
 #include "actors/dds_actor.h"
-#include "common/compute.h"
+#include "common/nn/compute.h"
 #include "common/process/process_main.h"
 
 namespace {
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   if (const auto rc = process::ParseCommandLine(&app, argc, argv)) return *rc;
   const std::optional<socnav::config::Config> cfg = process::LoadProcessConfig(
       name, &common,
-      [](const socnav::config::Config& c) { socnav::common::ApplyComputeConfig(c.compute()); });
+      [](const socnav::config::Config& c) { socnav::common::nn::ApplyComputeConfig(c.compute()); });
   if (!cfg) return process::kExitBadConfig;
 
   socnav::actors::DdsActorOptions options;

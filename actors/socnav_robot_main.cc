@@ -15,7 +15,7 @@
 #include "actors/actor_loop.h"
 #include "actors/robot_node.h"
 #include "actors/robot_sim_driver.h"
-#include "common/compute.h"
+#include "common/nn/compute.h"
 #include "common/process/process_main.h"
 
 namespace {
@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   if (const auto rc = process::ParseCommandLine(&app, argc, argv)) return *rc;
   const std::optional<socnav::config::Config> cfg = process::LoadProcessConfig(
       name, &options,
-      [](const socnav::config::Config& c) { socnav::common::ApplyComputeConfig(c.compute()); });
+      [](const socnav::config::Config& c) { socnav::common::nn::ApplyComputeConfig(c.compute()); });
   if (!cfg) return process::kExitBadConfig;
   const std::unique_ptr<dds::Domain> domain = process::OpenProcessDomain(name, *cfg);
   if (!domain) return process::kExitNoDomain;

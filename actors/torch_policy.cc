@@ -5,7 +5,7 @@
 
 namespace socnav::actors {
 
-TorchPolicy::TorchPolicy(std::shared_ptr<common::PolicyActor> net, uint64_t version,
+TorchPolicy::TorchPolicy(std::shared_ptr<common::nn::PolicyActor> net, uint64_t version,
                          torch::Device device)
     : net_(std::move(net)), version_(version), device_(device) {
   if (!net_) throw std::invalid_argument("TorchPolicy: null network");
@@ -21,9 +21,9 @@ std::vector<Action> TorchPolicy::Act(const PolicyBatch& batch) {
   auto* laser = const_cast<float*>(batch.laser.data());
   auto* velocity = const_cast<float*>(batch.velocity.data());
   auto* goal = const_cast<float*>(batch.goal.data());
-  common::PolicyInput input{torch::from_blob(laser, laser_shape, torch::kFloat),
-                            torch::from_blob(velocity, {n, 2}, torch::kFloat),
-                            torch::from_blob(goal, {n, 2}, torch::kFloat)};
+  common::nn::PolicyInput input{torch::from_blob(laser, laser_shape, torch::kFloat),
+                                torch::from_blob(velocity, {n, 2}, torch::kFloat),
+                                torch::from_blob(goal, {n, 2}, torch::kFloat)};
   torch::NoGradGuard no_grad;
   const torch::Tensor actions =
       net_->forward(input.To(device_)).to(torch::kCPU, torch::kFloat).contiguous();

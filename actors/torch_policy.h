@@ -1,5 +1,5 @@
 #pragma once
-// The real shared policy: a common::PolicyActor with its weights' version, run without autograd
+// The real shared policy: a common::nn::PolicyActor with its weights' version, run without autograd
 // on one batch of agents per call. New weights arrive as a new TorchPolicy (ActorLoop swaps the
 // pointer), so an instance is never written to while it runs.
 
@@ -10,20 +10,20 @@
 #include <vector>
 
 #include "actors/actor_loop.h"
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 
 namespace socnav::actors {
 
 class TorchPolicy : public Policy {
  public:
   // Runs `net` (weights of `version`) on `device`; throws std::invalid_argument on a null net.
-  TorchPolicy(std::shared_ptr<common::PolicyActor> net, uint64_t version, torch::Device device);
+  TorchPolicy(std::shared_ptr<common::nn::PolicyActor> net, uint64_t version, torch::Device device);
 
   std::vector<Action> Act(const PolicyBatch& batch) override;
   uint64_t version() const override { return version_; }
 
  private:
-  std::shared_ptr<common::PolicyActor> net_;
+  std::shared_ptr<common::nn::PolicyActor> net_;
   uint64_t version_;
   torch::Device device_;
 };

@@ -1,8 +1,8 @@
 # Google Benchmark suites, one binary per area; names stay put (DESIGN.md §9). Each area adds its
 # sources with target_sources in its block. socnav_bench_main is their shared main: it applies the
-# processes' malloc settings (common/malloc_tuning.h) so benchmarks time what the processes run.
+# processes' malloc settings (common/process/malloc_tuning.h) so benchmarks time what the processes run.
 add_library(socnav_bench_main STATIC bench_main.cc)
-target_link_libraries(socnav_bench_main PUBLIC benchmark::benchmark socnav_common)
+target_link_libraries(socnav_bench_main PUBLIC benchmark::benchmark socnav_common socnav_malloc)
 
 add_executable(socnav_bench_sim sim_step_bench.cc)
 target_link_libraries(socnav_bench_sim PRIVATE socnav_bench_main)
@@ -41,7 +41,7 @@ endif()
 add_executable(socnav_bench_dds dds_bench.cc)
 target_link_libraries(socnav_bench_dds PRIVATE socnav_bench_main socnav_dds)
 add_executable(socnav_dds_perf dds_perf_main.cc)
-target_link_libraries(socnav_dds_perf PRIVATE socnav_dds CLI11::CLI11)
+target_link_libraries(socnav_dds_perf PRIVATE socnav_dds socnav_malloc CLI11::CLI11)
 # --- end dds ---
 
 # --- actor bench ---
@@ -62,6 +62,6 @@ target_link_libraries(socnav_bench_replay PRIVATE socnav_bench_main socnav_repla
 # runs it next to ddsperf's ping/pong at the same sample size.
 if(Torch_FOUND)
 add_executable(socnav_weights_perf weights_perf_main.cc)
-target_link_libraries(socnav_weights_perf PRIVATE socnav_robot CLI11::CLI11)
+target_link_libraries(socnav_weights_perf PRIVATE socnav_robot socnav_malloc CLI11::CLI11)
 endif()
 # --- end weights broadcast ---

@@ -18,8 +18,8 @@
 
 #include "actors/actor_loop.h"
 #include "actors/torch_policy.h"
-#include "common/compute.h"
-#include "common/policy_net.h"
+#include "common/nn/compute.h"
+#include "common/nn/policy_net.h"
 
 namespace socnav::actors {
 namespace {
@@ -34,17 +34,17 @@ double ThreadCpuSeconds() {
 // Drops what the loop emits.
 class DroppingSink : public ActorSink {
  public:
-  void OnBatch(std::vector<replay::StepRecord>) override {}
+  void OnBatch(std::vector<common::StepRecord>) override {}
   void OnEpisode(const EpisodeReport&) override {}
 };
 
 void BM_ActorStep(benchmark::State& state) {
   config::ComputeConfig compute;
   compute.set_intra_op_threads(1);
-  const torch::Device device = common::ApplyComputeConfig(compute);
+  const torch::Device device = common::nn::ApplyComputeConfig(compute);
   const config::Config cfg;
   torch::manual_seed(1);
-  auto net = std::make_shared<common::PolicyActor>(cfg);
+  auto net = std::make_shared<common::nn::PolicyActor>(cfg);
   net->to(device);
   ActorOptions options;
   options.actor_id = 1;

@@ -4,11 +4,11 @@
 
 #include <cstdio>
 
-#include "common/malloc_tuning.h"
+#include "common/process/malloc_tuning.h"
 
 int main(int argc, char** argv) {
-  const auto tuning = socnav::common::TuneMallocForLargeBuffers();
-  std::fprintf(stderr, "%s\n", socnav::common::DescribeMallocTuning(tuning).c_str());
+  const auto tuning = socnav::common::process::TuneMallocForLargeBuffers();
+  std::fprintf(stderr, "%s\n", socnav::common::process::DescribeMallocTuning(tuning).c_str());
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

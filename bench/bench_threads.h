@@ -4,7 +4,7 @@
 
 #include <cstdlib>
 
-#include "common/compute.h"
+#include "common/nn/compute.h"
 
 namespace socnav::bench {
 
@@ -13,7 +13,7 @@ inline void ApplyBenchThreads() {
   config::ComputeConfig compute;
   const char* env = std::getenv("SOCNAV_THREADS");
   compute.set_intra_op_threads(env ? std::atoi(env) : 1);
-  common::ApplyComputeConfig(compute);
+  common::nn::ApplyComputeConfig(compute);
 }
 
 }  // namespace socnav::bench

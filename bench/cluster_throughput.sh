@@ -21,8 +21,8 @@ config=${CONFIG:-deploy/configs/quickstart.textproto}
 duration=${DURATION:-120}
 counts=${ACTOR_COUNTS:-1 2 4}
 schedules=${SCHEDULES:-STRICT FREE_RUNNING}
-publish_every=$(sed -n 's/.*publish_every: *\([0-9]*\).*/\1/p' "$config" | head -1)
-publish_every=${publish_every:-50}
+publish_every=$("$build/common/socnav-config" --config "$config" \
+  --print-field learner.publish_every)
 
 # Over the second half of monitor.csv ($1): medians of env steps/s summed over actors, updates/s
 # and the lag (updates - (slowest actor version - 1) * K); imagined/s from imagined_total.
@@ -63,7 +63,7 @@ printf "%-13s %-7s %14s %12s %14s %12s\n" schedule actors env_steps/s updates/s 
   lag_updates
 for schedule in $schedules; do
   for n in $counts; do
-    out="runs/cluster-throughput-$schedule-$n-$(date -u +%Y%m%dT%H%M%SZ)"
+    out="$(run_dir_name "cluster-throughput-$schedule-$n")"
     mkdir -p "$out"
     with_overlay "$config" "the schedule" "mbpo { schedule: $schedule }" \
       > "$out/bench-config.textproto"

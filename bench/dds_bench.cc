@@ -17,8 +17,8 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
 
 namespace socnav::bench {
@@ -56,7 +56,7 @@ void BM_TransitionThroughput(benchmark::State& state) {
     }
   });
 
-  const std::vector<replay::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
+  const std::vector<common::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
   dds::BatchEncoder encoder;
   uint64_t sequence = 0;
   for (auto _ : state) {
@@ -87,7 +87,7 @@ BENCHMARK(BM_TransitionThroughput)->Arg(kBatchSteps)->UseRealTime()->MinTime(2.0
 // batch before dds_write. Items are agent-steps.
 void BM_BatchEncode(benchmark::State& state) {
   const auto steps_per_batch = static_cast<uint32_t>(state.range(0));
-  const std::vector<replay::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
+  const std::vector<common::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
   dds::BatchEncoder encoder;
   uint64_t sequence = 0;
   for (auto _ : state) {

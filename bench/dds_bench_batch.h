@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::bench {
 
@@ -13,10 +13,10 @@ inline constexpr uint32_t kBatchSteps = 32;
 inline constexpr uint32_t kBeams = 360;
 
 // `steps` plausible steps of one actor with `beams`-range scans.
-inline std::vector<replay::StepRecord> ActorSteps(uint32_t steps, uint32_t beams) {
-  std::vector<replay::StepRecord> out(steps);
+inline std::vector<common::StepRecord> ActorSteps(uint32_t steps, uint32_t beams) {
+  std::vector<common::StepRecord> out(steps);
   for (uint32_t i = 0; i < steps; ++i) {
-    replay::StepRecord& r = out[i];
+    common::StepRecord& r = out[i];
     r.actor = 1;
     r.agent = i % 4;
     r.episode = i / 4;

@@ -20,10 +20,10 @@
 #include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
-#include "common/malloc_tuning.h"
+#include "common/process/malloc_tuning.h"
 
 namespace socnav::bench {
 namespace {
@@ -41,7 +41,7 @@ int Publish(const dds::CycloneOptions& options, double seconds, uint32_t steps_p
     std::cerr << "socnav_dds_perf pub: no subscriber within 10 s\n";
     return 1;
   }
-  const std::vector<replay::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
+  const std::vector<common::StepRecord> steps = ActorSteps(steps_per_batch, kBeams);
   dds::BatchEncoder encoder;
   uint64_t sequence = 0;
   uint64_t blocked = 0;
@@ -103,7 +103,7 @@ int Subscribe(const dds::CycloneOptions& options, double seconds, uint32_t steps
 }  // namespace socnav::bench
 
 int main(int argc, char** argv) {
-  socnav::common::TuneMallocForLargeBuffers();
+  socnav::common::process::TuneMallocForLargeBuffers();
   namespace dds = socnav::common::dds;
   CLI::App app{"socnav_dds_perf: TransitionBatch throughput between processes"};
   app.require_subcommand(1);

@@ -6,19 +6,19 @@
 #include <vector>
 
 #include "bench/bench_threads.h"
-#include "common/conv_leaky_pool3d.h"
-#include "common/policy_net.h"
+#include "common/nn/conv_leaky_pool3d.h"
+#include "common/nn/policy_net.h"
 #include "learner/td3.h"
 
 namespace socnav {
 namespace {
 
-using common::PolicyInput;
+using common::nn::PolicyInput;
 
 constexpr double kDensity = 0.03;  // share of set voxels in real obstacle-map stacks
 
 PolicyInput RandomState(const config::Config& cfg, int64_t b) {
-  std::vector<int64_t> shape = common::LaserShape(cfg);
+  std::vector<int64_t> shape = common::nn::LaserShape(cfg);
   shape.insert(shape.begin(), b);
   return {(torch::rand(shape) < kDensity).to(torch::kFloat), torch::rand({b, 2}),
           torch::rand({b, 2})};
@@ -67,7 +67,7 @@ void BM_PolicyInference(benchmark::State& state) {
   bench::ApplyBenchThreads();
   torch::manual_seed(1);
   const config::Config cfg;
-  common::PolicyActor actor(cfg);
+  common::nn::PolicyActor actor(cfg);
   const PolicyInput in = RandomState(cfg, state.range(0));
   torch::NoGradGuard no_grad;
   for (auto _ : state) benchmark::DoNotOptimize(actor.forward(in));
@@ -81,8 +81,8 @@ void BM_TD3Update(benchmark::State& state) {
   const config::Config cfg;
   const int64_t b = state.range(0);
   learner::Td3 td3(
-      cfg.td3(), [&] { return std::make_shared<common::PolicyActor>(cfg); },
-      [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), [&] { return std::make_shared<common::nn::PolicyActor>(cfg); },
+      [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
   const learner::Td3Batch batch{RandomState(cfg, b), torch::rand({b, 2}) * 2 - 1,
                                 torch::rand({b, 1}), torch::zeros({b, 1}), RandomState(cfg, b)};
   for (auto _ : state) benchmark::DoNotOptimize(td3.Update(batch));
@@ -105,7 +105,7 @@ void BM_TrunkBlock(benchmark::State& state) {
   const int64_t block = state.range(0);
   const bool backward = state.range(1) != 0;
   const std::vector<int64_t> channels = {1, 4, 8, 16, 32};
-  std::vector<common::ConvLeakyPool3d> blocks;
+  std::vector<common::nn::ConvLeakyPool3d> blocks;
   for (int i = 0; i < 4; ++i) {
     blocks.emplace_back(channels[i], channels[i + 1], 0.01,
                         std::vector<int64_t>{i == 0 ? 2 : 1, 2, 2});
@@ -152,7 +152,7 @@ void BM_TwinBlock(benchmark::State& state) {
   torch::Tensor b = torch::randn({2 * out}, torch::requires_grad());
   const std::vector<int64_t> pool = {1, 2, 2};
   auto run = [&] {
-    if (mode == 2) return common::ConvLeakyPool122(x, torch::cat({w1, w2}), b, 0.01, 2);
+    if (mode == 2) return common::nn::ConvLeakyPool122(x, torch::cat({w1, w2}), b, 0.01, 2);
     torch::Tensor y;
     if (mode == 0) {
       auto xs = x.chunk(2, 1);

@@ -16,7 +16,7 @@ duration=${DURATION:-1200}
 actors=${ACTORS:-2}
 margin=${MARGIN:-20}
 config=bench/configs/easy.textproto
-out="runs/learn-easy-$(date -u +%Y%m%dT%H%M%SZ)"
+out="$(run_dir_name learn-easy)"
 
 deploy/launch.sh --all --no-monitor --config "$config" --actors "$actors" \
   --duration-s "$duration" --build-dir "$build" --run-dir "$out"

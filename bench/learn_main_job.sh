@@ -17,7 +17,7 @@ config=${CONFIG:-deploy/configs/quickstart.textproto}
 seeds=${SEEDS:-1 2 3}
 duration=${DURATION:-900}
 actors=${ACTORS:-2}
-out="runs/learn-main-job-$(date -u +%Y%m%dT%H%M%SZ)"
+out="$(run_dir_name learn-main-job)"
 mkdir -p "$out"
 
 for seed in $seeds; do
@@ -29,10 +29,11 @@ for seed in $seeds; do
   learned=$(ls -1t "$run"/eval/eval-*.csv | head -1)
   cp "$learned" "$run/learned.csv"
   episodes=$(awk -F, 'NR == 2 { print $2; exit }' "$learned")
-  agents=$(sed -n 's/.*num_agents: *\([0-9]*\).*/\1/p' "$run/config.textproto" | head -1)
+  agents=$("$build/common/socnav-config" --config "$run/config.textproto" \
+    --print-field sim.num_agents)
   for policy in random still; do
     "$build/sim/socnav-sim" --config "$run/config.textproto" --scenario all --policy "$policy" \
-      --seed "$seed" --episodes $(( episodes / ${agents:-4} )) --png-episodes 0 \
+      --seed "$seed" --episodes $(( episodes / agents )) --png-episodes 0 \
       --out "$run/$policy" > /dev/null
     cp "$run/$policy/results.csv" "$run/$policy.csv"
   done

@@ -61,13 +61,13 @@ class BatchMaker {
     batch_.resize(kWorlds * kAgents * steps);
   }
 
-  const std::vector<StepRecord>& Next() {
+  const std::vector<common::StepRecord>& Next() {
     std::size_t i = 0;
     for (uint32_t w = 0; w < kWorlds; ++w) {
       for (uint32_t a = 0; a < kAgents; ++a) {
         for (uint32_t s = 0; s < steps_; ++s, ++i) {
           const uint64_t t = tick_ + s;
-          StepRecord& r = batch_[i];
+          common::StepRecord& r = batch_[i];
           r.world = w;
           r.agent = a;
           r.episode = t / kEpisodeSteps;
@@ -90,7 +90,7 @@ class BatchMaker {
   uint32_t steps_;
   uint64_t tick_ = 0;
   std::vector<std::vector<uint16_t>> scans_;
-  std::vector<StepRecord> batch_;
+  std::vector<common::StepRecord> batch_;
 };
 
 void BM_ReplayInsert(benchmark::State& state) {
@@ -134,7 +134,7 @@ void BM_ReplayInsertGroup(benchmark::State& state) {
     ReplayService service(cfg);
     service.Recover(dir);
     BatchMaker maker(cfg.laser(), steps);
-    std::vector<std::vector<StepRecord>> records(group);
+    std::vector<std::vector<common::StepRecord>> records(group);
     std::vector<BatchToInsert> batches(group);
     uint64_t sequence = 0;
     for (auto _ : state) {

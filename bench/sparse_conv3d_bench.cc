@@ -11,7 +11,7 @@
 #include <chrono>
 #include <cstdint>
 
-#include "common/sparse_conv3d.h"
+#include "common/nn/sparse_conv3d.h"
 
 namespace socnav::common {
 namespace {

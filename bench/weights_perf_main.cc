@@ -28,14 +28,14 @@
 
 #include "actors/robot_node.h"
 #include "actors/robot_sim_driver.h"
-#include "common/compute.h"
 #include "common/config_loader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
-#include "common/malloc_tuning.h"
-#include "common/policy_net.h"
-#include "common/policy_weights.h"
+#include "common/nn/compute.h"
+#include "common/nn/policy_net.h"
+#include "common/process/malloc_tuning.h"
+#include "common/weights/policy_weights.h"
 
 namespace {
 
@@ -77,9 +77,9 @@ int RunRobot(const socnav::config::Config& cfg, double seconds) {
 int RunPublisher(const socnav::config::Config& cfg, uint64_t count, double period_s) {
   const std::unique_ptr<dds::Domain> domain = dds::OpenDomain(cfg.dds(), "learner");
   const dds::Participant participant(*domain);
-  common::WeightsPublisher publisher(cfg, participant);
+  common::weights::WeightsPublisher publisher(cfg, participant);
   torch::manual_seed(1);
-  const common::PolicyActor net(cfg);
+  const common::nn::PolicyActor net(cfg);
   // A robot's weights reader must be there first, or the early versions go to nobody.
   if (!publisher.WaitForReaders(1, std::chrono::seconds(30))) {
     std::fprintf(stderr, "socnav_weights_perf pub: no robot appeared within 30 s\n");
@@ -104,7 +104,7 @@ int RunPublisher(const socnav::config::Config& cfg, uint64_t count, double perio
 }  // namespace
 
 int main(int argc, char** argv) {
-  socnav::common::TuneMallocForLargeBuffers();
+  socnav::common::process::TuneMallocForLargeBuffers();
   CLI::App app{"socnav_weights_perf: PolicyWeights broadcast latency and robot deadlines"};
   app.require_subcommand(1);
   std::string config_path;
@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
 
   try {
     socnav::config::Config cfg = common::LoadConfig(config_path);
-    common::ApplyComputeConfig(cfg.compute());
+    common::nn::ApplyComputeConfig(cfg.compute());
     cfg.mutable_dds()->set_domain_id(domain_id);
     if (rate_hz > 0) cfg.mutable_robot()->set_rate_hz(rate_hz);
     if (xml->parsed()) {

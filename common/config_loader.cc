@@ -1,5 +1,6 @@
 #include "common/config_loader.h"
 
+#include <fmt/format.h>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
@@ -14,7 +15,6 @@
 #include <vector>
 
 #include "common/schedule.h"
-#include "fmt/format.h"
 
 namespace socnav::common {
 namespace {

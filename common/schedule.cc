@@ -26,4 +26,11 @@ double EnvErrorBuffer(const config::Config& cfg) {
   return StrictSchedule(cfg) ? std::max(buffer, 2.0 * EnvSamplesPerInsert(cfg)) : buffer;
 }
 
+double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step) {
+  const double frac =
+      std::min(1.0, static_cast<double>(step) / static_cast<double>(cfg.exploration_decay_steps()));
+  return cfg.exploration_noise_start() +
+         frac * (cfg.exploration_noise_end() - cfg.exploration_noise_start());
+}
+
 }  // namespace socnav::common

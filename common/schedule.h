@@ -25,4 +25,8 @@ double EnvSamplesPerInsert(const config::Config& cfg);
 // at least two inserts' worth (2 x EnvSamplesPerInsert), so that a method's G never stalls it.
 double EnvErrorBuffer(const config::Config& cfg);
 
+// Exploration noise std at env step `step` (actors add it to the policy's actions): linear from
+// exploration_noise_start to exploration_noise_end over exploration_decay_steps, then constant.
+double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step);
+
 }  // namespace socnav::common

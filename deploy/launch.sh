@@ -142,7 +142,7 @@ build_dir="$(readlink -m "$build_dir")"
 declare -A binary=(
   [replay]="$build_dir/replay/socnav-replay"
   [actor]="$build_dir/actors/socnav-actor"
-  [monitor]="$build_dir/common/socnav-monitor"
+  [monitor]="$build_dir/monitor/socnav-monitor"
   [learner]="$build_dir/learner/socnav-learner"
   [modelserver]="$build_dir/modelserver/socnav-modelserver"
   [robot]="$build_dir/actors/socnav-robot"
@@ -160,12 +160,19 @@ for kind in "${kinds[@]}"; do
   fi
 done
 
-# run.name of the config (the first `name:` inside `run { ... }`), else the file's base name.
-run_name="$(tr '\n' ' ' <"$config" | sed -n 's/.*\brun *{[^}]*\bname: *"\([^"]*\)".*/\1/p')"
-[[ -n "$run_name" ]] || run_name="$(basename "$config" .textproto)"
-[[ -z "$method" ]] || run_name="$run_name-$method"
-run_name="${run_name//[^A-Za-z0-9._-]/_}"
-[[ -n "$run_dir" ]] || run_dir="$root/runs/$run_name-$(date -u +%Y%m%dT%H%M%SZ)"
+# Without --run-dir: runs/<run.name of the config (its default when unset)>[-<method>]-<UTC time>.
+if [[ -z "$run_dir" ]]; then
+  config_tool="$build_dir/common/socnav-config"
+  if [[ ! -x "$config_tool" ]]; then
+    echo "launch.sh: socnav-config is not built: no executable $config_tool" >&2
+    echo "launch.sh: build it with: cmake --build $build_dir --target socnav-config" >&2
+    exit 1
+  fi
+  run_name="$("$config_tool" --config "$config" --print-field run.name)"
+  [[ -z "$method" ]] || run_name="$run_name-$method"
+  run_name="${run_name//[^A-Za-z0-9._-]/_}"
+  run_dir="$root/$(run_dir_name "$run_name")"
+fi
 run_dir="$(readlink -m "$run_dir")"
 logs="$run_dir/logs"
 mkdir -p "$logs"

@@ -41,6 +41,22 @@ with_overlay() {
   printf '\n# socnav-overlay: %s\n%s\n' "$2" "$3"
 }
 
+# Prints the run directory, relative to the checkout, for a run named $1 starting now:
+# runs/$1-<UTC time, %Y%m%dT%H%M%SZ>. Usage:
+#   out="$(run_dir_name learn-easy)"
+run_dir_name() {
+  printf 'runs/%s-%s\n' "$1" "$(date -u +%Y%m%dT%H%M%SZ)"
+}
+
+# Runs the command "$@" as root: directly when this shell is root, else through sudo.
+as_root() {
+  if [[ "$(id -u)" == 0 ]]; then
+    "$@"
+  else
+    sudo "$@"
+  fi
+}
+
 # Sets the array process_argv to the command line every socnav process starts with (launch.sh and
 # the Slurm tasks): binary $1 for process $2 (replay, monitor, learner, modelserver, robot or
 # actor-N) with --config $3; --actor-id N for an actor, --run-dir $4 for the others, --resume for

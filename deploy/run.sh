@@ -8,6 +8,8 @@
 # Results land in runs/<config name>-<UTC time>/ (see README "Where results land").
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
+# shellcheck source=deploy/lib.sh
+source deploy/lib.sh
 config="${1:-deploy/configs/quickstart.textproto}"
 name="$(basename "$config" .textproto)"
 if [[ $name == quickstart ]]; then default_duration=900; else default_duration=0; fi
@@ -16,17 +18,17 @@ bash deploy/setup.sh --preset release
 
 # Cyclone's socket receive buffer (dds.receive_buffer_mb, default 8) must be allowed by
 # net.core.rmem_max, or every process exits 3 (DESIGN.md §3); Debian's default is 208 KiB.
-buffer_mb=$(sed -n 's/.*receive_buffer_mb: *\([0-9]*\).*/\1/p' "$config" | head -1)
-buffer_bytes=$(( ${buffer_mb:-8} * 1024 * 1024 ))
+buffer_mb=$(build/release/common/socnav-config --config "$config" \
+  --print-field dds.receive_buffer_mb)
+buffer_bytes=$(( buffer_mb * 1024 * 1024 ))
 if (( $(cat /proc/sys/net/core/rmem_max) < buffer_bytes )); then
   echo "run.sh: raising net.core.rmem_max to $buffer_bytes for DDS (dds.receive_buffer_mb)"
-  sudo_cmd=(); [[ $(id -u) == 0 ]] || sudo_cmd=(sudo)
-  "${sudo_cmd[@]}" sysctl -w "net.core.rmem_max=$buffer_bytes" || {
+  as_root sysctl -w "net.core.rmem_max=$buffer_bytes" || {
     echo "run.sh: could not raise net.core.rmem_max; run 'sysctl -w net.core.rmem_max=$buffer_bytes' as root or lower dds.receive_buffer_mb in $config" >&2
     exit 1
   }
 fi
-out="runs/$name-$(date -u +%Y%m%dT%H%M%SZ)"
+out="$(run_dir_name "$name")"
 if [[ $duration_s == 0 ]]; then
   echo "run.sh: training with $config until Ctrl-C; results in $out"
 else

@@ -36,8 +36,9 @@ if [[ -n $newest_eval ]]; then
   cat "$newest_eval"
   newest_csv=${newest_eval%.md}.csv
   rounds=$(awk -F, 'NR == 2 { print $2; exit }' "$newest_csv")
-  agents=$(sed -n 's/.*num_agents: *\([0-9]*\).*/\1/p' "$run_dir/config.textproto" | head -1)
-  rounds=$(( rounds / ${agents:-4} ))
+  agents=$("$build_dir/common/socnav-config" --config "$run_dir/config.textproto" \
+    --print-field sim.num_agents)
+  rounds=$(( rounds / agents ))
   for policy in random still; do
     "$build_dir/sim/socnav-sim" --config "$run_dir/config.textproto" --scenario all \
       --policy "$policy" --episodes "${rounds:-5}" --png-episodes 0 \

@@ -22,7 +22,8 @@ target_link_libraries(socnav_plot PUBLIC ${OpenCV_LIBS} PRIVATE fmt::fmt)
 # paper harness's runs (bench/paper/run_all.sh).
 if(Torch_FOUND)
 add_library(socnav_learner STATIC batch_split.cc batch_assembly.cc checkpoint.cc
-                                  checkpoint_eval.cc evaluation.cc eval_report.cc learner.cc)
+                                  checkpoint_eval.cc evaluation.cc eval_report.cc learner.cc
+                                  mixed_sampler.cc)
 target_link_libraries(socnav_learner PUBLIC socnav_td3 socnav_bundle socnav_signing socnav_replay
                                      socnav_sim spdlog::spdlog PRIVATE socnav_plot fmt::fmt
                                      ${OpenCV_LIBS})
@@ -35,11 +36,13 @@ target_link_libraries(socnav_paper_report PUBLIC socnav_learner socnav_plot PRIV
 add_executable(socnav-paper-report socnav_paper_report_main.cc)
 target_link_libraries(socnav-paper-report PRIVATE socnav_paper_report socnav_process)
 
-add_library(socnav_learner_sampler STATIC mixed_sampler.cc)
-target_link_libraries(socnav_learner_sampler PUBLIC socnav_learner socnav_replay_client)
+# The DDS adapter: Learner and MixedSampler over the replay client, weights and Stats publishers.
+add_library(socnav_learner_dds STATIC dds_learner.cc)
+target_link_libraries(socnav_learner_dds PUBLIC socnav_learner socnav_replay_client socnav_weights
+                                         socnav_dds spdlog::spdlog)
 
 add_executable(socnav-learner socnav_learner_main.cc)
-target_link_libraries(socnav-learner PRIVATE socnav_learner_sampler socnav_weights socnav_process)
+target_link_libraries(socnav-learner PRIVATE socnav_learner_dds socnav_process)
 
 add_executable(socnav-eval socnav_eval_main.cc)
 target_link_libraries(socnav-eval PRIVATE socnav_learner socnav_process)

@@ -1,13 +1,13 @@
 #include "learner/checkpoint.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <utility>
-
-#include "fmt/format.h"
 
 namespace socnav::learner {
 namespace {
@@ -19,12 +19,12 @@ constexpr char kPrefix[] = "ckpt-";
 constexpr char kSuffix[] = ".bundle";
 
 std::string ArchitectureIdOf(const config::Config& cfg) {
-  return "learner-checkpoint/" + common::ArchitectureId(cfg);
+  return "learner-checkpoint/" + common::nn::ArchitectureId(cfg);
 }
 
 uint64_t ArchitectureHashOf(const Td3& td3) {
-  return common::ArchitectureHash(*td3.actor()) * 1099511628211ULL ^
-         common::ArchitectureHash(*td3.critic(0));
+  return common::weights::ArchitectureHash(*td3.actor()) * 1099511628211ULL ^
+         common::weights::ArchitectureHash(*td3.critic(0));
 }
 
 // The counters as named int64 scalars, little-endian.
@@ -53,16 +53,18 @@ uint64_t CounterValue(const bundle::Entry& entry, const std::string& name) {
   for (const bundle::Tensor& t : entry.tensors()) {
     if (t.name() != name) continue;
     if (found != nullptr) {
-      throw common::BundleError(fmt::format("entry \"counters\": tensor \"{}\" twice", name));
+      throw common::weights::BundleError(
+          fmt::format("entry \"counters\": tensor \"{}\" twice", name));
     }
     found = &t;
   }
   if (found == nullptr) {
-    throw common::BundleError(fmt::format("entry \"counters\": tensor \"{}\" missing", name));
+    throw common::weights::BundleError(
+        fmt::format("entry \"counters\": tensor \"{}\" missing", name));
   }
   if (found->dtype() != bundle::DTYPE_INT64 || found->shape_size() != 0 ||
       found->data().size() != 8) {
-    throw common::BundleError(
+    throw common::weights::BundleError(
         fmt::format("entry \"counters\": tensor \"{}\" is not an int64 scalar", name));
   }
   uint64_t value = 0;
@@ -76,10 +78,10 @@ CheckpointCounters ReadCounters(const bundle::TensorBundle& checkpoint) {
   const bundle::Entry* entry = nullptr;
   for (const bundle::Entry& e : checkpoint.entries()) {
     if (e.name() != kCountersEntry) continue;
-    if (entry != nullptr) throw common::BundleError("entry \"counters\" twice");
+    if (entry != nullptr) throw common::weights::BundleError("entry \"counters\" twice");
     entry = &e;
   }
-  if (entry == nullptr) throw common::BundleError("entry \"counters\" missing");
+  if (entry == nullptr) throw common::weights::BundleError("entry \"counters\" missing");
   CheckpointCounters c;
   c.updates = CounterValue(*entry, "updates");
   c.td3_updates = CounterValue(*entry, "td3_updates");
@@ -109,24 +111,24 @@ std::optional<uint64_t> UpdatesOf(const std::string& name) {
 bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
                                     const CheckpointCounters& counters) {
   std::vector<bundle::Entry> entries;
-  entries.push_back(common::ModuleEntry("actor", *td3.actor()));
-  entries.push_back(common::ModuleEntry("critic1", *td3.critic(0)));
-  entries.push_back(common::ModuleEntry("critic2", *td3.critic(1)));
-  entries.push_back(common::ModuleEntry("target_actor", *td3.target_actor()));
-  entries.push_back(common::ModuleEntry("target_critic1", *td3.target_critic(0)));
-  entries.push_back(common::ModuleEntry("target_critic2", *td3.target_critic(1)));
-  entries.push_back(common::AdamEntry("actor_adam", td3.actor_optimizer()));
-  entries.push_back(common::AdamEntry("critic_adam", td3.critic_optimizer()));
+  entries.push_back(common::weights::ModuleEntry("actor", *td3.actor()));
+  entries.push_back(common::weights::ModuleEntry("critic1", *td3.critic(0)));
+  entries.push_back(common::weights::ModuleEntry("critic2", *td3.critic(1)));
+  entries.push_back(common::weights::ModuleEntry("target_actor", *td3.target_actor()));
+  entries.push_back(common::weights::ModuleEntry("target_critic1", *td3.target_critic(0)));
+  entries.push_back(common::weights::ModuleEntry("target_critic2", *td3.target_critic(1)));
+  entries.push_back(common::weights::AdamEntry("actor_adam", td3.actor_optimizer()));
+  entries.push_back(common::weights::AdamEntry("critic_adam", td3.critic_optimizer()));
   entries.push_back(CountersEntry(counters));
-  return common::MakeBundle(ArchitectureIdOf(cfg), ArchitectureHashOf(td3), counters.updates,
-                            std::move(entries));
+  return common::weights::MakeBundle(ArchitectureIdOf(cfg), ArchitectureHashOf(td3),
+                                     counters.updates, std::move(entries));
 }
 
 CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
                                      const bundle::TensorBundle& checkpoint, Td3* td3) {
-  common::VerifyChecksum(checkpoint);
+  common::weights::VerifyChecksum(checkpoint);
   const CheckpointCounters counters = ReadCounters(checkpoint);
-  common::BundleTargets targets;
+  common::weights::BundleTargets targets;
   targets.architecture_id = ArchitectureIdOf(cfg);
   targets.architecture_hash = ArchitectureHashOf(*td3);
   targets.modules = {{"actor", td3->actor().get()},
@@ -137,37 +139,38 @@ CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
                      {"target_critic2", td3->target_critic(1).get()}};
   targets.optimizers = {{"actor_adam", &td3->actor_optimizer()},
                         {"critic_adam", &td3->critic_optimizer()}};
-  common::RestoreBundle(checkpoint, targets);
+  common::weights::RestoreBundle(checkpoint, targets);
   td3->RestoreCounters(counters.td3_updates, counters.td3_skipped);
   return counters;
 }
 
 bundle::TensorBundle ReadCheckpointFile(const config::Config& cfg, const std::string& path) {
-  const std::unique_ptr<common::WeightsVerifier> verifier = common::VerifierFromConfig(cfg);
-  if (!verifier) return common::ReadBundleFile(path);
-  const std::string bytes = common::ReadFileBytes(path);
+  const std::unique_ptr<common::weights::WeightsVerifier> verifier =
+      common::weights::VerifierFromConfig(cfg);
+  if (!verifier) return common::weights::ReadBundleFile(path);
+  const std::string bytes = common::weights::ReadFileBytes(path);
   const std::string_view inside = verifier->OpenFile(bytes, path);
   try {
-    return common::ParseBundle(std::string(inside));
-  } catch (const common::BundleError& e) {
-    throw common::BundleError(fmt::format("\"{}\": {}", path, e.what()));
+    return common::weights::ParseBundle(std::string(inside));
+  } catch (const common::weights::BundleError& e) {
+    throw common::weights::BundleError(fmt::format("\"{}\": {}", path, e.what()));
   }
 }
 
-std::shared_ptr<common::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
-                                                         const std::string& path,
-                                                         CheckpointCounters* counters) {
+std::shared_ptr<common::nn::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
+                                                             const std::string& path,
+                                                             CheckpointCounters* counters) {
   Td3 td3(
-      cfg.td3(), [&cfg] { return std::make_shared<common::PolicyActor>(cfg); },
-      [&cfg] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), [&cfg] { return std::make_shared<common::nn::PolicyActor>(cfg); },
+      [&cfg] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
   const bundle::TensorBundle checkpoint = ReadCheckpointFile(cfg, path);  // errors name the path
   try {
     const CheckpointCounters c = RestoreCheckpoint(cfg, checkpoint, &td3);
     if (counters != nullptr) *counters = c;
-  } catch (const common::BundleError& e) {
-    throw common::BundleError(fmt::format("\"{}\": {}", path, e.what()));
+  } catch (const common::weights::BundleError& e) {
+    throw common::weights::BundleError(fmt::format("\"{}\": {}", path, e.what()));
   }
-  return std::dynamic_pointer_cast<common::PolicyActor>(td3.actor());
+  return std::dynamic_pointer_cast<common::nn::PolicyActor>(td3.actor());
 }
 
 CheckpointStore::CheckpointStore(std::string dir, std::size_t keep)
@@ -177,15 +180,18 @@ std::string CheckpointStore::Save(const config::Config& cfg, const Td3& td3,
                                   const CheckpointCounters& counters) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
-  if (ec) throw common::BundleError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
+  if (ec)
+    throw common::weights::BundleError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
   const std::string path =
       (fs::path(dir_) / fmt::format("{}{:012d}{}", kPrefix, counters.updates, kSuffix)).string();
-  const std::unique_ptr<common::WeightsSigner> signer = common::SignerFromConfig(cfg);
+  const std::unique_ptr<common::weights::WeightsSigner> signer =
+      common::weights::SignerFromConfig(cfg);
   if (signer) {
-    common::WriteFileAtomically(
-        signer->SignFile(common::SerializeBundle(MakeCheckpoint(cfg, td3, counters))), path);
+    common::weights::WriteFileAtomically(
+        signer->SignFile(common::weights::SerializeBundle(MakeCheckpoint(cfg, td3, counters))),
+        path);
   } else {
-    common::WriteBundleFile(MakeCheckpoint(cfg, td3, counters), path);
+    common::weights::WriteBundleFile(MakeCheckpoint(cfg, td3, counters), path);
   }
   const std::vector<std::string> files = List();
   for (std::size_t i = keep_; i < files.size(); ++i) fs::remove(files[i], ec);
@@ -214,13 +220,13 @@ std::optional<CheckpointCounters> CheckpointStore::LoadNewest(
   for (const std::string& path : files) {
     try {
       return RestoreCheckpoint(cfg, ReadCheckpointFile(cfg, path), td3);
-    } catch (const common::BundleError& e) {
+    } catch (const common::weights::BundleError& e) {
       const std::string line = fmt::format("checkpoint {} not loaded: {}", path, e.what());
       if (warnings != nullptr) warnings->push_back(line);
       errors += (errors.empty() ? "" : "; ") + line;
     }
   }
-  throw common::BundleError("no checkpoint in " + dir_ + " loads: " + errors);
+  throw common::weights::BundleError("no checkpoint in " + dir_ + " loads: " + errors);
 }
 
 }  // namespace socnav::learner

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "common/policy_net.h"
-#include "common/tensor_bundle.h"
-#include "common/weights_signature.h"
+#include "common/nn/policy_net.h"
+#include "common/weights/tensor_bundle.h"
+#include "common/weights/weights_signature.h"
 #include "idl/config.pb.h"
 #include "learner/td3.h"
 
@@ -33,23 +33,22 @@ bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
                                     const CheckpointCounters& counters);
 
 // Loads `checkpoint` into `td3` (its counters included) and returns its counters; throws
-// common::BundleError naming the first problem and then has changed nothing.
+// common::weights::BundleError naming the first problem and then has changed nothing.
 CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
                                      const bundle::TensorBundle& checkpoint, Td3* td3);
 
 // The checkpoint file at `path`, its signature checked under cfg's dds.security; throws
-// common::BundleError naming the path when it cannot be read, is unsigned or badly signed there,
-// or is no bundle.
+// common::weights::BundleError naming the path when it cannot be read, is unsigned or badly signed
+// there, or is no bundle.
 bundle::TensorBundle ReadCheckpointFile(const config::Config& cfg, const std::string& path);
 
 // The actor of the learner checkpoint file at `path`, built for cfg's networks on the CPU (the
-// whole checkpoint is validated as RestoreCheckpoint does); throws common::BundleError naming
-// the quoted path and what is wrong (as ReadBundleFile words it) when the file cannot be read,
-// is not a checkpoint, or was written for other networks. Sets *counters (when given) to the
+// whole checkpoint is validated as RestoreCheckpoint does); throws common::weights::BundleError
+// naming the quoted path and what is wrong (as ReadBundleFile words it) when the file cannot be
+// read, is not a checkpoint, or was written for other networks. Sets *counters (when given) to the
 // checkpoint's counters.
-std::shared_ptr<common::PolicyActor> LoadCheckpointActor(const config::Config& cfg,
-                                                         const std::string& path,
-                                                         CheckpointCounters* counters = nullptr);
+std::shared_ptr<common::nn::PolicyActor> LoadCheckpointActor(
+    const config::Config& cfg, const std::string& path, CheckpointCounters* counters = nullptr);
 
 // The checkpoint files of one folder.
 class CheckpointStore {
@@ -58,15 +57,16 @@ class CheckpointStore {
   explicit CheckpointStore(std::string dir, std::size_t keep = 2);
 
   // Writes ckpt-<counters.updates>.bundle atomically, then removes older checkpoint files beyond
-  // the newest `keep`; returns its path. Throws common::BundleError when it cannot be written.
+  // the newest `keep`; returns its path. Throws common::weights::BundleError when it cannot be
+  // written.
   std::string Save(const config::Config& cfg, const Td3& td3, const CheckpointCounters& counters);
 
   // The checkpoint files there, newest (most updates) first.
   std::vector<std::string> List() const;
 
   // Loads the newest checkpoint that loads, adding one line per file that did not to
-  // `warnings`; nullopt when there is none. Throws common::BundleError naming every file when
-  // there are checkpoints but none loads.
+  // `warnings`; nullopt when there is none. Throws common::weights::BundleError naming every file
+  // when there are checkpoints but none loads.
   std::optional<CheckpointCounters> LoadNewest(const config::Config& cfg, Td3* td3,
                                                std::vector<std::string>* warnings) const;
 

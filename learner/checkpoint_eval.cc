@@ -1,12 +1,13 @@
 #include "learner/checkpoint_eval.h"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <utility>
 
 #include "common/text_file.h"
-#include "fmt/format.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluation.h"
 
@@ -22,7 +23,7 @@ CheckpointEvalReport EvaluateCheckpoint(const config::Config& cfg,
                                         torch::Device device) {
   if (options.rounds == 0) throw std::invalid_argument("socnav-eval: rounds must be at least 1");
   CheckpointCounters counters;
-  const std::shared_ptr<common::PolicyActor> actor =
+  const std::shared_ptr<common::nn::PolicyActor> actor =
       LoadCheckpointActor(cfg, options.checkpoint, &counters);
   actor->to(device);
   const uint64_t seed = options.seed.value_or(DefaultEvalSeed(cfg));

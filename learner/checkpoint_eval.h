@@ -29,8 +29,8 @@ struct CheckpointEvalReport {
   std::vector<std::string> files;  // what was written under out_dir
 };
 
-// Loads options.checkpoint's actor for cfg (LoadCheckpointActor: common::BundleError naming the
-// file when it cannot be used), evaluates it on `device` and, with out_dir, writes there
+// Loads options.checkpoint's actor for cfg (LoadCheckpointActor: common::weights::BundleError
+// naming the file when it cannot be used), evaluates it on `device` and, with out_dir, writes there
 // table.csv, table.md and trajectories-<scenario>.png. Throws std::invalid_argument on zero
 // rounds, std::runtime_error when out_dir cannot be written.
 CheckpointEvalReport EvaluateCheckpoint(const config::Config& cfg,

@@ -1,5 +1,7 @@
 #include "learner/eval_report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -11,7 +13,6 @@
 #include <utility>
 
 #include "common/text_file.h"
-#include "fmt/format.h"
 #include "learner/plot.h"
 #include "sim/render.h"
 

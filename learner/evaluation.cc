@@ -24,8 +24,8 @@ uint64_t EpisodeSeed(uint64_t seed, config::ScenarioKind kind, uint32_t round) {
   return SplitMix64(SplitMix64(SplitMix64(seed) ^ static_cast<uint64_t>(kind)) ^ round);
 }
 
-EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, torch::Device device,
-                          uint32_t rounds, uint64_t seed) {
+EvalResult EvaluatePolicy(const config::Config& cfg, common::nn::ActorNet& actor,
+                          torch::Device device, uint32_t rounds, uint64_t seed) {
   if (rounds == 0) throw std::invalid_argument("EvaluatePolicy: rounds must be at least 1");
   const sim::VelocityLimits limits = sim::LimitsFromConfig(cfg.sim());
   const std::unique_ptr<sim::ObservationEncoder> encoder = sim::MakeEncoder(cfg);
@@ -62,9 +62,9 @@ EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, to
         const auto b = static_cast<int64_t>(running.size());
         std::vector<int64_t> batch_shape{b};
         batch_shape.insert(batch_shape.end(), shape.begin(), shape.end());
-        common::PolicyInput input{torch::empty(batch_shape, torch::kFloat),
-                                  torch::empty({b, 2}, torch::kFloat),
-                                  torch::empty({b, 2}, torch::kFloat)};
+        common::nn::PolicyInput input{torch::empty(batch_shape, torch::kFloat),
+                                      torch::empty({b, 2}, torch::kFloat),
+                                      torch::empty({b, 2}, torch::kFloat)};
         for (int64_t j = 0; j < b; ++j) {
           const std::size_t i = running[j];
           encoder->Encode(env.Window(i), input.laser.data_ptr<float>() + j * laser_size);

@@ -9,7 +9,7 @@
 
 #include <cstdint>
 
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 #include "idl/config.pb.h"
 #include "learner/eval_report.h"
 
@@ -24,7 +24,7 @@ uint64_t EpisodeSeed(uint64_t seed, config::ScenarioKind kind, uint32_t round);
 // Runs `actor` (on `device`) on PASSING, TOWARDS, CROSSING and RANDOM for `rounds` episodes each
 // (episode seeds from `seed`); returns every agent's metrics and return, and the paths of the
 // first episode of each scenario. Throws std::invalid_argument on zero rounds.
-EvalResult EvaluatePolicy(const config::Config& cfg, common::ActorNet& actor, torch::Device device,
-                          uint32_t rounds, uint64_t seed);
+EvalResult EvaluatePolicy(const config::Config& cfg, common::nn::ActorNet& actor,
+                          torch::Device device, uint32_t rounds, uint64_t seed);
 
 }  // namespace socnav::learner

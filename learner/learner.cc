@@ -1,5 +1,6 @@
 #include "learner/learner.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -8,7 +9,6 @@
 #include <utility>
 
 #include "common/schedule.h"
-#include "fmt/format.h"
 #include "learner/evaluation.h"
 
 namespace socnav::learner {
@@ -37,8 +37,8 @@ Learner::Learner(const config::Config& cfg, LearnerOptions options, torch::Devic
       device_(device),
       publish_(std::move(publish)),
       td3_(
-          cfg.td3(), [this] { return std::make_shared<common::PolicyActor>(cfg_); },
-          [this] { return std::make_shared<common::PolicyCritic>(cfg_); }, device),
+          cfg.td3(), [this] { return std::make_shared<common::nn::PolicyActor>(cfg_); },
+          [this] { return std::make_shared<common::nn::PolicyCritic>(cfg_); }, device),
       assembler_(cfg),
       store_(CheckpointDir(cfg, options_.run_dir)),
       eval_dir_((std::filesystem::path(options_.run_dir) / "eval").string()) {}
@@ -71,7 +71,7 @@ bool Learner::Start() {
 
 void Learner::Publish() {
   const uint64_t version = ++version_;
-  publish_(dynamic_cast<const common::PolicyActor&>(*td3_.actor()), version);
+  publish_(dynamic_cast<const common::nn::PolicyActor&>(*td3_.actor()), version);
 }
 
 Td3UpdateStats Learner::Train(const std::vector<replay::TransitionSample>& real,
@@ -113,7 +113,7 @@ void Learner::Evaluate() {
     return;
   }
   JoinEvaluation();
-  auto actor = std::make_shared<common::PolicyActor>(cfg_);
+  auto actor = std::make_shared<common::nn::PolicyActor>(cfg_);
   actor->to(device_);
   HardUpdate(*actor, *td3_.actor());
   const uint64_t updates = updates_, version = version_, env_steps = env_inserts_;
@@ -131,7 +131,7 @@ void Learner::Evaluate() {
       });
 }
 
-void Learner::RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates,
+void Learner::RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor, uint64_t updates,
                             uint64_t version, uint64_t env_steps) {
   try {
     EvalResult result =

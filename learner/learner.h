@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 #include "idl/config.pb.h"
 #include "learner/batch_assembly.h"
 #include "learner/checkpoint.h"
@@ -42,7 +42,7 @@ struct LearnerCounters {
 class Learner {
  public:
   // Called with the actor to publish and its version (increasing).
-  using PublishFn = std::function<void(const common::PolicyActor& actor, uint64_t version)>;
+  using PublishFn = std::function<void(const common::nn::PolicyActor& actor, uint64_t version)>;
 
   // TD3 with cfg's networks on `device`; throws std::invalid_argument when CheckLearnerConfig
   // rejects cfg.
@@ -54,9 +54,9 @@ class Learner {
   Learner& operator=(const Learner&) = delete;
 
   // With options.resume, loads the newest checkpoint that loads (logging a warning for each one
-  // that does not; common::BundleError when none does) and continues its counters, skipping
-  // versions far enough ahead that none collides with one a crashed run published after that
-  // checkpoint. Then publishes the actor as the next version. Returns whether it resumed.
+  // that does not; common::weights::BundleError when none does) and continues its counters,
+  // skipping versions far enough ahead that none collides with one a crashed run published after
+  // that checkpoint. Then publishes the actor as the next version. Returns whether it resumed.
   bool Start();
 
   // One TD3 update on `real` + `imagined`, then what is due: publish, checkpoint, evaluation.
@@ -87,8 +87,8 @@ class Learner {
   // Evaluates a copy of the actor now, in the background when configured and nothing runs.
   void Evaluate();
   // Runs one evaluation of `actor` at `updates`/`version`/`env_steps` and writes its report.
-  void RunEvaluation(std::shared_ptr<common::PolicyActor> actor, uint64_t updates, uint64_t version,
-                     uint64_t env_steps);
+  void RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor, uint64_t updates,
+                     uint64_t version, uint64_t env_steps);
   // Joins a finished or running evaluation thread.
   void JoinEvaluation();
 

@@ -4,6 +4,7 @@
 #include <thread>
 #include <utility>
 
+#include "common/names.h"
 #include "learner/batch_split.h"
 
 namespace socnav::learner {
@@ -46,7 +47,7 @@ uint32_t MixedSampler::model_request_size() const {
 bool MixedSampler::FillImagined(std::size_t n, MixedDraw* draw) {
   while (imagined_pool_.size() < n) {
     const Clock::time_point start = Clock::now();
-    std::optional<replay::SampleBatch> reply = source_("model", options_.model_timeout);
+    std::optional<replay::SampleBatch> reply = source_(common::kModelTable, options_.model_timeout);
     draw->wait_ms += MsSince(start);
     if (!reply || !reply->error.empty()) return false;
     draw->env_inserts = std::max(draw->env_inserts, reply->env_inserts);
@@ -78,7 +79,7 @@ std::optional<MixedDraw> MixedSampler::Draw(const std::function<bool()>& stop) {
   while (real_pool_.size() < counts.real) {
     if (stop()) return std::nullopt;
     const Clock::time_point start = Clock::now();
-    std::optional<replay::SampleBatch> reply = source_("env", options_.env_poll);
+    std::optional<replay::SampleBatch> reply = source_(common::kEnvTable, options_.env_poll);
     if (reply && !reply->error.empty()) {
       ++counters_.env_errors;
       std::this_thread::sleep_for(options_.env_poll);

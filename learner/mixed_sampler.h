@@ -15,8 +15,8 @@
 
 #include "idl/config.pb.h"
 #include "replay/imagined_codec.h"
-#include "replay/replay_client.h"
 #include "replay/sample.h"
+#include "replay/sample_batch.h"
 
 namespace socnav::learner {
 

@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-#include "common/compute.h"
+#include "common/nn/compute.h"
 #include "common/process/process_main.h"
 #include "learner/checkpoint_eval.h"
 
@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   torch::Device device(torch::kCPU);
   const std::optional<socnav::config::Config> cfg =
       process::LoadProcessConfig(name, &common, [&](const socnav::config::Config& c) {
-        device = socnav::common::ApplyComputeConfig(c.compute());
+        device = socnav::common::nn::ApplyComputeConfig(c.compute());
       });
   if (!cfg) return process::kExitBadConfig;
 

@@ -64,7 +64,7 @@ torch::Tensor Td3::Target(const Td3Batch& batch) {
   const int64_t b = batch.reward.size(0);
   CheckShape(batch.reward, {b, 1}, "Td3 reward");
   CheckShape(batch.done, {b, 1}, "Td3 done");
-  const common::PolicyInput next = batch.next_state.To(device_);
+  const common::nn::PolicyInput next = batch.next_state.To(device_);
   torch::Tensor next_action = target_actor_->forward(next);
   CheckShape(next_action, batch.action.sizes(), "Td3 target actor output");
   if (cfg_.target_noise() > 0.0) {
@@ -107,7 +107,7 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   const int64_t b = batch.reward.size(0);
   CheckShape(batch.action, {b, batch.action.size(-1)}, "Td3 action");
   const torch::Tensor target = Target(batch);
-  const common::PolicyInput state = batch.state.To(device_);
+  const common::nn::PolicyInput state = batch.state.To(device_);
   const torch::Tensor action = batch.action.to(device_, torch::kFloat);
 
   const auto [q1, q2] = critics_[0]->ForwardTwin(*critics_[1], state, action);
@@ -136,13 +136,6 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   stats.skipped_total = skipped_;
   stats.updates_total = updates_;
   return stats;
-}
-
-double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step) {
-  const double frac =
-      std::min(1.0, static_cast<double>(step) / static_cast<double>(cfg.exploration_decay_steps()));
-  return cfg.exploration_noise_start() +
-         frac * (cfg.exploration_noise_end() - cfg.exploration_noise_start());
 }
 
 void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau) {

@@ -1,7 +1,8 @@
 #pragma once
 // TD3 (Fujimoto et al. 2018): twin critics with a min target, target policy smoothing, delayed
 // actor and target updates, soft target updates, gradient-norm clipping and a NaN/Inf guard.
-// Generic over the networks: any common::ActorNet / common::CriticNet made by the factories.
+// Generic over the networks: any common::nn::ActorNet / common::nn::CriticNet made by the
+// factories.
 
 #include <torch/torch.h>
 
@@ -11,22 +12,22 @@
 #include <memory>
 #include <optional>
 
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 #include "idl/config.pb.h"
 
 namespace socnav::learner {
 
-using ActorFactory = std::function<std::shared_ptr<common::ActorNet>()>;
-using CriticFactory = std::function<std::shared_ptr<common::CriticNet>()>;
+using ActorFactory = std::function<std::shared_ptr<common::nn::ActorNet>()>;
+using CriticFactory = std::function<std::shared_ptr<common::nn::CriticNet>()>;
 
 // B transitions. `done` is 1 only for terminal steps (arrival, collision: no bootstrap) and 0
 // for every other step, time-limit truncation included (bootstrap from next_state).
 struct Td3Batch {
-  common::PolicyInput state;
+  common::nn::PolicyInput state;
   torch::Tensor action;  // [B, A] in [-1, 1]
   torch::Tensor reward;  // [B, 1]
   torch::Tensor done;    // [B, 1], 0 or 1
-  common::PolicyInput next_state;
+  common::nn::PolicyInput next_state;
 };
 
 // What one Update did.
@@ -56,13 +57,13 @@ class Td3 {
   torch::Tensor Target(const Td3Batch& batch);
 
   // The online actor (what actors run, what gets published).
-  const std::shared_ptr<common::ActorNet>& actor() const { return actor_; }
+  const std::shared_ptr<common::nn::ActorNet>& actor() const { return actor_; }
   // Online critic i in {0, 1}.
-  const std::shared_ptr<common::CriticNet>& critic(int i) const { return critics_.at(i); }
+  const std::shared_ptr<common::nn::CriticNet>& critic(int i) const { return critics_.at(i); }
   // Target actor.
-  const std::shared_ptr<common::ActorNet>& target_actor() const { return target_actor_; }
+  const std::shared_ptr<common::nn::ActorNet>& target_actor() const { return target_actor_; }
   // Target critic i in {0, 1}.
-  const std::shared_ptr<common::CriticNet>& target_critic(int i) const {
+  const std::shared_ptr<common::nn::CriticNet>& target_critic(int i) const {
     return target_critics_.at(i);
   }
   // Applied critic updates so far.
@@ -87,17 +88,13 @@ class Td3 {
 
   config::Td3Config cfg_;
   torch::Device device_;
-  std::shared_ptr<common::ActorNet> actor_, target_actor_;
-  std::array<std::shared_ptr<common::CriticNet>, 2> critics_, target_critics_;
+  std::shared_ptr<common::nn::ActorNet> actor_, target_actor_;
+  std::array<std::shared_ptr<common::nn::CriticNet>, 2> critics_, target_critics_;
   std::vector<torch::Tensor> actor_params_, critic_params_;
   std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
   uint64_t updates_ = 0;
   uint64_t skipped_ = 0;
 };
-
-// Exploration noise std at env step `step`: linear from exploration_noise_start to
-// exploration_noise_end over exploration_decay_steps, then constant.
-double ExplorationNoiseStd(const config::Td3Config& cfg, uint64_t step);
 
 // target <- tau * source + (1 - tau) * target, parameter by parameter (same architecture).
 void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau);

@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "common/tensor_bundle.h"
+#include "common/weights/tensor_bundle.h"
 
 namespace socnav::modelserver {
 namespace {
@@ -38,7 +38,7 @@ uint64_t EnsembleHash(const Ensemble& ensemble, const std::shared_ptr<StateModul
     holder.register_module("model" + std::to_string(m), ensemble.member(m).ptr());
   }
   holder.register_module("state", state);
-  return common::ArchitectureHash(holder);
+  return common::weights::ArchitectureHash(holder);
 }
 
 }  // namespace
@@ -49,9 +49,9 @@ std::string CheckpointPath(const std::string& run_dir, const std::string& checkp
 
 bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& state) {
   if (state.holdout_loss.size() != ensemble.size()) {
-    throw common::BundleError("CheckpointBundle: " + std::to_string(state.holdout_loss.size()) +
-                              " held-out losses for " + std::to_string(ensemble.size()) +
-                              " members");
+    throw common::weights::BundleError(
+        "CheckpointBundle: " + std::to_string(state.holdout_loss.size()) + " held-out losses for " +
+        std::to_string(ensemble.size()) + " members");
   }
   auto module = std::make_shared<StateModule>(ensemble.size(), ensemble.elites().size());
   module->elites.copy_(torch::tensor(ensemble.elites(), torch::kLong));
@@ -60,12 +60,12 @@ bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& s
   module->last_training_s.fill_(state.last_training_s);
   std::vector<bundle::Entry> entries;
   for (std::size_t m = 0; m < ensemble.size(); ++m) {
-    entries.push_back(common::ModuleEntry(MemberEntry(m), *ensemble.member(m)));
-    entries.push_back(common::AdamEntry(MemberEntry(m) + ".adam", ensemble.optimizer(m)));
+    entries.push_back(common::weights::ModuleEntry(MemberEntry(m), *ensemble.member(m)));
+    entries.push_back(common::weights::AdamEntry(MemberEntry(m) + ".adam", ensemble.optimizer(m)));
   }
-  entries.push_back(common::ModuleEntry("state", *module));
-  return common::MakeBundle(kCheckpointArchitecture, EnsembleHash(ensemble, module),
-                            state.model_version, std::move(entries));
+  entries.push_back(common::weights::ModuleEntry("state", *module));
+  return common::weights::MakeBundle(kCheckpointArchitecture, EnsembleHash(ensemble, module),
+                                     state.model_version, std::move(entries));
 }
 
 void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path) {
@@ -74,16 +74,16 @@ void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::s
   std::error_code ec;
   if (!folder.empty()) std::filesystem::create_directories(folder, ec);
   if (ec) {
-    throw common::BundleError("SaveCheckpoint: cannot create " + folder.string() + ": " +
-                              ec.message());
+    throw common::weights::BundleError("SaveCheckpoint: cannot create " + folder.string() + ": " +
+                                       ec.message());
   }
-  common::WriteBundleFile(bundle, path);
+  common::weights::WriteBundleFile(bundle, path);
 }
 
 EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
                                 const std::string& source) {
   auto module = std::make_shared<StateModule>(ensemble->size(), ensemble->elites().size());
-  common::BundleTargets targets;
+  common::weights::BundleTargets targets;
   targets.architecture_id = kCheckpointArchitecture;
   targets.architecture_hash = EnsembleHash(*ensemble, module);
   for (std::size_t m = 0; m < ensemble->size(); ++m) {
@@ -93,23 +93,23 @@ EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& 
   targets.modules.emplace_back("state", module.get());
   try {
     // The state first: elites that do not fit the ensemble must leave the weights untouched.
-    common::BundleTargets state_only = targets;
+    common::weights::BundleTargets state_only = targets;
     state_only.modules.clear();
     state_only.optimizers.clear();
     state_only.modules.emplace_back("state", module.get());
-    common::RestoreBundle(bundle, state_only);
+    common::weights::RestoreBundle(bundle, state_only);
     const torch::Tensor e = module->elites.contiguous();
     const std::vector<int64_t> elites(e.data_ptr<int64_t>(), e.data_ptr<int64_t>() + e.numel());
     for (const int64_t m : elites) {
       if (m < 0 || m >= static_cast<int64_t>(ensemble->size())) {
-        throw common::BundleError("elite " + std::to_string(m) + " is not one of the " +
-                                  std::to_string(ensemble->size()) + " members");
+        throw common::weights::BundleError("elite " + std::to_string(m) + " is not one of the " +
+                                           std::to_string(ensemble->size()) + " members");
       }
     }
-    common::RestoreBundle(bundle, targets);
+    common::weights::RestoreBundle(bundle, targets);
     ensemble->set_elites(elites);
   } catch (const std::exception& e) {
-    throw common::BundleError(source + ": " + e.what());
+    throw common::weights::BundleError(source + ": " + e.what());
   }
   EnsembleState state;
   state.model_version = bundle.version();
@@ -121,7 +121,7 @@ EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& 
 }
 
 EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
-  return RestoreCheckpoint(ensemble, common::ReadBundleFile(path), path);
+  return RestoreCheckpoint(ensemble, common::weights::ReadBundleFile(path), path);
 }
 
 }  // namespace socnav::modelserver

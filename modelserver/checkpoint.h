@@ -29,20 +29,20 @@ struct EnsembleState {
 std::string CheckpointPath(const std::string& run_dir, const std::string& checkpoint_dir);
 
 // `ensemble` (members, optimizers, elites) and `state` as one bundle; holdout_loss must have one
-// value per member. Throws common::BundleError.
+// value per member. Throws common::weights::BundleError.
 bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& state);
 
 // Restores what CheckpointBundle made into `ensemble` (same config) and returns the state.
-// Throws common::BundleError naming `source` and the first mismatch; then nothing changed.
+// Throws common::weights::BundleError naming `source` and the first mismatch; then nothing changed.
 EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
                                 const std::string& source);
 
 // Writes CheckpointBundle(ensemble, state) to `path` atomically, creating its folder. Throws
-// common::BundleError.
+// common::weights::BundleError.
 void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path);
 
 // Restores what SaveCheckpoint wrote into `ensemble` (same config) and returns the state.
-// Throws common::BundleError naming the path and the first mismatch; then nothing changed.
+// Throws common::weights::BundleError naming the path and the first mismatch; then nothing changed.
 EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path);
 
 }  // namespace socnav::modelserver

@@ -1,8 +1,10 @@
 #include "modelserver/dataset.h"
 
 #include <algorithm>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "sim/state_normalization.h"
 
@@ -19,6 +21,20 @@ const config::MapConfig& ObstacleMapOnly(const config::Config& cfg) {
 }
 
 }  // namespace
+
+GatheredSamples SplitGathered(std::vector<replay::TransitionSample> samples,
+                              std::size_t dataset_size) {
+  GatheredSamples out;
+  const std::size_t n_train = std::min(samples.size(), dataset_size);
+  std::set<uint64_t> trained;
+  for (std::size_t i = 0; i < n_train; ++i) trained.insert(samples[i].key);
+  for (std::size_t i = n_train; i < samples.size(); ++i) {
+    if (trained.count(samples[i].key) == 0) out.fresh.push_back(std::move(samples[i]));
+  }
+  samples.resize(n_train);
+  out.train = std::move(samples);
+  return out;
+}
 
 DatasetBuilder::DatasetBuilder(const config::Config& cfg)
     : laser_(cfg.laser()),

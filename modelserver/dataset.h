@@ -4,6 +4,7 @@
 // replay::RebuildStacks with the sim's ObstacleMapEncoder, velocity and goal normalized as the
 // actors feed the policy (sim/state_normalization.h).
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -15,6 +16,17 @@
 #include "sim/kinematics.h"
 
 namespace socnav::modelserver {
+
+// One training's gathered env samples: the first `dataset_size` to train on, and those after them
+// whose replay key is not among them, to measure the new model on.
+struct GatheredSamples {
+  std::vector<replay::TransitionSample> train;
+  std::vector<replay::TransitionSample> fresh;
+};
+
+// Splits `samples` in arrival order into GatheredSamples (fewer than dataset_size: all train).
+GatheredSamples SplitGathered(std::vector<replay::TransitionSample> samples,
+                              std::size_t dataset_size);
 
 class DatasetBuilder {
  public:

@@ -7,17 +7,17 @@
 #include <filesystem>
 #include <limits>
 #include <optional>
-#include <set>
 #include <stdexcept>
 #include <utility>
 
-#include "common/compute.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
 #include "common/dds/stats_publisher.h"
 #include "common/dds/topic.h"
 #include "common/dds/wire_types.h"
 #include "common/dds/writer.h"
+#include "common/names.h"
+#include "common/nn/compute.h"
 #include "modelserver/actor_policy.h"
 #include "modelserver/checkpoint.h"
 #include "modelserver/model_figure.h"
@@ -28,7 +28,7 @@ namespace {
 namespace dds = common::dds;
 using std::chrono::milliseconds;
 
-constexpr char kEnv[] = "env";
+using common::kEnvTable;
 // Env samples per gathering request (a reply of 256 is about 2 MB at the default laser).
 constexpr uint32_t kGatherChunk = 256;
 // Extra env samples per training for prediction_mse and the figure.
@@ -56,7 +56,7 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
                                DdsModelServerOptions options)
     : cfg_(cfg),
       options_(std::move(options)),
-      device_(common::ApplyComputeConfig(cfg.compute())),
+      device_(common::nn::ApplyComputeConfig(cfg.compute())),
       builder_(cfg),
       core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed),
       train_client_(cfg, participant, options_.process + "-train", UnpacedClient(false)),
@@ -73,12 +73,12 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
     }
   }
   counters_.model_version = core_.model_version();
-  weights_ = std::make_unique<common::WeightsReceiver>(cfg_, participant, options_.process,
-                                                       [this](common::ReceivedPolicy p) {
-                                                         std::lock_guard<std::mutex> lock(mu_);
-                                                         policy_ = std::move(p.actor);
-                                                         counters_.policy_version = p.version;
-                                                       });
+  weights_ = std::make_unique<common::weights::WeightsReceiver>(
+      cfg_, participant, options_.process, [this](common::weights::ReceivedPolicy p) {
+        common::MutexLock lock(mu_);
+        policy_ = std::move(p.actor);
+        counters_.policy_version = p.version;
+      });
   stats_thread_ = std::thread([this] { StatsLoop(); });
 }
 
@@ -89,17 +89,18 @@ DdsModelServer::~DdsModelServer() {
 }
 
 ModelServerCounters DdsModelServer::counters() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   return counters_;
 }
 
 void DdsModelServer::Run(const std::function<bool()>& should_stop) {
-  replay::SampleStream starts(&rollout_client_, kEnv, cfg_.mbpo().rollout_batch(), kStartDepth);
+  replay::SampleStream starts(&rollout_client_, kEnvTable, cfg_.mbpo().rollout_batch(),
+                              kStartDepth);
   while (!should_stop()) {
     const std::optional<replay::SampleBatch> batch = starts.Next(kPoll);
     if (!batch) continue;
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      common::MutexLock lock(mu_);
       counters_.env_inserts = std::max(counters_.env_inserts, batch->env_inserts);
     }
     if (core_.Due(batch->env_inserts, RolloutSeconds())) {
@@ -117,7 +118,7 @@ void DdsModelServer::Run(const std::function<bool()>& should_stop) {
 double DdsModelServer::RolloutSeconds() const {
   if (!core_.ready()) return std::numeric_limits<double>::infinity();
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    common::MutexLock lock(mu_);
     if (!policy_) return std::numeric_limits<double>::infinity();
   }
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - training_ended_).count();
@@ -126,23 +127,23 @@ double DdsModelServer::RolloutSeconds() const {
 void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& should_stop) {
   const uint32_t wanted = cfg_.modelserver().dataset_size() + kFreshSamples;
   for (uint32_t sent = 0; sent < wanted; sent += kGatherChunk) {
-    train_client_.Request(kEnv, std::min(kGatherChunk, wanted - sent));
+    train_client_.Request(kEnvTable, std::min(kGatherChunk, wanted - sent));
   }
   std::vector<replay::TransitionSample> samples;
   auto deadline = std::chrono::steady_clock::now() + options_.reply_timeout;
-  while (train_client_.in_flight(kEnv) > 0 && !should_stop()) {
+  while (train_client_.in_flight(kEnvTable) > 0 && !should_stop()) {
     if (std::chrono::steady_clock::now() > deadline) {
       spdlog::warn("training at {} env inserts: no reply for {} s; trying again later", env_inserts,
                    std::chrono::duration<double>(options_.reply_timeout).count());
       return;
     }
-    std::optional<replay::SampleBatch> reply = train_client_.NextReply(kEnv, kPoll);
+    std::optional<replay::SampleBatch> reply = train_client_.NextReply(kEnvTable, kPoll);
     if (!reply) continue;
     deadline = std::chrono::steady_clock::now() + options_.reply_timeout;
     if (!reply->error.empty()) {
       spdlog::debug("env sample refused ({}); asking again", reply->error);
       std::this_thread::sleep_for(kBackoff);
-      train_client_.Request(kEnv, kGatherChunk);
+      train_client_.Request(kEnvTable, kGatherChunk);
       continue;
     }
     for (replay::TransitionSample& s : reply->transitions) samples.push_back(std::move(s));
@@ -153,20 +154,14 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
                  env_inserts, samples.size());
     return;
   }
-  const std::size_t n_train =
-      std::min<std::size_t>(samples.size(), cfg_.modelserver().dataset_size());
-  std::vector<replay::TransitionSample> fresh;
-  std::set<uint64_t> trained;
-  for (std::size_t i = 0; i < n_train; ++i) trained.insert(samples[i].key);
-  for (std::size_t i = n_train; i < samples.size(); ++i) {
-    if (trained.count(samples[i].key) == 0) fresh.push_back(std::move(samples[i]));
-  }
-  samples.resize(n_train);
+  GatheredSamples gathered = SplitGathered(std::move(samples), cfg_.modelserver().dataset_size());
+  const std::vector<replay::TransitionSample>& train = gathered.train;
+  const std::vector<replay::TransitionSample>& fresh = gathered.fresh;
 
   const auto start = std::chrono::steady_clock::now();
   spdlog::info("training model version {} at {} env inserts on {} samples",
-               core_.model_version() + 1, env_inserts, samples.size());
-  const TrainingSummary summary = core_.Train(builder_.Build(samples), env_inserts, should_stop);
+               core_.model_version() + 1, env_inserts, train.size());
+  const TrainingSummary summary = core_.Train(builder_.Build(train), env_inserts, should_stop);
   if (summary.discarded) {
     spdlog::info(
         "training of model version {} stopped after {} steps in {:.1f} s and discarded; model "
@@ -195,7 +190,7 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
       }
     }
   }
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   counters_.model_version = summary.model_version;
   ++counters_.trainings;
   counters_.holdout_loss = summary.holdout_loss;
@@ -204,7 +199,7 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
       "model version {} at {} env inserts: {} samples, {} steps in {:.1f} s (epochs per member "
       "{}, kept epochs {}, {} stopped early on the held-out loss), elite held-out loss {:.4g}, "
       "1-step map mse {:.4g} on {} fresh samples; checkpoint {}",
-      summary.model_version, env_inserts, samples.size(), summary.report.steps,
+      summary.model_version, env_inserts, train.size(), summary.report.steps,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
       fmt::join(summary.report.epochs, ","), fmt::join(summary.report.best_epoch, ","),
       summary.report.early_stopped, summary.holdout_loss, mse, fresh.size(), path);
@@ -212,10 +207,10 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
 
 void DdsModelServer::Imagine(const replay::SampleBatch& batch,
                              const std::function<bool()>& should_stop) {
-  std::shared_ptr<common::PolicyActor> policy;
+  std::shared_ptr<common::nn::PolicyActor> policy;
   uint64_t policy_version = 0;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    common::MutexLock lock(mu_);
     policy = policy_;
     policy_version = counters_.policy_version;
     if (!policy && !waiting_logged_) {
@@ -239,13 +234,13 @@ void DdsModelServer::Imagine(const replay::SampleBatch& batch,
     spdlog::warn("imagined items not sent: {}", e.what());
     return;
   }
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   counters_.imagined_total += imagined.items.size();
   counters_.rollout_length = imagined.rollout_length;
 }
 
 std::vector<std::pair<std::string, double>> DdsModelServer::StatValues() {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   const auto now = std::chrono::steady_clock::now();
   const double dt = std::chrono::duration<double>(now - last_time_).count();
   const double per_s =

@@ -20,14 +20,14 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "common/dds/participant.h"
 #include "common/dds/stats_publisher.h"
-#include "common/policy_weights.h"
+#include "common/thread_annotations.h"
+#include "common/weights/policy_weights.h"
 #include "idl/config.pb.h"
 #include "modelserver/dataset.h"
 #include "modelserver/model_server_core.h"
@@ -59,7 +59,8 @@ struct ModelServerCounters {
 class DdsModelServer {
  public:
   // Endpoints on `participant` (which must outlive this); with options.resume restores the
-  // checkpoint if present (common::BundleError when it does not fit). Starts the stats thread.
+  // checkpoint if present (common::weights::BundleError when it does not fit). Starts the stats
+  // thread.
   DdsModelServer(const config::Config& cfg, const common::dds::Participant& participant,
                  DdsModelServerOptions options);
   // Stops and joins the stats thread.
@@ -77,10 +78,11 @@ class DdsModelServer {
  private:
   // Seconds since the last kept training in which rollouts could run; infinity while none can
   // (no model or no policy yet), so a training is never held back for them.
-  double RolloutSeconds() const;
-  void Train(uint64_t env_inserts, const std::function<bool()>& should_stop);
-  void Imagine(const replay::SampleBatch& batch, const std::function<bool()>& should_stop);
-  std::vector<std::pair<std::string, double>> StatValues();
+  double RolloutSeconds() const SOCNAV_EXCLUDES(mu_);
+  void Train(uint64_t env_inserts, const std::function<bool()>& should_stop) SOCNAV_EXCLUDES(mu_);
+  void Imagine(const replay::SampleBatch& batch, const std::function<bool()>& should_stop)
+      SOCNAV_EXCLUDES(mu_);
+  std::vector<std::pair<std::string, double>> StatValues() SOCNAV_EXCLUDES(mu_);
   void StatsLoop();
 
   config::Config cfg_;
@@ -91,17 +93,17 @@ class DdsModelServer {
   replay::ReplayClient train_client_;
   replay::ReplayClient rollout_client_;
 
-  mutable std::mutex mu_;
-  ModelServerCounters counters_;
-  std::shared_ptr<common::PolicyActor> policy_;
-  uint64_t last_imagined_ = 0;
-  std::chrono::steady_clock::time_point last_time_;
-  bool waiting_logged_ = false;
+  mutable common::Mutex mu_;
+  ModelServerCounters counters_ SOCNAV_GUARDED_BY(mu_);
+  std::shared_ptr<common::nn::PolicyActor> policy_ SOCNAV_GUARDED_BY(mu_);
+  uint64_t last_imagined_ SOCNAV_GUARDED_BY(mu_) = 0;
+  std::chrono::steady_clock::time_point last_time_ SOCNAV_GUARDED_BY(mu_);
+  bool waiting_logged_ SOCNAV_GUARDED_BY(mu_) = false;
 
   std::chrono::steady_clock::time_point training_ended_;  // the loop thread's own
 
   common::dds::StatsPublisher stats_;
-  std::unique_ptr<common::WeightsReceiver> weights_;
+  std::unique_ptr<common::weights::WeightsReceiver> weights_;
   std::atomic<bool> stop_stats_{false};
   std::thread stats_thread_;
 };

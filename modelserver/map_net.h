@@ -1,7 +1,7 @@
 #pragma once
 // The seam between the world model (ego motion, input checks, loss) and the network that
 // predicts the next obstacle map and the reward. Two networks implement it: LeanMapNet (ours)
-// and SeedMapNet (the seed's Generator); config world_model.architecture picks one.
+// and ReferenceMapNet (the seed's Generator); config world_model.architecture picks one.
 
 #include <torch/torch.h>
 

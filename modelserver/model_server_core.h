@@ -68,7 +68,8 @@ class ModelServerCore {
 
   // Writes the checkpoint (checkpoint.h) to `path`.
   void Save(const std::string& path);
-  // Restores a checkpoint written by Save; throws common::BundleError (then nothing changed).
+  // Restores a checkpoint written by Save; throws common::weights::BundleError (then nothing
+  // changed).
   void Resume(const std::string& path);
 
   // Whether the model has weights worth rolling out (trained here or restored).

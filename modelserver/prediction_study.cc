@@ -17,12 +17,13 @@
 #include <unordered_map>
 #include <utility>
 
+#include "common/names.h"
 #include "common/text_file.h"
 #include "modelserver/dataset.h"
 #include "modelserver/early_stop.h"
+#include "replay/log_codec.h"
 #include "replay/sample.h"
 #include "replay/segment_log.h"
-#include "replay/step_record_codec.h"
 #include "sim/encoders.h"
 
 namespace socnav::modelserver {
@@ -401,7 +402,7 @@ std::unique_ptr<replay::EnvTable> ReadReplayLog(const std::string& replay_dir,
     throw std::runtime_error(replay_dir + ": no such replay directory");
   }
   replay::TableOptions table_options;
-  table_options.name = "env";
+  table_options.name = common::kEnvTable;
   table_options.max_items = UINT64_MAX;
   auto table =
       std::make_unique<replay::EnvTable>(table_options, cfg.laser().beams(), cfg.map().frames());
@@ -419,7 +420,7 @@ std::unique_ptr<replay::EnvTable> ReadReplayLog(const std::string& replay_dir,
         try {
           if (replay::PeekPayloadKind(payload) != replay::PayloadKind::kStepBatch) return;
           const replay::StepBatch batch = replay::DecodeStepBatch(payload);
-          for (const replay::StepRecord& r : batch.records) {
+          for (const common::StepRecord& r : batch.records) {
             if (r.scan_mm.size() == beams) continue;
             throw std::runtime_error(fmt::format(
                 "{}: scans of {} beams, the config's laser.beams is {}: the log was written with "

@@ -9,8 +9,8 @@
 #include <optional>
 #include <string>
 
-#include "common/compute.h"
 #include "common/config_loader.h"
+#include "common/nn/compute.h"
 #include "common/process/process_main.h"
 #include "modelserver/prediction_study.h"
 
@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
           throw socnav::common::ConfigError(common.config_path +
                                             ": encoder.kind: the world model needs OBSTACLE_MAP");
         }
-        socnav::common::ApplyComputeConfig(c.compute());
+        socnav::common::nn::ApplyComputeConfig(c.compute());
       });
   if (!cfg) return process::kExitBadConfig;
 

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "modelserver/lean_map_net.h"
-#include "modelserver/seed_map_net.h"
+#include "modelserver/reference_map_net.h"
 
 namespace socnav::modelserver {
 namespace {
@@ -40,7 +40,7 @@ std::shared_ptr<MapNet> MakeMapNet(const WorldModelOptions& options, const MapNe
     case config::LEAN:
       return std::make_shared<LeanMapNet>(options, task);
     case config::SEED:
-      return std::make_shared<SeedMapNet>(options, task);
+      return std::make_shared<ReferenceMapNet>(options, task);
   }
   throw std::invalid_argument("WorldModel: unknown architecture " +
                               std::to_string(static_cast<int>(options.architecture)));

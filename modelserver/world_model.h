@@ -3,7 +3,7 @@
 // the normalized velocity and goal and an action, it predicts the next obstacle map (in the
 // next robot frame) and the reward. The robot's own motion is computed (ego_motion.h), not
 // learned; the network that predicts the map and the reward is world_model.architecture's
-// (lean_map_net.h: ours, the default; seed_map_net.h: the seed's).
+// (lean_map_net.h: ours, the default; reference_map_net.h: the seed's).
 
 #include <torch/torch.h>
 

@@ -15,9 +15,10 @@
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
 #include "common/dds/stats_publisher.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
+#include "replay/sample_wire.h"
 
 namespace socnav::replay {
 namespace {
@@ -38,74 +39,10 @@ constexpr std::size_t kMaxReplyWriters = 64;
 // The most imagined bytes one reply may carry (1047 items at the default map size).
 constexpr std::size_t kMaxImaginedReplyBytes = std::size_t{32} << 20;
 
-// Points a C sequence at `n` elements of caller-owned storage (not released by DDS).
-template <class Seq, class T>
-void Borrow(Seq* seq, T* data, std::size_t n) {
-  seq->_maximum = static_cast<uint32_t>(n);
-  seq->_length = static_cast<uint32_t>(n);
-  seq->_buffer = data;
-  seq->_release = false;
-}
-
 // A C string field pointing at `s` (dds_write only reads it).
 char* CString(const std::string& s) { return const_cast<char*>(s.c_str()); }
 
-template <std::size_t N>
-void CopyTo(const std::array<float, N>& in, float (&out)[N]) {
-  std::copy(in.begin(), in.end(), out);
-}
-
-template <std::size_t N>
-std::array<float, N> FromArray(const float (&in)[N]) {
-  std::array<float, N> out{};
-  std::copy(in, in + N, out.begin());
-  return out;
-}
-
 }  // namespace
-
-void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* frames,
-                  wire::SampledTransition* out) {
-  frames->resize(sample.frames.size());
-  for (std::size_t i = 0; i < sample.frames.size(); ++i) {
-    const SampleFrame& in = sample.frames[i];
-    wire::ScanFrame& f = (*frames)[i];
-    Borrow(&f.scan_mm, const_cast<uint16_t*>(in.scan_mm.data()), in.scan_mm.size());
-    CopyTo(in.pose, f.pose);
-  }
-  Borrow(&out->frames, frames->data(), frames->size());
-  CopyTo(sample.obs_velocity, out->obs_velocity);
-  CopyTo(sample.obs_goal, out->obs_goal);
-  CopyTo(sample.next_velocity, out->next_velocity);
-  CopyTo(sample.next_goal, out->next_goal);
-  CopyTo(sample.action, out->action);
-  out->reward = sample.reward;
-  out->terminal = sample.terminal;
-  out->truncated = sample.truncated;
-  out->policy_version = sample.policy_version;
-  out->key = sample.key;
-}
-
-TransitionSample FromWire(const wire::SampledTransition& in) {
-  TransitionSample s;
-  s.frames.resize(in.frames._length);
-  for (uint32_t i = 0; i < in.frames._length; ++i) {
-    const wire::ScanFrame& f = in.frames._buffer[i];
-    s.frames[i].scan_mm.assign(f.scan_mm._buffer, f.scan_mm._buffer + f.scan_mm._length);
-    s.frames[i].pose = FromArray(f.pose);
-  }
-  s.obs_velocity = FromArray(in.obs_velocity);
-  s.obs_goal = FromArray(in.obs_goal);
-  s.next_velocity = FromArray(in.next_velocity);
-  s.next_goal = FromArray(in.next_goal);
-  s.action = FromArray(in.action);
-  s.reward = in.reward;
-  s.terminal = in.terminal;
-  s.truncated = in.truncated;
-  s.policy_version = in.policy_version;
-  s.key = in.key;
-  return s;
-}
 
 struct DdsReplayServer::ReplyWriter {
   std::unique_ptr<dds::Writer<wire::SampleReply>> writer;
@@ -151,7 +88,7 @@ DdsReplayServer::DdsReplayServer(const config::Config& cfg, ReplayService* servi
       beams_(cfg.laser().beams()),
       shape_{cfg.map().frames(), cfg.map().rows(), cfg.map().cols()},
       endpoints_(std::make_unique<Endpoints>(participant, options_.process)),
-      reorder_(options_.reorder_max_per_actor),
+      ingest_queue_(service, options_.reorder_max_per_actor),
       rng_(options_.seed),
       last_time_(std::chrono::steady_clock::now()) {
   const ServiceCounters c = service_->Counters();
@@ -176,7 +113,7 @@ void DdsReplayServer::Stop() {
 }
 
 DdsReplayServerCounters DdsReplayServer::counters() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   return counters_;
 }
 
@@ -193,7 +130,7 @@ void DdsReplayServer::IngestLoop() {
 
 void DdsReplayServer::HandleBatch(const wire::TransitionBatch& batch) {
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    common::MutexLock lock(mu_);
     ++counters_.batches_received;
   }
   dds::StepLimits limits;
@@ -201,78 +138,27 @@ void DdsReplayServer::HandleBatch(const wire::TransitionBatch& batch) {
   limits.known_policy_version = options_.known_policy_version;
   if (const auto reason = dds::ValidateBatch(batch, limits)) {
     spdlog::warn("dropped batch {} of actor {}: {}", batch.sequence_number, batch.actor, *reason);
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      ++counters_.dropped[dds::ReasonKind(*reason)];
-    }
-    reorder_.Skip(batch.actor, batch.sequence_number);
-    ReleaseHeld(batch.actor);
+    ingest_queue_.Skip(batch.actor, batch.sequence_number);
+    common::MutexLock lock(mu_);
+    ++counters_.dropped[dds::ReasonKind(*reason)];
+    counters_.reorder = ingest_queue_.reorder_counters();
     return;
   }
-  const uint64_t next = reorder_.NextExpected(batch.actor, QueuedWatermark(batch.actor));
-  QueuedBatch& slot = QueueSlot(batch.actor, batch.sequence_number);
-  dds::DecodeBatch(batch, &slot.records);
-  if (batch.sequence_number > next) {
-    reorder_.Hold(batch.actor, batch.sequence_number, std::move(slot.records));
-    --queued_;
-    std::lock_guard<std::mutex> lock(mu_);
-    counters_.reorder = reorder_.counters();
-    return;
-  }
-  uint64_t& mark = queued_marks_[batch.actor];
-  mark = std::max(mark, batch.sequence_number);
-  ReleaseHeld(batch.actor);
-}
-
-uint64_t DdsReplayServer::QueuedWatermark(uint32_t actor) const {
-  const auto queued = queued_marks_.find(actor);
-  const uint64_t stored = service_->Watermark(actor);
-  return queued == queued_marks_.end() ? stored : std::max(stored, queued->second);
-}
-
-DdsReplayServer::QueuedBatch& DdsReplayServer::QueueSlot(uint32_t actor, uint64_t sequence) {
-  if (queued_ == queue_.size()) queue_.emplace_back();
-  QueuedBatch& slot = queue_[queued_++];
-  slot.actor = actor;
-  slot.sequence = sequence;
-  return slot;
-}
-
-void DdsReplayServer::ReleaseHeld(uint32_t actor) {
-  while (!stop_) {
-    std::optional<HeldBatch> held = reorder_.TakeNext(actor, QueuedWatermark(actor));
-    if (!held) break;
-    QueuedBatch& slot = QueueSlot(actor, held->sequence);
-    slot.records = std::move(held->records);
-    queued_marks_[actor] = held->sequence;
-  }
-  std::lock_guard<std::mutex> lock(mu_);
-  counters_.reorder = reorder_.counters();
+  ingest_queue_.Add(
+      batch.actor, batch.sequence_number,
+      [&batch](std::vector<common::StepRecord>* records) { dds::DecodeBatch(batch, records); });
+  common::MutexLock lock(mu_);
+  counters_.reorder = ingest_queue_.reorder_counters();
 }
 
 void DdsReplayServer::CommitQueued() {
-  std::vector<BatchToInsert> batches(queued_);
-  for (std::size_t i = 0; i < queued_; ++i) {
-    batches[i] = BatchToInsert{queue_[i].actor, queue_[i].sequence, &queue_[i].records};
-  }
-  queued_ = 0;
-  queued_marks_.clear();
-  if (batches.empty()) return;
-  std::map<uint32_t, uint64_t> acknowledged;
-  try {
-    const std::vector<InsertResult> results = service_->InsertBatches(batches);
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      if (results[i].stored || results[i].duplicate) {
-        uint64_t& mark = acknowledged[batches[i].actor];
-        mark = std::max(mark, results[i].watermark);
-      }
-    }
-  } catch (const std::exception& e) {
+  const IngestCommit commit = ingest_queue_.Commit();
+  if (commit.error) {
     spdlog::error(
         "{} batches (the first: {} of actor {}) not stored (the actors send them again): {}",
-        batches.size(), batches.front().sequence, batches.front().actor, e.what());
+        commit.batches, commit.first_sequence, commit.first_actor, *commit.error);
   }
-  for (const auto& [actor, sequence] : acknowledged) PublishWatermark(actor, sequence);
+  for (const auto& [actor, sequence] : commit.acknowledged) PublishWatermark(actor, sequence);
 }
 
 void DdsReplayServer::ImaginedLoop() {
@@ -318,7 +204,7 @@ void DdsReplayServer::HandleImagined(const wire::ImaginedBatch& batch) {
   }
   const std::size_t good = items.size();
   const WaitStatus wait = service_->InsertImagined(std::move(items));
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   ++counters_.imagined_batches_received;
   for (const auto& [kind, n] : dropped) counters_.dropped_imagined[kind] += n;
   if (wait == WaitStatus::kOk) counters_.imagined_stored += good;
@@ -330,7 +216,7 @@ void DdsReplayServer::PublishWatermark(uint32_t actor, uint64_t sequence) {
   mark.sequence_number = sequence;
   try {
     endpoints_->watermarks.Write(mark);
-    std::lock_guard<std::mutex> lock(mu_);
+    common::MutexLock lock(mu_);
     ++counters_.watermarks_published;
   } catch (const dds::DdsError& e) {
     spdlog::warn("watermark {} of actor {} not published: {}", sequence, actor, e.what());
@@ -434,8 +320,8 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
     } else {
       const ImaginedItem& m = std::get<ImaginedItem>(item);
       wire::ImaginedTransition& out = imagined.emplace_back();
-      Borrow(&out.data, reinterpret_cast<uint8_t*>(const_cast<char*>(m.data.data())),
-             m.data.size());
+      BorrowSequence(&out.data, reinterpret_cast<uint8_t*>(const_cast<char*>(m.data.data())),
+                     m.data.size());
       out.model_version = m.model_version;
       out.policy_version = m.policy_version;
     }
@@ -443,9 +329,9 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
   wire::SampleReply reply{};
   reply.header.client_id = CString(client);
   reply.header.correlation_id = request.correlation_id;
-  Borrow(&reply.items, items.data(), items.size());
+  BorrowSequence(&reply.items, items.data(), items.size());
   reply.error = CString(error);
-  Borrow(&reply.imagined, imagined.data(), imagined.size());
+  BorrowSequence(&reply.imagined, imagined.data(), imagined.size());
   reply.env_inserts = service_->EnvInserts();
 
   try {
@@ -462,7 +348,7 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
   } catch (const dds::DdsError& e) {
     spdlog::warn("reply {} to client '{}' not sent: {}", request.correlation_id, client, e.what());
   }
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   ++counters_.requests;
   if (!error.empty()) ++counters_.request_errors;
   counters_.items_sent += items.size();
@@ -513,7 +399,7 @@ std::vector<std::pair<std::string, double>> DdsReplayServer::StatValues() {
   double model_inserts_per_s = 0.0;
   double samples_per_s = 0.0;
   {
-    std::lock_guard<std::mutex> lock(rate_mu_);
+    common::MutexLock lock(rate_mu_);
     const auto now = std::chrono::steady_clock::now();
     const double dt = std::chrono::duration<double>(now - last_time_).count();
     const uint64_t samples = c.env.samples + c.model.samples;

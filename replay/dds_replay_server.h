@@ -13,7 +13,6 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
@@ -21,8 +20,11 @@
 
 #include "common/dds/participant.h"
 #include "common/dds/wire_types.h"
+#include "common/names.h"
+#include "common/thread_annotations.h"
 #include "idl/config.pb.h"
 #include "replay/imagined_codec.h"
+#include "replay/ingest_queue.h"
 #include "replay/reorder_buffer.h"
 #include "replay/replay_service.h"
 #include "replay/sample.h"
@@ -59,40 +61,7 @@ struct DdsReplayServerCounters {
   ReorderCounters reorder;                           // batches held back for a gap
 };
 
-// The stat names published under role "replay" (values from Stats::values).
-namespace replay_stats {
-inline constexpr char kInsertsPerS[] = "inserts_per_s";
-inline constexpr char kModelInsertsPerS[] = "model_inserts_per_s";
-inline constexpr char kSamplesPerS[] = "samples_per_s";
-inline constexpr char kEnvItems[] = "env_items";
-inline constexpr char kEnvBytes[] = "env_bytes";
-inline constexpr char kModelItems[] = "model_items";
-inline constexpr char kModelBytes[] = "model_bytes";
-inline constexpr char kBatches[] = "batches";
-inline constexpr char kDuplicates[] = "duplicate_batches";
-inline constexpr char kDroppedPrefix[] = "dropped_";  // + reason kind; also "dropped_total"
-inline constexpr char kImaginedBatches[] = "imagined_batches";
-// Malformed imagined items, all kinds; "dropped_imagined_" + kind per reason kind.
-inline constexpr char kDroppedImagined[] = "dropped_imagined";
-inline constexpr char kReorderHeld[] = "reorder_held";          // batches waiting for a gap now
-inline constexpr char kReorderOverflow[] = "reorder_overflow";  // held batches dropped (resent)
-inline constexpr char kWatermarks[] = "watermarks";
-inline constexpr char kRequests[] = "requests";
-inline constexpr char kRequestErrors[] = "request_errors";
-inline constexpr char kRecoveredRecords[] = "recovery_records";
-inline constexpr char kRecoveredSegments[] = "recovery_segments";
-inline constexpr char kTornTailBytes[] = "recovery_torn_tail_bytes";
-inline constexpr char kCorruptRecords[] = "recovery_corrupt_records";
-}  // namespace replay_stats
-
-// A sampled transition as the reply's wire type; its scans borrow `sample`'s storage through
-// `frames` (sized here), so both must stay unchanged while `out` is written.
-void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* frames,
-                  wire::SampledTransition* out);
-
-// Copies a received transition back into a TransitionSample (ready for RebuildStacks); the
-// ids, which the wire does not carry, stay 0; the key comes along.
-TransitionSample FromWire(const wire::SampledTransition& in);
+namespace replay_stats = common::replay_stats;
 
 class DdsReplayServer {
  public:
@@ -118,30 +87,17 @@ class DdsReplayServer {
  private:
   struct Endpoints;
   struct ReplyWriter;
-  // A valid batch waiting for this pass's commit.
-  struct QueuedBatch {
-    uint32_t actor = 0;
-    uint64_t sequence = 0;
-    std::vector<StepRecord> records;
-  };
-
   void IngestLoop();
   void ImaginedLoop();
   void RequestLoop();
   void StatsLoop();
-  // Validates `batch`, then queues it for this pass's commit or holds it back for a gap.
-  void HandleBatch(const wire::TransitionBatch& batch);
-  // Queues the held batches of `actor` that are contiguous with its queued watermark now.
-  void ReleaseHeld(uint32_t actor);
-  // The watermark of `actor` once the batches queued in this pass are stored.
-  uint64_t QueuedWatermark(uint32_t actor) const;
-  // A queue slot for one more batch (its records' storage reused from earlier passes).
-  QueuedBatch& QueueSlot(uint32_t actor, uint64_t sequence);
+  // Validates `batch`, then queues it for this pass's commit (or holds it back for a gap).
+  void HandleBatch(const wire::TransitionBatch& batch) SOCNAV_EXCLUDES(mu_);
   // Stores the queued batches with one log fsync (group commit), then acknowledges each actor's
   // new watermark once.
   void CommitQueued();
-  void HandleImagined(const wire::ImaginedBatch& batch);
-  void PublishWatermark(uint32_t actor, uint64_t sequence);
+  void HandleImagined(const wire::ImaginedBatch& batch) SOCNAV_EXCLUDES(mu_);
+  void PublishWatermark(uint32_t actor, uint64_t sequence) SOCNAV_EXCLUDES(mu_);
   // A sample request copied out of its DDS sample, kept while the rate limiter holds it back.
   struct ParkedRequest {
     std::string client;
@@ -160,7 +116,8 @@ class DdsReplayServer {
   // kMaxReplyWriters are kept); request thread only.
   ReplyWriter& ReplyWriterFor(const std::string& client);
   // Writes the reply to `request` with `result`'s items, or `error`.
-  void Reply(const ParkedRequest& request, const SampleResult& result, const std::string& error);
+  void Reply(const ParkedRequest& request, const SampleResult& result, const std::string& error)
+      SOCNAV_EXCLUDES(mu_);
   void PublishStats();
 
   ReplayService* service_;
@@ -169,24 +126,19 @@ class DdsReplayServer {
   uint32_t beams_;
   StackShape shape_;  // of every imagined item
   std::unique_ptr<Endpoints> endpoints_;
-  ReorderBuffer reorder_;  // the ingest thread's
-  // The ingest thread's batches of this pass, [0, queued_) in use, and the highest contiguous
-  // sequence queued per actor.
-  std::vector<QueuedBatch> queue_;
-  std::size_t queued_ = 0;
-  std::map<uint32_t, uint64_t> queued_marks_;
-  std::mt19937_64 rng_;  // the request thread's
+  IngestQueue ingest_queue_;  // the ingest thread's
+  std::mt19937_64 rng_;       // the request thread's
   // Requests the rate limiter holds back, oldest first (the request thread's): a request waits
   // here instead of blocking the requests of other clients behind it.
   std::deque<ParkedRequest> parked_;
   std::atomic<bool> stop_{false};
-  mutable std::mutex mu_;
-  DdsReplayServerCounters counters_;  // mu_
-  std::mutex rate_mu_;                // the previous stats snapshot, for per-second rates
-  std::chrono::steady_clock::time_point last_time_;
-  uint64_t last_inserts_ = 0;
-  uint64_t last_model_inserts_ = 0;
-  uint64_t last_samples_ = 0;
+  mutable common::Mutex mu_;
+  DdsReplayServerCounters counters_ SOCNAV_GUARDED_BY(mu_);
+  common::Mutex rate_mu_;  // the previous stats snapshot, for per-second rates
+  std::chrono::steady_clock::time_point last_time_ SOCNAV_GUARDED_BY(rate_mu_);
+  uint64_t last_inserts_ SOCNAV_GUARDED_BY(rate_mu_) = 0;
+  uint64_t last_model_inserts_ SOCNAV_GUARDED_BY(rate_mu_) = 0;
+  uint64_t last_samples_ SOCNAV_GUARDED_BY(rate_mu_) = 0;
   std::thread ingest_;
   std::thread imagined_;
   std::thread requests_;

@@ -9,9 +9,9 @@ namespace socnav::replay {
 EnvTable::EnvTable(const TableOptions& options, uint32_t beams, uint32_t frames)
     : Table(options), store_(beams), frames_(frames) {}
 
-std::size_t EnvTable::Insert(const std::vector<StepRecord>& records, uint64_t origin) {
+std::size_t EnvTable::Insert(const std::vector<common::StepRecord>& records, uint64_t origin) {
   std::size_t added = 0;
-  for (const StepRecord& r : records) {
+  for (const common::StepRecord& r : records) {
     const AppendResult result = store_.Append(r, origin);
     if (result.status == AppendStatus::kDuplicate) ++counters_.dropped_duplicates;
     if (result.status == AppendStatus::kRejected) ++counters_.rejected;

@@ -8,9 +8,9 @@
 #include <deque>
 #include <vector>
 
+#include "common/step_record.h"
 #include "replay/episode_store.h"
 #include "replay/sample.h"
-#include "replay/step_record.h"
 #include "replay/table.h"
 
 namespace socnav::replay {
@@ -21,7 +21,7 @@ class EnvTable : public Table {
   EnvTable(const TableOptions& options, uint32_t beams, uint32_t frames);
 
   // Stores `records` in order (`origin` tags episodes they start); returns the transitions added.
-  std::size_t Insert(const std::vector<StepRecord>& records, uint64_t origin);
+  std::size_t Insert(const std::vector<common::StepRecord>& records, uint64_t origin);
 
   // The transition under a live key; throws std::out_of_range for any other key.
   TransitionSample Get(uint64_t key) const;

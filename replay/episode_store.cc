@@ -28,7 +28,7 @@ void EpisodeStore::Reject(bool gap) {
   if (gap) ++counters_.gaps;
 }
 
-AppendResult EpisodeStore::Append(const StepRecord& r, uint64_t origin) {
+AppendResult EpisodeStore::Append(const common::StepRecord& r, uint64_t origin) {
   if (r.scan_mm.size() != beams_) {
     Reject(false);
     return {};

@@ -16,7 +16,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::replay {
 
@@ -99,7 +99,7 @@ class EpisodeStore {
   static constexpr std::size_t kDefaultMaxHeadless = 4096;
 
   // Stores `record` after its predecessor; `origin` tags a new episode (see MinLiveOrigin).
-  AppendResult Append(const StepRecord& record, uint64_t origin);
+  AppendResult Append(const common::StepRecord& record, uint64_t origin);
 
   // Releases one transition of `episode`; frees the episode when none is left.
   void ReleaseTransition(Episode* episode);

@@ -18,7 +18,7 @@ bool PolicyVersionWatch::Known(uint64_t version) {
   while (version > newest_.load()) {
     const auto left = grace_end_ - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds::zero()) return false;
-    std::lock_guard<std::mutex> lock(take_mu_);
+    common::MutexLock lock(take_mu_);
     if (reader_.WaitForData(left)) TakeArrivedLocked();
   }
   return true;
@@ -34,7 +34,7 @@ std::function<bool(uint64_t)> PolicyVersionWatch::Predicate() {
 }
 
 void PolicyVersionWatch::TakeArrived() {
-  std::lock_guard<std::mutex> lock(take_mu_);
+  common::MutexLock lock(take_mu_);
   TakeArrivedLocked();
 }
 

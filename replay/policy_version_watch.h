@@ -9,12 +9,12 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
-#include <mutex>
 
 #include "common/dds/participant.h"
 #include "common/dds/reader.h"
 #include "common/dds/topic.h"
 #include "common/dds/wire_types.h"
+#include "common/thread_annotations.h"
 
 namespace socnav::replay {
 
@@ -37,13 +37,13 @@ class PolicyVersionWatch {
   std::function<bool(uint64_t)> Predicate();
 
  private:
-  void TakeArrived();
-  void TakeArrivedLocked();  // take_mu_ held
+  void TakeArrived() SOCNAV_EXCLUDES(take_mu_);
+  void TakeArrivedLocked() SOCNAV_REQUIRES(take_mu_);
 
   common::dds::Topic<wire::PolicyWeights> topic_;
-  common::dds::Reader<wire::PolicyWeights> reader_;
+  common::dds::Reader<wire::PolicyWeights> reader_ SOCNAV_GUARDED_BY(take_mu_);
   std::chrono::steady_clock::time_point grace_end_;
-  std::mutex take_mu_;
+  common::Mutex take_mu_;  // serializes the takes from reader_
   std::atomic<uint64_t> newest_{0};
 };
 

@@ -24,14 +24,15 @@ uint64_t ReorderBuffer::NextExpected(uint32_t actor, uint64_t watermark) const {
   return next;
 }
 
-void ReorderBuffer::Hold(uint32_t actor, uint64_t sequence, std::vector<StepRecord> records) {
+void ReorderBuffer::Hold(uint32_t actor, uint64_t sequence,
+                         std::vector<common::StepRecord> records) {
   Add(actor, sequence, std::move(records));
 }
 
 void ReorderBuffer::Skip(uint32_t actor, uint64_t sequence) { Add(actor, sequence, std::nullopt); }
 
 void ReorderBuffer::Add(uint32_t actor, uint64_t sequence,
-                        std::optional<std::vector<StepRecord>> entry) {
+                        std::optional<std::vector<common::StepRecord>> entry) {
   Entries& entries = actors_[actor];
   const bool batch = entry.has_value();
   if (!entries.emplace(sequence, std::move(entry)).second) return;

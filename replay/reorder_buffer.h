@@ -16,7 +16,7 @@
 #include <optional>
 #include <vector>
 
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::replay {
 
@@ -29,7 +29,7 @@ struct ReorderCounters {
 
 struct HeldBatch {
   uint64_t sequence = 0;
-  std::vector<StepRecord> records;
+  std::vector<common::StepRecord> records;
 };
 
 class ReorderBuffer {
@@ -44,7 +44,7 @@ class ReorderBuffer {
 
   // Holds a batch above NextExpected until the gap before it fills; a sequence already held is
   // kept as first received. Past the bound the highest held sequence is dropped (counted).
-  void Hold(uint32_t actor, uint64_t sequence, std::vector<StepRecord> records);
+  void Hold(uint32_t actor, uint64_t sequence, std::vector<common::StepRecord> records);
 
   // Records that `sequence` of `actor` was dropped as malformed, so it does not block the batches
   // after it.
@@ -58,9 +58,9 @@ class ReorderBuffer {
 
  private:
   // Per actor, by sequence: a held batch, or nullopt for a skipped sequence.
-  using Entries = std::map<uint64_t, std::optional<std::vector<StepRecord>>>;
+  using Entries = std::map<uint64_t, std::optional<std::vector<common::StepRecord>>>;
 
-  void Add(uint32_t actor, uint64_t sequence, std::optional<std::vector<StepRecord>> entry);
+  void Add(uint32_t actor, uint64_t sequence, std::optional<std::vector<common::StepRecord>> entry);
   void Erase(Entries& entries, Entries::iterator it);
   // Drops the highest entry of the actor holding the most (past max_total).
   void DropFromLargest();

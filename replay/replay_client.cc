@@ -7,7 +7,6 @@
 #include <condition_variable>
 #include <deque>
 #include <map>
-#include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -17,8 +16,9 @@
 #include "common/dds/reader.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
-#include "replay/dds_replay_server.h"
+#include "common/thread_annotations.h"
 #include "replay/imagined_codec.h"
+#include "replay/sample_wire.h"
 
 namespace socnav::replay {
 namespace {
@@ -38,26 +38,6 @@ uint64_t FirstCorrelationId() {
   return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                    std::chrono::system_clock::now().time_since_epoch())
                                    .count());
-}
-
-SampleBatch FromWire(const wire::SampleReply& in, std::string table) {
-  SampleBatch out;
-  out.correlation_id = in.header.correlation_id;
-  out.table = std::move(table);
-  out.transitions.reserve(in.items._length);
-  for (uint32_t i = 0; i < in.items._length; ++i) {
-    out.transitions.push_back(replay::FromWire(in.items._buffer[i]));
-  }
-  out.imagined.reserve(in.imagined._length);
-  for (uint32_t i = 0; i < in.imagined._length; ++i) {
-    const wire::ImaginedTransition& m = in.imagined._buffer[i];
-    out.imagined.push_back(
-        ImaginedItem{std::string(reinterpret_cast<const char*>(m.data._buffer), m.data._length),
-                     m.model_version, m.policy_version});
-  }
-  out.error = in.error ? in.error : "";
-  out.env_inserts = in.env_inserts;
-  return out;
 }
 
 }  // namespace
@@ -95,9 +75,9 @@ struct ReplayClient::Endpoints {
   // A replay that went away will not answer what it was asked: while none is matched, nothing
   // is in flight (SampleStream asks again once one is). Nor will one whose reply was lost: a
   // request unanswered for options.reply_timeout is forgotten too (a late reply is dropped).
-  void ForgetLostRequests() {
+  void ForgetLostRequests() SOCNAV_EXCLUDES(mu) {
     const bool matched = requests.MatchedReaders() > 0;
-    std::lock_guard<std::mutex> lock(mu);
+    common::MutexLock lock(mu);
     if (in_flight.empty()) return;
     if (!matched) {
       spdlog::warn("replay client '{}': the replay went away; {} requests in flight are lost",
@@ -125,16 +105,16 @@ struct ReplayClient::Endpoints {
 
   // The request stays in flight until its reply is queued, so that in flight plus queued never
   // reads one short while the reply is converted.
-  void Deliver(const wire::SampleReply& reply) {
+  void Deliver(const wire::SampleReply& reply) SOCNAV_EXCLUDES(mu) {
     const uint64_t id = reply.header.correlation_id;
     std::string table;
     {
-      std::lock_guard<std::mutex> lock(mu);
+      common::MutexLock lock(mu);
       const auto it = in_flight.find(id);
       if (it == in_flight.end()) return;
       table = it->second.table;
     }
-    SampleBatch batch = FromWire(reply, table);
+    SampleBatch batch = SampleBatchFromWire(reply, table);
     if (const std::optional<std::string> reason = ValidateSampleBatch(batch, limits)) {
       const uint64_t count = ++malformed;
       if (count == 1 || count % kMalformedWarnEvery == 0) {
@@ -145,14 +125,14 @@ struct ReplayClient::Endpoints {
       batch.imagined.clear();
       batch.error = "malformed reply: " + *reason;
     }
-    std::lock_guard<std::mutex> lock(mu);
+    common::MutexLock lock(mu);
     in_flight.erase(id);
     ready[table].push_back(std::move(batch));
     cv.notify_all();
   }
 
-  // Requests for `table` in flight; mu must be held.
-  std::size_t InFlightLocked(const std::string& table) const {
+  // Requests for `table` in flight.
+  std::size_t InFlightLocked(const std::string& table) const SOCNAV_REQUIRES(mu) {
     return static_cast<std::size_t>(
         std::count_if(in_flight.begin(), in_flight.end(),
                       [&](const auto& entry) { return entry.second.table == table; }));
@@ -170,19 +150,20 @@ struct ReplayClient::Endpoints {
   std::unique_ptr<dds::Topic<wire::ImaginedBatch>> imagined_topic;
   std::unique_ptr<dds::Writer<wire::ImaginedBatch>> imagined;
 
-  mutable std::mutex mu;
+  mutable common::Mutex mu;
   std::condition_variable cv;
-  uint64_t next_correlation;  // mu
+  uint64_t next_correlation SOCNAV_GUARDED_BY(mu);
   // A request sent and not yet answered.
   struct InFlight {
     std::string table;
     std::chrono::steady_clock::time_point sent;
   };
-  std::map<uint64_t, InFlight> in_flight;                // mu: by correlation id
-  std::map<std::string, std::deque<SampleBatch>> ready;  // mu: replies not yet handed out
+  std::map<uint64_t, InFlight> in_flight SOCNAV_GUARDED_BY(mu);  // by correlation id
+  // Replies not yet handed out.
+  std::map<std::string, std::deque<SampleBatch>> ready SOCNAV_GUARDED_BY(mu);
 
-  std::mutex insert_mu;            // serializes InsertImagined
-  uint64_t imagined_sequence = 0;  // insert_mu
+  common::Mutex insert_mu;  // serializes InsertImagined
+  uint64_t imagined_sequence SOCNAV_GUARDED_BY(insert_mu) = 0;
 
   std::atomic<uint64_t> malformed{0};
   std::atomic<bool> stop{false};
@@ -208,12 +189,12 @@ uint64_t ReplayClient::Request(const std::string& table, uint32_t batch_size) {
         e.client_id,
         std::chrono::duration_cast<std::chrono::milliseconds>(e.options.match_timeout).count(),
         table);
-    std::lock_guard<std::mutex> lock(e.mu);
+    common::MutexLock lock(e.mu);
     return e.next_correlation++;
   }
   uint64_t id = 0;
   {
-    std::lock_guard<std::mutex> lock(e.mu);
+    common::MutexLock lock(e.mu);
     id = e.next_correlation++;
     e.in_flight.emplace(id, Endpoints::InFlight{table, std::chrono::steady_clock::now()});
   }
@@ -226,7 +207,7 @@ uint64_t ReplayClient::Request(const std::string& table, uint32_t batch_size) {
   try {
     e.requests.Write(request);
   } catch (const dds::DdsError&) {
-    std::lock_guard<std::mutex> lock(e.mu);
+    common::MutexLock lock(e.mu);
     e.in_flight.erase(id);
     throw;
   }
@@ -238,21 +219,21 @@ std::optional<SampleBatch> ReplayClient::NextReply(const std::string& table,
   Endpoints& e = *endpoints_;
   // Capped so that steady_clock::now() + timeout cannot overflow.
   const auto wait = std::min<std::chrono::nanoseconds>(timeout, std::chrono::hours(24 * 365));
-  std::unique_lock<std::mutex> lock(e.mu);
+  common::MutexLock lock(e.mu);
   std::deque<SampleBatch>& queue = e.ready[table];
-  if (!e.cv.wait_for(lock, wait, [&] { return !queue.empty(); })) return std::nullopt;
+  if (!lock.WaitFor(e.cv, wait, [&] { return !queue.empty(); })) return std::nullopt;
   SampleBatch batch = std::move(queue.front());
   queue.pop_front();
   return batch;
 }
 
 std::size_t ReplayClient::in_flight(const std::string& table) const {
-  std::lock_guard<std::mutex> lock(endpoints_->mu);
+  common::MutexLock lock(endpoints_->mu);
   return endpoints_->InFlightLocked(table);
 }
 
 std::size_t ReplayClient::outstanding(const std::string& table) const {
-  std::lock_guard<std::mutex> lock(endpoints_->mu);
+  common::MutexLock lock(endpoints_->mu);
   const auto queued = endpoints_->ready.find(table);
   return endpoints_->InFlightLocked(table) +
          (queued == endpoints_->ready.end() ? 0 : queued->second.size());
@@ -278,7 +259,7 @@ void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
     }
   }
   if (items.empty()) return;
-  std::lock_guard<std::mutex> lock(e.insert_mu);
+  common::MutexLock lock(e.insert_mu);
   if (e.imagined->MatchedReaders() == 0 && !e.imagined->WaitForMatch(1, e.options.match_timeout)) {
     spdlog::warn("replay client '{}': no replay matched its imagined writer; {} items are lost",
                  e.client_id, items.size());

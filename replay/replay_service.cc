@@ -30,16 +30,16 @@ TableOptions ModelOptions(const config::ReplayConfig& r) {
   o.name = kModelTable;
   o.max_items = r.model_max_items();
   o.max_bytes = r.model_max_bytes();
-  o.sampler =
-      r.model_sampler() == config::ReplayConfig::FIFO ? SamplerKind::kFifo : SamplerKind::kUniform;
+  o.selector = r.model_sampler() == config::ReplayConfig::FIFO ? selectors::SelectorKind::kFifo
+                                                               : selectors::SelectorKind::kUniform;
   o.limiter = RateLimiterOptions::MinSize(static_cast<int64_t>(r.model_min_size_to_sample()));
   return o;
 }
 
 // Records with step >= 1: each completes one transition ("env" item).
-int64_t CountTransitions(const std::vector<StepRecord>& records) {
+int64_t CountTransitions(const std::vector<common::StepRecord>& records) {
   int64_t n = 0;
-  for (const StepRecord& r : records) n += r.step >= 1 ? 1 : 0;
+  for (const common::StepRecord& r : records) n += r.step >= 1 ? 1 : 0;
   return n;
 }
 
@@ -53,19 +53,25 @@ ReplayService::ReplayService(const config::Config& cfg)
 ReplayService::~ReplayService() = default;
 
 RecoveryReport ReplayService::Recover(const std::string& dir) {
-  std::lock_guard<std::mutex> log_lock(log_mu_);
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock log_lock(log_mu_);
+  common::MutexLock lock(mu_);
   if (log_) throw std::logic_error("ReplayService::Recover: the log is already open");
   SegmentLogOptions options;
   options.directory = dir;
   options.segment_bytes = cfg_.segment_bytes();
   options.fsync = cfg_.fsync();
-  // Runs inside log_->Append, under log_mu_, which every writer of watermarks_ holds.
-  options.segment_preamble = [this] { return EncodeWatermarks(watermarks_); };
+  // Runs inside log_->Append, under log_mu_, which every writer of watermarks_ holds; the
+  // analysis checks watermarks_ against mu_ alone, which this read does not need.
+  options.segment_preamble = [this]() SOCNAV_NO_THREAD_SAFETY_ANALYSIS {
+    return EncodeWatermarks(watermarks_);
+  };
   RecoveryReport report;
   dir_ = dir;
   log_ = SegmentLog::Open(
-      options, [this](const LogPosition& where, std::string_view p) { ReplayRecord(where, p); },
+      options,
+      // Runs inside SegmentLog::Open, under both locks this function holds.
+      [this](const LogPosition& where, std::string_view p)
+          SOCNAV_REQUIRES(log_mu_, mu_) { ReplayRecord(where, p); },
       &report);
   env_.limiter().Restore(static_cast<int64_t>(env_.size()));
   recovery_ = report;
@@ -85,7 +91,7 @@ void ReplayService::ReplayRecord(const LogPosition& where, std::string_view payl
     }
     const StepBatch batch = DecodeStepBatch(payload);
     const uint32_t beams = env_.store().beams();
-    for (const StepRecord& r : batch.records) {
+    for (const common::StepRecord& r : batch.records) {
       if (r.scan_mm.size() == beams) continue;
       throw LogConfigMismatch(
           SegmentLog::SegmentPath(dir_, where.segment) + " offset " + std::to_string(where.offset) +
@@ -106,14 +112,14 @@ void ReplayService::ReplayRecord(const LogPosition& where, std::string_view payl
 }
 
 InsertResult ReplayService::InsertBatch(uint32_t actor, uint64_t sequence,
-                                        const std::vector<StepRecord>& records,
+                                        const std::vector<common::StepRecord>& records,
                                         std::chrono::nanoseconds timeout) {
   return InsertBatches({BatchToInsert{actor, sequence, &records}}, timeout).front();
 }
 
 std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchToInsert>& batches,
                                                        std::chrono::nanoseconds timeout) {
-  std::lock_guard<std::mutex> log_lock(log_mu_);
+  common::MutexLock log_lock(log_mu_);
   if (!log_) throw std::logic_error("ReplayService::InsertBatch: call Recover(dir) first");
   for (const BatchToInsert& b : batches) {
     if (b.sequence == 0) {
@@ -132,7 +138,7 @@ std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchTo
     InsertResult& result = results[handled];
     const int64_t transitions = CountTransitions(*b.records);
     {
-      std::unique_lock<std::mutex> lock(mu_);
+      common::MutexLock lock(mu_);
       auto mark = marks.find(b.actor);
       if (mark == marks.end()) {
         const auto stored = watermarks_.find(b.actor);
@@ -150,13 +156,13 @@ std::vector<InsertResult> ReplayService::InsertBatches(const std::vector<BatchTo
         // before it already use up the allowance, those are committed first, so that the
         // samples they make possible can free the room this batch waits for.
         if (pending > 0 && !env_.limiter().CanInsert(pending + 1)) {
-          lock.unlock();
+          lock.Unlock();
           CommitAppended(batches, where, committed, handled, &results);
           committed = handled;
           pending = 0;
-          lock.lock();
+          lock.Lock();
         }
-        result.wait = env_.limiter().AwaitCanInsert(lock, pending + 1, timeout);
+        result.wait = env_.limiter().AwaitCanInsert(lock.native(), pending + 1, timeout);
         if (result.wait != WaitStatus::kOk) break;
         pending += transitions;
       }
@@ -175,7 +181,7 @@ void ReplayService::CommitAppended(const std::vector<BatchToInsert>& batches,
                                    const std::vector<LogPosition>& where, std::size_t from,
                                    std::size_t to, std::vector<InsertResult>* results) {
   log_->Sync();
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   for (std::size_t i = from; i < to; ++i) {
     InsertResult& result = (*results)[i];
     if (result.duplicate) continue;
@@ -192,9 +198,9 @@ void ReplayService::CommitAppended(const std::vector<BatchToInsert>& batches,
 
 WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,
                                          std::chrono::nanoseconds timeout) {
-  std::unique_lock<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   if (items.empty()) return WaitStatus::kOk;
-  const WaitStatus wait = model_.limiter().AwaitCanInsert(lock, 1, timeout);
+  const WaitStatus wait = model_.limiter().AwaitCanInsert(lock.native(), 1, timeout);
   if (wait != WaitStatus::kOk) return wait;
   for (ImaginedItem& item : items) model_.Insert(std::move(item));
   return WaitStatus::kOk;
@@ -210,10 +216,10 @@ SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std:
   Table& t = env ? static_cast<Table&>(env_) : static_cast<Table&>(model_);
   SampleResult result;
   if (n == 0) return result;
-  std::unique_lock<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   const bool paced = pacing == Pacing::kPaced;
   if (paced) {
-    result.wait = t.limiter().AwaitCanSample(lock, static_cast<int64_t>(n), timeout);
+    result.wait = t.limiter().AwaitCanSample(lock.native(), static_cast<int64_t>(n), timeout);
   } else if (static_cast<int64_t>(t.size()) < t.limiter().options().min_size_to_sample) {
     result.wait = WaitStatus::kTimeout;
   }
@@ -230,18 +236,18 @@ SampleResult ReplayService::Sample(const std::string& table, std::size_t n, std:
 }
 
 uint64_t ReplayService::EnvInserts() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   return env_.counters().inserts;
 }
 
 uint64_t ReplayService::Watermark(uint32_t actor) const {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   const auto it = watermarks_.find(actor);
   return it == watermarks_.end() ? 0 : it->second;
 }
 
 ServiceCounters ReplayService::Counters() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   ServiceCounters c;
   c.env = env_.counters();
   c.model = model_.counters();
@@ -257,7 +263,7 @@ ServiceCounters ReplayService::Counters() const {
 }
 
 void ReplayService::Cancel() {
-  std::lock_guard<std::mutex> lock(mu_);
+  common::MutexLock lock(mu_);
   env_.limiter().Cancel();
   model_.limiter().Cancel();
 }

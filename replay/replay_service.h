@@ -15,27 +15,28 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <variant>
 #include <vector>
 
+#include "common/names.h"
+#include "common/step_record.h"
+#include "common/thread_annotations.h"
 #include "idl/config.pb.h"
 #include "replay/env_table.h"
+#include "replay/log_codec.h"
 #include "replay/model_table.h"
 #include "replay/rate_limiter.h"
 #include "replay/sample.h"
 #include "replay/segment_log.h"
-#include "replay/step_record.h"
-#include "replay/step_record_codec.h"
 #include "replay/table.h"
 
 namespace socnav::replay {
 
-inline constexpr char kEnvTable[] = "env";
-inline constexpr char kModelTable[] = "model";
+using common::kEnvTable;
+using common::kModelTable;
 
 struct InsertResult {
   WaitStatus wait = WaitStatus::kOk;  // kTimeout / kCancelled: nothing stored, send it again
@@ -49,7 +50,7 @@ struct InsertResult {
 struct BatchToInsert {
   uint32_t actor = 0;
   uint64_t sequence = 0;
-  const std::vector<StepRecord>* records = nullptr;
+  const std::vector<common::StepRecord>* records = nullptr;
 };
 
 using SampledItem = std::variant<TransitionSample, ImaginedItem>;
@@ -103,7 +104,7 @@ class ReplayService {
   // go ahead, appends the whole batch to the log (durable on return when fsync is on), then
   // inserts it into "env". A batch is atomic, so it may overshoot max_diff by its size - 1.
   InsertResult InsertBatch(uint32_t actor, uint64_t sequence,
-                           const std::vector<StepRecord>& records,
+                           const std::vector<common::StepRecord>& records,
                            std::chrono::nanoseconds timeout = std::chrono::nanoseconds::max());
 
   // InsertBatch for several batches with one log fsync (group commit): in order, each is checked
@@ -143,26 +144,30 @@ class ReplayService {
   void Cancel();
 
  private:
-  void ReplayRecord(const LogPosition& where, std::string_view payload);
+  void ReplayRecord(const LogPosition& where, std::string_view payload)
+      SOCNAV_REQUIRES(log_mu_, mu_);
   // Syncs the log, then puts the appended (not duplicate) batches [from, to) into "env" and
   // moves their actors' watermarks. Call with log_mu_ held and mu_ not.
   void CommitAppended(const std::vector<BatchToInsert>& batches,
                       const std::vector<LogPosition>& where, std::size_t from, std::size_t to,
-                      std::vector<InsertResult>* results);
-  void DeleteEvictedSegments();
+                      std::vector<InsertResult>* results) SOCNAV_REQUIRES(log_mu_)
+      SOCNAV_EXCLUDES(mu_);
+  void DeleteEvictedSegments() SOCNAV_REQUIRES(log_mu_, mu_);
 
   config::ReplayConfig cfg_;
-  std::mutex log_mu_;
-  mutable std::mutex mu_;
-  std::unique_ptr<SegmentLog> log_;  // log_mu_
-  std::string dir_;                  // log_mu_
-  EnvTable env_;                     // mu_
-  ModelTable model_;                 // mu_
-  Watermarks watermarks_;            // written under both mutexes
-  SegmentLogCounters log_counters_;  // mu_
-  RecoveryReport recovery_;          // mu_
-  uint64_t batches_ = 0;             // mu_
-  uint64_t duplicate_batches_ = 0;   // mu_
+  common::Mutex log_mu_;
+  mutable common::Mutex mu_;
+  std::unique_ptr<SegmentLog> log_ SOCNAV_GUARDED_BY(log_mu_);
+  std::string dir_ SOCNAV_GUARDED_BY(log_mu_);
+  EnvTable env_ SOCNAV_GUARDED_BY(mu_);
+  ModelTable model_ SOCNAV_GUARDED_BY(mu_);
+  // Written under both mutexes, so read under either: the analysis checks mu_ (the log's segment
+  // preamble reads it under log_mu_ alone).
+  Watermarks watermarks_ SOCNAV_GUARDED_BY(mu_);
+  SegmentLogCounters log_counters_ SOCNAV_GUARDED_BY(mu_);
+  RecoveryReport recovery_ SOCNAV_GUARDED_BY(mu_);
+  uint64_t batches_ SOCNAV_GUARDED_BY(mu_) = 0;
+  uint64_t duplicate_batches_ SOCNAV_GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace socnav::replay

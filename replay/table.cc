@@ -3,7 +3,9 @@
 namespace socnav::replay {
 
 Table::Table(const TableOptions& options)
-    : options_(options), sampler_(MakeSampler(options.sampler)), limiter_(options.limiter) {}
+    : options_(options),
+      selector_(selectors::MakeSelector(options.selector)),
+      limiter_(options.limiter) {}
 
 TableCounters Table::counters() const {
   TableCounters c = counters_;
@@ -14,7 +16,7 @@ TableCounters Table::counters() const {
 
 std::vector<uint64_t> Table::SampleKeys(std::size_t n, std::mt19937_64& rng, bool paced) {
   std::vector<uint64_t> keys(n);
-  for (uint64_t& key : keys) key = sampler_->Sample(rng);
+  for (uint64_t& key : keys) key = selector_->Select(rng);
   counters_.samples += n;
   if (paced) limiter_.Sample(static_cast<int64_t>(n));
   return keys;
@@ -22,11 +24,11 @@ std::vector<uint64_t> Table::SampleKeys(std::size_t n, std::mt19937_64& rng, boo
 
 uint64_t Table::AddItem() {
   const uint64_t key = next_key_++;
-  sampler_->Insert(key);
+  selector_->Insert(key);
   ++counters_.inserts;
   limiter_.Insert(1);
   while (size() > 0 && (size() > options_.max_items || bytes() > options_.max_bytes)) {
-    sampler_->Delete(first_key_);
+    selector_->Delete(first_key_);
     ReleaseOldest();
     ++first_key_;
     ++counters_.evictions;

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "replay/rate_limiter.h"
-#include "replay/sampler.h"
+#include "replay/selectors/selector.h"
 
 namespace socnav::replay {
 
@@ -21,7 +21,7 @@ struct TableOptions {
   std::string name;
   uint64_t max_items = 1000000;
   uint64_t max_bytes = UINT64_MAX;
-  SamplerKind sampler = SamplerKind::kUniform;
+  selectors::SelectorKind selector = selectors::SelectorKind::kUniform;
   RateLimiterOptions limiter = RateLimiterOptions::MinSize(1);
 };
 
@@ -68,7 +68,7 @@ class Table {
 
  private:
   TableOptions options_;
-  std::unique_ptr<Sampler> sampler_;
+  std::unique_ptr<selectors::Selector> selector_;
   RateLimiter limiter_;
   uint64_t first_key_ = 0;
   uint64_t next_key_ = 0;

@@ -1,11 +1,12 @@
 #include "sim/episode_runner.h"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <random>
 
 #include "common/config_loader.h"
 #include "common/text_file.h"
-#include "fmt/format.h"
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
 #include "sim/render.h"

@@ -13,12 +13,12 @@ namespace socnav::sim {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// The "nothing measured" value of the distance fields (see StepRecord).
+// The "nothing measured" value of the distance fields (see StepMetrics).
 constexpr double kNone = 1e9;
 
 // 100 · (steps satisfying `ok`) / (all steps); 100 when there are no steps.
 template <typename Pred>
-double Percent(const std::vector<StepRecord>& steps, Pred ok) {
+double Percent(const std::vector<StepMetrics>& steps, Pred ok) {
   if (steps.empty()) return 100.0;
   const auto n = std::count_if(steps.begin(), steps.end(), ok);
   return 100.0 * static_cast<double>(n) / static_cast<double>(steps.size());
@@ -53,7 +53,7 @@ EpisodeRecorder::EpisodeRecorder(const config::MetricsConfig& cfg, double step_s
                                  const Pose2& start)
     : cfg_(cfg), step_s_(step_s), last_pose_(start) {}
 
-void EpisodeRecorder::Add(const StepRecord& step) {
+void EpisodeRecorder::Add(const StepMetrics& step) {
   path_length_ += std::hypot(step.pose.x - last_pose_.x, step.pose.y - last_pose_.y);
   last_pose_ = step.pose;
   steps_.push_back(step);
@@ -69,11 +69,11 @@ EpisodeMetrics EpisodeRecorder::Finish(const std::string& scenario, AgentStatus 
   m.time_s = static_cast<double>(m.steps) * step_s_;
   const double safety = cfg_.safety_distance_m();
   const double comfort = cfg_.comfort_distance_m();
-  m.ego_score = Percent(steps_, [&](const StepRecord& s) { return s.min_laser_m >= safety; });
+  m.ego_score = Percent(steps_, [&](const StepMetrics& s) { return s.min_laser_m >= safety; });
   m.social_score =
-      Percent(steps_, [&](const StepRecord& s) { return s.nearest_dynamic_m >= comfort; });
+      Percent(steps_, [&](const StepMetrics& s) { return s.nearest_dynamic_m >= comfort; });
   m.path_length_m = path_length_;
-  for (const StepRecord& s : steps_)
+  for (const StepMetrics& s : steps_)
     m.min_separation_m = std::min(m.min_separation_m, s.min_separation_m);
   if (steps_.size() >= 3) {
     double sum = 0.0;

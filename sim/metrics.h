@@ -12,7 +12,7 @@
 namespace socnav::sim {
 
 // What one agent saw and did in one step.
-struct StepRecord {
+struct StepMetrics {
   Pose2 pose;
   Velocity velocity;
   double min_laser_m = 1e9;        // ego score uses it
@@ -39,7 +39,7 @@ class EpisodeRecorder {
  public:
   EpisodeRecorder(const config::MetricsConfig& cfg, double step_s, const Pose2& start);
   // Records one step taken by the agent.
-  void Add(const StepRecord& step);
+  void Add(const StepMetrics& step);
   // The metrics of the episode that ended with `status` (kRunning counts as a timeout).
   EpisodeMetrics Finish(const std::string& scenario, AgentStatus status) const;
 
@@ -47,7 +47,7 @@ class EpisodeRecorder {
   config::MetricsConfig cfg_;
   double step_s_;
   Pose2 last_pose_;
-  std::vector<StepRecord> steps_;
+  std::vector<StepMetrics> steps_;
   double path_length_ = 0.0;
 };
 

@@ -23,7 +23,7 @@ std::vector<uint16_t> ScanToMm(const Scan& scan, double range_max_m);
 // range_max_m for 0 mm and readings at or beyond range_max_m.
 void MmToScan(const uint16_t* mm, std::size_t n, double range_max_m, Scan* out);
 
-// A pose as StepRecord carries it: x, y (m) and yaw (rad) rounded to float.
+// A pose as common::StepRecord carries it: x, y (m) and yaw (rad) rounded to float.
 std::array<float, 3> PoseToWire(const Pose2& pose);
 
 // A wire pose as the encoders take it (each float widened to double). Call the two out of line

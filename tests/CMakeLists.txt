@@ -15,8 +15,9 @@ function(socnav_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
-socnav_add_test(socnav_test_config common/config_loader_test.cc LIBS socnav_common)
-socnav_add_test(socnav_test_malloc common/malloc_tuning_test.cc LIBS socnav_common)
+socnav_add_test(socnav_test_config common/config_loader_test.cc common/config_field_test.cc
+                LIBS socnav_common)
+socnav_add_test(socnav_test_malloc common/process/malloc_tuning_test.cc LIBS socnav_malloc)
 socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_test.cc
                 LIBS socnav_sim_core)
 
@@ -46,15 +47,15 @@ add_dependencies(socnav_test_env socnav-sim)
 
 if(Torch_FOUND)
 # --- tensor bundles ---
-socnav_add_test(socnav_test_bundle common/tensor_bundle_test.cc LIBS socnav_bundle)
+socnav_add_test(socnav_test_bundle common/weights/tensor_bundle_test.cc LIBS socnav_bundle)
 # --- end tensor bundles ---
 
 # --- sparse first layer ---
-socnav_add_test(socnav_test_sparse_conv common/sparse_conv3d_test.cc LIBS socnav_sparse_conv)
+socnav_add_test(socnav_test_sparse_conv common/nn/sparse_conv3d_test.cc LIBS socnav_sparse_conv)
 # --- end sparse first layer ---
 
 # --- policy networks and td3 ---
-socnav_add_test(socnav_test_td3 common/policy_net_test.cc learner/td3_test.cc LIBS socnav_td3)
+socnav_add_test(socnav_test_td3 common/nn/policy_net_test.cc learner/td3_test.cc LIBS socnav_td3)
 # --- end policy networks and td3 ---
 
 # --- world model ---
@@ -71,8 +72,8 @@ socnav_add_test(socnav_test_dds dds/dds_test.cc dds/security_test.cc LIBS socnav
 socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limiter_test.cc
                 replay/rebuild_stacks_test.cc replay/replay_service_test.cc
                 replay/sample_batch_test.cc
-                replay/sampler_test.cc replay/segment_log_test.cc
-                replay/step_record_codec_test.cc replay/table_test.cc
+                replay/selectors/selector_test.cc replay/segment_log_test.cc
+                replay/log_codec_test.cc replay/table_test.cc
                 LIBS socnav_replay socnav_sim)
 # --- end replay library ---
 
@@ -95,8 +96,9 @@ add_dependencies(socnav_test_replay_process socnav-replay)
 
 # --- replay client ---
 socnav_add_test(socnav_test_replay_imagined replay/imagined_codec_test.cc
-                replay/reorder_buffer_test.cc LIBS socnav_replay)
-socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc LIBS socnav_replay_client)
+                replay/reorder_buffer_test.cc replay/ingest_queue_test.cc LIBS socnav_replay)
+socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc
+                LIBS socnav_replay_client socnav_replay_dds)
 # --- end replay client ---
 
 # --- process support ---
@@ -104,7 +106,7 @@ socnav_add_test(socnav_test_process common/process_main_test.cc LIBS socnav_proc
 # --- end process support ---
 
 # --- monitor ---
-socnav_add_test(socnav_test_monitor common/monitor_test.cc LIBS socnav_monitor)
+socnav_add_test(socnav_test_monitor monitor/monitor_test.cc LIBS socnav_monitor)
 # --- end monitor ---
 
 # --- modelserver process ---
@@ -128,7 +130,7 @@ endif()
 # --- policy weights ---
 if(Torch_FOUND)
 find_package(ZLIB REQUIRED)
-socnav_add_test(socnav_test_weights common/policy_weights_test.cc LIBS socnav_weights ZLIB::ZLIB)
+socnav_add_test(socnav_test_weights common/weights/policy_weights_test.cc LIBS socnav_weights ZLIB::ZLIB)
 endif()
 # --- end policy weights ---
 
@@ -146,7 +148,7 @@ socnav_add_test(socnav_test_learner learner/batch_assembly_test.cc learner/basel
                 learner/checkpoint_test.cc learner/checkpoint_eval_test.cc
                 learner/evaluation_test.cc learner/mixed_sampler_test.cc
                 learner/paper_report_test.cc
-                LIBS socnav_learner_sampler socnav_paper_report socnav_actor ${OpenCV_LIBS})
+                LIBS socnav_learner_dds socnav_paper_report socnav_actor ${OpenCV_LIBS})
 target_include_directories(socnav_test_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 socnav_add_test(socnav_test_learner_process learner/socnav_learner_process_test.cc
                 learner/socnav_eval_process_test.cc LIBS socnav_learner)
@@ -180,7 +182,8 @@ socnav_add_test(socnav_test_paper_harness integration/paper_harness_test.cc LIBS
 target_include_directories(socnav_test_paper_harness PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(socnav_test_paper_harness PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(socnav_test_paper_harness socnav-replay socnav-actor socnav-monitor socnav-learner
-                 socnav-modelserver socnav-eval socnav-paper-report socnav-predict)
+                 socnav-modelserver socnav-eval socnav-paper-report socnav-predict
+                 socnav-config)
 endif()
 # --- end integration ---
 
@@ -250,3 +253,21 @@ else()
 endif()
 endif()
 # --- end slurm ---
+# Include layering (docs/ARCHITECTURE.md's layers block): the checker on this tree, and its own test.
+add_test(NAME Layering.SourceTreeFollowsTheRules
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME Layering.CheckerReportsPlantedViolations
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering_test.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.sh)
+
+# Lock annotations (common/thread_annotations.h) checked by clang's -Wthread-safety on every file
+# that uses them, with this build's include flags; and a planted violation that must be reported.
+add_test(NAME ThreadSafety.AnnotatedLocksAreHeld
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety/check_thread_safety.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+add_test(NAME ThreadSafety.CheckerReportsAPlantedViolation
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety/check_thread_safety.sh
+                 --expect-violation ${CMAKE_CURRENT_SOURCE_DIR}/thread_safety/violation.cc
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(ThreadSafety.AnnotatedLocksAreHeld PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+set_tests_properties(ThreadSafety.CheckerReportsAPlantedViolation PROPERTIES SKIP_RETURN_CODE 77)

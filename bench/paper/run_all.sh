@@ -34,11 +34,13 @@ actors=${ACTORS:-2}
 out=${OUT:-runs/paper-$(basename "$config" .textproto)}
 grace_s=${GRACE_S:-60}
 
-for tool in learner/socnav-learner learner/socnav-eval learner/socnav-paper-report \
-  modelserver/socnav-predict; do
+for tool in common/socnav-config learner/socnav-learner learner/socnav-eval \
+  learner/socnav-paper-report modelserver/socnav-predict; do
   [[ -x "$build/$tool" ]] || { echo "run_all: $build/$tool is not built" >&2; exit 2; }
 done
-if ! grep -q "max_env_steps" "$config"; then
+max_env_steps=$("$build/common/socnav-config" --config "$config" \
+  --print-field learner.max_env_steps)
+if [[ "$max_env_steps" == 0 ]]; then
   echo "run_all: $config sets no learner.max_env_steps: the runs would not end" >&2
   exit 2
 fi
@@ -118,7 +120,7 @@ fi
     2> /dev/null || echo ' (with uncommitted changes)')"
   echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
     head -1)"
-  echo "- budget: $(grep -o 'max_env_steps: *[0-9]*' "$config" | head -1) stored env steps per run"
+  echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
   for line in "${trained[@]}"; do echo "- trained $line"; done
 } >> "$out/provenance.md"
 echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png, $out/table1.md and" \

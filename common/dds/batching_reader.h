@@ -13,13 +13,13 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
-#include <mutex>
 #include <stdexcept>
 
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
 #include "common/dds/topic.h"
+#include "common/thread_annotations.h"
 
 namespace socnav::common::dds {
 
@@ -51,11 +51,12 @@ class BatchingReader {
   // empty when nothing arrived. Valid until the next Pop, whose storage it reuses. One consumer
   // thread.
   const Samples<T>& Pop(std::chrono::nanoseconds timeout) {
-    std::unique_lock<std::mutex> lock(mu_);
+    MutexLock lock(mu_);
     // Samples stay in the reader only while the pass buffer is full, so these are the oldest.
     if (filling_.size() == 0) reader_.TakeMore(filling_);
-    if (filling_.size() == 0 && ring_.wait_for(lock, timeout, [this] { return Arrived(); })) {
-      ring_.wait_for(lock, linger_, [this] { return Full(); });
+    if (filling_.size() == 0 &&
+        lock.WaitFor(ring_, timeout, [this]() SOCNAV_REQUIRES(mu_) { return Arrived(); })) {
+      lock.WaitFor(ring_, linger_, [this]() SOCNAV_REQUIRES(mu_) { return Full(); });
     }
     pass_.Swap(filling_);
     filling_.Clear();
@@ -85,22 +86,23 @@ class BatchingReader {
     auto* self = static_cast<BatchingReader*>(arg);
     bool ring = false;
     {
-      std::lock_guard<std::mutex> lock(self->mu_);
+      MutexLock lock(self->mu_);
       const bool was_empty = !self->Arrived();
       if (self->reader_.TakeMore(self->filling_) > 0) ring = was_empty || self->Full();
     }
     if (ring) self->ring_.notify_one();
   }
 
-  bool Arrived() const { return filling_.size() > 0; }                  // mu_
-  bool Full() const { return filling_.size() == filling_.capacity(); }  // mu_
+  bool Arrived() const SOCNAV_REQUIRES(mu_) { return filling_.size() > 0; }
+  bool Full() const SOCNAV_REQUIRES(mu_) { return filling_.size() == filling_.capacity(); }
 
   Reader<T> reader_;
   const std::chrono::nanoseconds linger_;
-  std::mutex mu_;
+  Mutex mu_;
   std::condition_variable ring_;
-  Samples<T> filling_;  // taken by the listener (or by Pop), not yet handed out; mu_
-  Samples<T> pass_;     // the consumer's, returned by Pop
+  // Taken by the listener (or by Pop), not yet handed out.
+  Samples<T> filling_ SOCNAV_GUARDED_BY(mu_);
+  Samples<T> pass_;  // the consumer's, returned by Pop
 };
 
 }  // namespace socnav::common::dds

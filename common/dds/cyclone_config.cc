@@ -1,10 +1,10 @@
 #include "common/dds/cyclone_config.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <fstream>
 #include <stdexcept>
-
-#include "fmt/format.h"
 
 namespace socnav::common::dds {
 namespace {

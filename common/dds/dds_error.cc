@@ -1,6 +1,6 @@
 #include "common/dds/dds_error.h"
 
-#include "fmt/format.h"
+#include <fmt/format.h>
 
 namespace socnav::common::dds {
 

@@ -1,8 +1,9 @@
 #include "common/dds/open_domain.h"
 
+#include <fmt/format.h>
+
 #include "common/dds/cyclone_config.h"
 #include "common/dds/dds_error.h"
-#include "fmt/format.h"
 
 namespace socnav::common::dds {
 

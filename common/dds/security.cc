@@ -1,10 +1,10 @@
 #include "common/dds/security.h"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-
-#include "fmt/format.h"
 
 namespace socnav::common::dds {
 namespace {

@@ -3,7 +3,6 @@
 
 #include <chrono>
 #include <cstdint>
-#include <mutex>
 #include <string>
 
 #include "common/dds/dds_error.h"
@@ -12,6 +11,7 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/topic.h"
+#include "common/thread_annotations.h"
 
 namespace socnav::common::dds {
 
@@ -31,8 +31,8 @@ namespace internal {
 // with the switch set for that writer alone.
 inline dds_entity_t CreateWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
                                  Sending sending, const std::string& topic_name) {
-  static std::mutex creation;
-  std::lock_guard<std::mutex> lock(creation);
+  static Mutex creation;
+  MutexLock lock(creation);
   const bool batched = sending == Sending::kBatched;
   if (batched) dds_write_set_batch(true);
   const dds_entity_t writer = dds_create_writer(participant, topic, qos, nullptr);

@@ -9,7 +9,7 @@
 
 #include "common/config_loader.h"
 #include "common/dds/open_domain.h"
-#include "common/malloc_tuning.h"
+#include "common/process/malloc_tuning.h"
 
 namespace socnav::common::process {
 namespace {

@@ -7,14 +7,17 @@
 # (ParticipantIndex auto). A job on one node needs no overlay: the config's loopback default.
 #
 # Usage: node-config.sh RUN_CONFIG OUT_DIR [--self NAME] [--nodes NAME=ADDR,NAME=ADDR,...]
+#          [--build-dir D]
 #
 # Writes OUT_DIR/node-<NAME>.textproto (several nodes only) and prints one line saying what it
 # did. NAME is the Slurm node name ($SLURMD_NODENAME). The nodes are the job's
 # (scontrol show hostnames "$SLURM_JOB_NODELIST"), each at its NodeAddr (scontrol show node),
-# resolved with getent; --self and --nodes replace those (to try it outside a job).
+# resolved with getent; --self and --nodes replace those (to try it outside a job). The config is
+# read with D/common/socnav-config (--build-dir; default this checkout's build/release).
 # This node's address is the source address of its route to the first other node, or the
 # address of $SOCNAV_DDS_INTERFACE (an interface name such as eth0, or an address) when set.
-# Exit status: 0; 1 when a node's address cannot be found; 3 when net.core.rmem_max is so low
+# Exit status: 0; 1 when a node's address cannot be found; 2 for bad arguments or a config
+# socnav-config rejects; 3 when net.core.rmem_max is so low
 # that every process here would exit 3 (the kernel grants at most twice rmem_max), after printing
 # the sysctl command to run (also printed, as a warning only, when it is below the buffer).
 set -euo pipefail
@@ -29,10 +32,12 @@ out_dir=$2
 shift 2
 self="${SLURMD_NODENAME:-$(hostname -s)}"
 nodes_arg=""
+build_dir="$(dirname "$(readlink -f "$0")")/../../build/release"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --self) self="$2"; shift 2 ;;
     --nodes) nodes_arg="$2"; shift 2 ;;
+    --build-dir) build_dir="$2"; shift 2 ;;
     *) echo "node-config.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -40,13 +45,13 @@ done
 say() { echo "node-config $self: $*" >&2; }
 
 # dds.receive_buffer_mb of the config: the last one set (an overlay's wins), default 8.
-buffer_mb=$(sed 's/#.*//' "$run_config" | grep -o 'receive_buffer_mb: *[0-9]*' |
-  tail -n 1 | grep -o '[0-9]*$' || true)
-buffer_bytes=$((${buffer_mb:-8} * 1024 * 1024))
+buffer_mb=$("$build_dir/common/socnav-config" --config "$run_config" \
+  --print-field dds.receive_buffer_mb)
+buffer_bytes=$((buffer_mb * 1024 * 1024))
 rmem_max=$(cat /proc/sys/net/core/rmem_max)
 if ((rmem_max < buffer_bytes)); then
   say "net.core.rmem_max is $rmem_max, below the $buffer_bytes bytes of" \
-    "dds.receive_buffer_mb ${buffer_mb:-8}: as root on $self run" \
+    "dds.receive_buffer_mb $buffer_mb: as root on $self run" \
     "'sysctl -w net.core.rmem_max=$buffer_bytes'" \
     "(and net.core.rmem_max=$buffer_bytes in /etc/sysctl.d/ to keep it)"
   if ((buffer_bytes > 2 * rmem_max)); then
@@ -77,7 +82,7 @@ resolve() {
 
 mapfile -t nodes < <(node_lines)
 if [[ ${#nodes[@]} -le 1 ]]; then
-  say "one node: loopback DDS (no peers), receive buffer ${buffer_mb:-8} MiB," \
+  say "one node: loopback DDS (no peers), receive buffer $buffer_mb MiB," \
     "rmem_max $rmem_max"
   exit 0
 fi
@@ -131,4 +136,4 @@ interface=${SOCNAV_DDS_INTERFACE:-$own}
 } >"$out.tmp"
 mv "$out.tmp" "$out"
 say "${#nodes[@]} nodes: peers [${peer_list//,/, }], interface $interface, receive buffer" \
-  "${buffer_mb:-8} MiB, rmem_max $rmem_max; wrote $out"
+  "$buffer_mb MiB, rmem_max $rmem_max; wrote $out"

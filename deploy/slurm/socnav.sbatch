@@ -31,7 +31,7 @@
 # "# socnav-overlay" setting dds.peers (every node) and dds.interface (this node).
 #
 # Watch it in RUN_DIR/logs/monitor.log, in this job's output (what started, restarted,
-# stopped) or live: srun --jobid <job> --overlap <build>/common/socnav-monitor --config
+# stopped) or live: srun --jobid <job> --overlap <build>/monitor/socnav-monitor --config
 # RUN_DIR/config.textproto [--domain N] (on several nodes the config of the node it runs on,
 # RUN_DIR/slurm/node-<node>.textproto). Stop it with scancel --signal=TERM <job>: each process
 # gets SIGTERM and ends in its own time (the learner checkpoints), then the job completes; plain
@@ -70,6 +70,8 @@ if [[ -z "$root" ]]; then
   fi
 fi
 root=$(readlink -f "$root")
+# shellcheck source=deploy/lib.sh
+source "$root/deploy/lib.sh"
 
 config=${SOCNAV_CONFIG:-$root/deploy/configs/quickstart.textproto}
 run_dir=${SOCNAV_RUN_DIR:-}
@@ -110,8 +112,8 @@ actors=$((ntasks - ${#fixed[@]}))
 [[ -f "$config" ]] || bad_usage "no config file '$config'"
 config=$(readlink -f "$config")
 build_dir=$(readlink -m "$build_dir")
-for bin in replay/socnav-replay common/socnav-monitor learner/socnav-learner \
-  modelserver/socnav-modelserver actors/socnav-robot actors/socnav-actor; do
+for bin in common/socnav-config replay/socnav-replay monitor/socnav-monitor \
+  learner/socnav-learner modelserver/socnav-modelserver actors/socnav-robot actors/socnav-actor; do
   if [[ ! -x "$build_dir/$bin" ]]; then
     echo "socnav.sbatch: no executable $build_dir/$bin; build it with:" >&2
     echo "  cmake --build $build_dir --target $(basename "$bin")" >&2
@@ -119,12 +121,12 @@ for bin in replay/socnav-replay common/socnav-monitor learner/socnav-learner \
   fi
 done
 
-# run.name of the config (the first `name:` inside `run { ... }`), else the file's base name.
-run_name="$(tr '\n' ' ' <"$config" | sed -n 's/.*\brun *{[^}]*\bname: *"\([^"]*\)".*/\1/p')"
-[[ -n "$run_name" ]] || run_name="$(basename "$config" .textproto)"
-run_name="${run_name//[^A-Za-z0-9._-]/_}"
-[[ -n "$run_dir" ]] ||
-  run_dir="$root/runs/$run_name-$(date -u +%Y%m%dT%H%M%SZ)-job$SLURM_JOB_ID"
+# Without --run-dir: runs/<run.name of the config (its default when unset)>-<UTC time>-job<id>.
+if [[ -z "$run_dir" ]]; then
+  run_name=$("$build_dir/common/socnav-config" --config "$config" --print-field run.name)
+  run_name="${run_name//[^A-Za-z0-9._-]/_}"
+  run_dir="$root/$(run_dir_name "$run_name")-job$SLURM_JOB_ID"
+fi
 run_dir=$(readlink -m "$run_dir")
 mkdir -p "$run_dir/logs" "$run_dir/slurm"
 rm -f "$run_dir"/slurm/ready-* "$run_dir/slurm/failed-$SLURM_JOB_ID" "$run_dir"/slurm/node-*
@@ -147,7 +149,8 @@ fi
 
 # Each node checks its receive buffer limit and writes its DDS config (several nodes).
 if ! srun --nodes="${#nodes[@]}" --ntasks="${#nodes[@]}" --ntasks-per-node=1 \
-  bash "$root/deploy/slurm/node-config.sh" "$run_dir/config.textproto" "$run_dir/slurm"; then
+  bash "$root/deploy/slurm/node-config.sh" "$run_dir/config.textproto" "$run_dir/slurm" \
+  --build-dir "$build_dir"; then
   echo "socnav.sbatch: deploy/slurm/node-config.sh failed on a node (above); not starting" >&2
   exit 1
 fi

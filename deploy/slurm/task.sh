@@ -53,7 +53,7 @@ config="$run_dir/slurm/node-$node.textproto"
 binary="$build_dir/$kind/socnav-$kind"
 case "$kind" in
   actor | robot) binary="$build_dir/actors/socnav-$kind" ;;
-  monitor) binary="$build_dir/common/socnav-monitor" ;;
+  monitor) binary="$build_dir/monitor/socnav-monitor" ;;
 esac
 
 say() { echo "task $name@$node: $*" >&2; }

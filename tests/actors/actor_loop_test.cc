@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "actors/torch_policy.h"
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 #include "sim/agent_state.h"
 #include "sim/crowd_env.h"
 #include "tests/actors/actor_test_util.h"
@@ -73,8 +73,8 @@ TEST(ActorLoop, RecordsAreContiguousPerEpisode) {
   for (int i = 0; i < 130; ++i) loop.Step();  // 50-step episodes: several per world
   loop.Flush();
 
-  std::map<std::tuple<uint32_t, uint32_t, uint64_t>, std::vector<replay::StepRecord>> episodes;
-  for (const replay::StepRecord& r : sink.Records()) {
+  std::map<std::tuple<uint32_t, uint32_t, uint64_t>, std::vector<common::StepRecord>> episodes;
+  for (const common::StepRecord& r : sink.Records()) {
     EXPECT_EQ(r.actor, 3u);
     EXPECT_EQ(r.scan_mm.size(), cfg.laser().beams());
     episodes[{r.world, r.agent, r.episode}].push_back(r);
@@ -89,7 +89,7 @@ TEST(ActorLoop, RecordsAreContiguousPerEpisode) {
         EXPECT_FALSE(records[k].terminal || records[k].truncated);
       }
     }
-    const replay::StepRecord& end = records.back();
+    const common::StepRecord& end = records.back();
     finished += end.terminal || end.truncated;
   }
   EXPECT_EQ(finished, sink.episodes.size());
@@ -102,7 +102,7 @@ TEST(ActorLoop, MainAgentOnlyByDefault) {
   CollectingSink sink;
   ActorLoop loop(SmallConfig(), Options(2, false), policy, &sink);
   for (int i = 0; i < 60; ++i) loop.Step();
-  for (const replay::StepRecord& r : sink.Records()) EXPECT_EQ(r.agent, 0u);
+  for (const common::StepRecord& r : sink.Records()) EXPECT_EQ(r.agent, 0u);
   for (const EpisodeReport& e : sink.episodes) EXPECT_EQ(e.agent, 0u);
   EXPECT_EQ(sink.episodes.size(), loop.counters().episodes);
 }
@@ -118,14 +118,14 @@ TEST(ActorLoop, FlagsAndRewardsMatchCrowdEnv) {
   env.Reset();
   const sim::Velocity command =
       sim::ActionToCommand(kAction[0], kAction[1], sim::LimitsFromConfig(cfg.sim()));
-  std::vector<replay::StepRecord> expected;
+  std::vector<common::StepRecord> expected;
   for (int i = 0; i < 70; ++i) {
     if (env.done()) env.Reset();
     std::vector<sim::Velocity> commands(env.num_agents(), command);
     const auto& steps = env.Step(commands);
     for (uint32_t a = 0; a < steps.size(); ++a) {
       if (!steps[a].active) continue;
-      replay::StepRecord r;
+      common::StepRecord r;
       r.agent = a;
       r.reward = static_cast<float>(steps[a].reward.total());
       r.terminal = steps[a].terminal;
@@ -136,8 +136,8 @@ TEST(ActorLoop, FlagsAndRewardsMatchCrowdEnv) {
     }
     loop.Step();
   }
-  std::vector<replay::StepRecord> got;
-  for (const replay::StepRecord& r : sink.Records()) {
+  std::vector<common::StepRecord> got;
+  for (const common::StepRecord& r : sink.Records()) {
     if (r.step > 0) got.push_back(r);
   }
   ASSERT_EQ(got.size(), expected.size());
@@ -166,7 +166,7 @@ TEST(ActorLoop, SwapChangesTheVersionOfLaterRecordsOnly) {
   for (int i = 0; i < 5; ++i) loop.Step();
   ASSERT_EQ(sink.batches.size(), before + 5);
   for (std::size_t b = 0; b < sink.batches.size(); ++b) {
-    for (const replay::StepRecord& r : sink.batches[b]) {
+    for (const common::StepRecord& r : sink.batches[b]) {
       if (r.step == 0) continue;
       EXPECT_EQ(r.policy_version, b < before ? 3u : 7u) << "batch " << b;
     }
@@ -184,7 +184,7 @@ TEST(ActorLoop, WarmupTakesRandomActionsWithoutThePolicy) {
   for (int i = 0; i < 5; ++i) loop.Step();
   EXPECT_TRUE(policy->sizes.empty());
   bool varied = false;
-  for (const replay::StepRecord& r : sink.Records()) {
+  for (const common::StepRecord& r : sink.Records()) {
     if (r.step == 0) continue;
     for (float a : r.action) {
       EXPECT_GE(a, -1.0f);
@@ -216,13 +216,13 @@ TEST(ActorLoop, RealPolicyGivesActionsInRange) {
   cfg.mutable_td3()->set_exploration_noise_start(0.5);
   cfg.mutable_td3()->set_exploration_noise_end(0.5);
   torch::manual_seed(1);
-  auto net = std::make_shared<common::PolicyActor>(cfg);
+  auto net = std::make_shared<common::nn::PolicyActor>(cfg);
   CollectingSink sink;
   ActorLoop loop(cfg, Options(2, true), std::make_shared<TorchPolicy>(net, 4, torch::kCPU), &sink);
   for (int i = 0; i < 8; ++i) loop.Step();
   const auto records = sink.Records();
   EXPECT_GT(records.size(), 8u * 2u);  // k = 0 of 8 agents, then one per running agent and step
-  for (const replay::StepRecord& r : records) {
+  for (const common::StepRecord& r : records) {
     EXPECT_EQ(r.scan_mm.size(), cfg.laser().beams());
     if (r.step == 0) continue;
     EXPECT_EQ(r.policy_version, 4u);

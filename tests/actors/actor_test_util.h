@@ -6,7 +6,7 @@
 
 #include "actors/actor_loop.h"
 #include "common/config_loader.h"
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::actors::testing {
 
@@ -27,19 +27,19 @@ inline config::Config SmallConfig() {
 
 class CollectingSink : public ActorSink {
  public:
-  void OnBatch(std::vector<replay::StepRecord> records) override {
+  void OnBatch(std::vector<common::StepRecord> records) override {
     batches.push_back(std::move(records));
   }
   void OnEpisode(const EpisodeReport& report) override { episodes.push_back(report); }
 
   // Every record of every batch, in order.
-  std::vector<replay::StepRecord> Records() const {
-    std::vector<replay::StepRecord> out;
+  std::vector<common::StepRecord> Records() const {
+    std::vector<common::StepRecord> out;
     for (const auto& b : batches) out.insert(out.end(), b.begin(), b.end());
     return out;
   }
 
-  std::vector<std::vector<replay::StepRecord>> batches;
+  std::vector<std::vector<common::StepRecord>> batches;
   std::vector<EpisodeReport> episodes;
 };
 

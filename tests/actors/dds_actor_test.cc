@@ -19,11 +19,11 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
-#include "common/policy_net.h"
-#include "common/tensor_bundle.h"
+#include "common/nn/policy_net.h"
+#include "common/weights/tensor_bundle.h"
 #include "tests/actors/actor_test_util.h"
 
 namespace socnav::actors {
@@ -62,7 +62,7 @@ bool StepUntil(DdsActor& actor, const std::function<bool()>& done,
 
 // Takes every batch `reader` holds; returns their sequence numbers and appends their records.
 std::vector<uint64_t> TakeSequences(const dds::Reader<wire::TransitionBatch>& reader,
-                                    std::vector<replay::StepRecord>* records = nullptr) {
+                                    std::vector<common::StepRecord>* records = nullptr) {
   std::vector<uint64_t> out;
   dds::Samples<wire::TransitionBatch> samples(64);
   while (reader.Take(samples) > 0) {
@@ -70,7 +70,7 @@ std::vector<uint64_t> TakeSequences(const dds::Reader<wire::TransitionBatch>& re
       if (!samples.valid(i)) continue;
       out.push_back(samples[i].sequence_number);
       if (records == nullptr) continue;
-      std::vector<replay::StepRecord> decoded;
+      std::vector<common::StepRecord> decoded;
       dds::DecodeBatch(samples[i], &decoded);
       records->insert(records->end(), decoded.begin(), decoded.end());
     }
@@ -87,13 +87,13 @@ TEST(DdsActor, PublishesContiguousSequencesFromOne) {
   ASSERT_TRUE(reader.WaitForMatch(1, seconds(5)));
 
   std::vector<uint64_t> got;
-  std::vector<replay::StepRecord> records;
+  std::vector<common::StepRecord> records;
   ASSERT_TRUE(StepUntil(actor, [&] {
     for (uint64_t s : TakeSequences(reader, &records)) got.push_back(s);
     return got.size() >= 12;
   }));
   for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], i + 1);
-  for (const replay::StepRecord& r : records) EXPECT_EQ(r.actor, 5u);
+  for (const common::StepRecord& r : records) EXPECT_EQ(r.actor, 5u);
   EXPECT_EQ(actor.counters().resent_batches, 0u);
 }
 
@@ -211,22 +211,22 @@ TEST(DdsActor, ResendsAfterTheTimeoutWithoutAcknowledgementAndRefusesForgedWater
 // A serialized bundle of a fresh actor network for `cfg`, as the learner publishes it.
 std::string GoodBundle(const config::Config& cfg, uint64_t version) {
   torch::manual_seed(version);
-  common::PolicyActor net(cfg);
-  return common::SerializeBundle(common::MakeBundle(common::ArchitectureId(cfg),
-                                                    common::ArchitectureHash(net), version,
-                                                    {common::ModuleEntry("actor", net)}));
+  common::nn::PolicyActor net(cfg);
+  return common::weights::SerializeBundle(common::weights::MakeBundle(
+      common::nn::ArchitectureId(cfg), common::weights::ArchitectureHash(net), version,
+      {common::weights::ModuleEntry("actor", net)}));
 }
 
 void WriteWeights(const dds::Writer<wire::PolicyWeights>& writer, const config::Config& cfg,
                   uint64_t version, std::string bytes, uint32_t checksum) {
   torch::manual_seed(0);
-  common::PolicyActor net(cfg);
-  std::string arch = common::ArchitectureId(cfg);
+  common::nn::PolicyActor net(cfg);
+  std::string arch = common::nn::ArchitectureId(cfg);
   wire::PolicyWeights w{};
   w.policy_id = 0;
   w.version = version;
   w.architecture_id = arch.data();
-  w.architecture_hash = common::ArchitectureHash(net);
+  w.architecture_hash = common::weights::ArchitectureHash(net);
   w.bundle._buffer = reinterpret_cast<uint8_t*>(bytes.data());
   w.bundle._length = w.bundle._maximum = static_cast<uint32_t>(bytes.size());
   w.bundle._release = false;
@@ -278,13 +278,13 @@ TEST(DdsActor, RejectsBadWeightsAndSwapsInGoodOnes) {
   EXPECT_EQ(actor.counters().weights_accepted, 1u);
   EXPECT_EQ(actor.counters().weights_rejected, 2u);
   TakeSequences(reader);
-  std::vector<replay::StepRecord> records;
+  std::vector<common::StepRecord> records;
   ASSERT_TRUE(StepUntil(actor, [&] {
     TakeSequences(reader, &records);
     return std::any_of(records.begin(), records.end(),
-                       [](const replay::StepRecord& r) { return r.step > 0; });
+                       [](const common::StepRecord& r) { return r.step > 0; });
   }));
-  for (const replay::StepRecord& r : records) {
+  for (const common::StepRecord& r : records) {
     if (r.step > 0) {
       EXPECT_EQ(r.policy_version, 6u);
     }

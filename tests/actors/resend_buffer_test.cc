@@ -14,8 +14,8 @@ using std::chrono::seconds;
 
 const SteadyTime kT0{};
 
-std::vector<replay::StepRecord> OneRecord(uint32_t step) {
-  replay::StepRecord r;
+std::vector<common::StepRecord> OneRecord(uint32_t step) {
+  common::StepRecord r;
   r.step = step;
   return {r};
 }

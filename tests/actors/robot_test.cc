@@ -33,9 +33,9 @@
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
 #include "common/dds/topic.h"
-#include "common/policy_net.h"
-#include "common/policy_weights.h"
-#include "common/tensor_bundle.h"
+#include "common/nn/policy_net.h"
+#include "common/weights/policy_weights.h"
+#include "common/weights/tensor_bundle.h"
 #include "sim/encoders.h"
 #include "sim/state_normalization.h"
 #include "tests/actors/actor_test_util.h"
@@ -236,15 +236,15 @@ uint32_t Crc(const std::string& bytes) {
 }
 
 // Publishes `bytes` as `version` of cfg's architecture under `checksum`.
-void PublishBytes(common::WeightsPublisher& publisher, const config::Config& cfg, uint64_t version,
-                  std::string bytes, uint32_t checksum) {
+void PublishBytes(common::weights::WeightsPublisher& publisher, const config::Config& cfg,
+                  uint64_t version, std::string bytes, uint32_t checksum) {
   torch::manual_seed(0);
-  const common::PolicyActor net(cfg);
-  std::string arch = common::ArchitectureId(cfg);
+  const common::nn::PolicyActor net(cfg);
+  std::string arch = common::nn::ArchitectureId(cfg);
   wire::PolicyWeights w{};
   w.version = version;
   w.architecture_id = arch.data();
-  w.architecture_hash = common::ArchitectureHash(net);
+  w.architecture_hash = common::weights::ArchitectureHash(net);
   w.bundle._buffer = reinterpret_cast<uint8_t*>(bytes.data());
   w.bundle._length = w.bundle._maximum = static_cast<uint32_t>(bytes.size());
   w.checksum = checksum;
@@ -253,10 +253,10 @@ void PublishBytes(common::WeightsPublisher& publisher, const config::Config& cfg
 
 std::string GoodBytes(const config::Config& cfg, uint64_t version) {
   torch::manual_seed(version);
-  const common::PolicyActor net(cfg);
-  return common::SerializeBundle(common::MakeBundle(common::ArchitectureId(cfg),
-                                                    common::ArchitectureHash(net), version,
-                                                    {common::ModuleEntry("actor", net)}));
+  const common::nn::PolicyActor net(cfg);
+  return common::weights::SerializeBundle(common::weights::MakeBundle(
+      common::nn::ArchitectureId(cfg), common::weights::ArchitectureHash(net), version,
+      {common::weights::ModuleEntry("actor", net)}));
 }
 
 TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
@@ -264,7 +264,7 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   cfg.mutable_robot()->set_rate_hz(100.0);
   dds::Domain domain(TestOptions(145));
   dds::Participant learner(domain);
-  common::WeightsPublisher publisher(cfg, learner);
+  common::weights::WeightsPublisher publisher(cfg, learner);
   RobotNode node(cfg, std::make_unique<SimRobotDriver>(cfg, 3), domain);
   std::atomic<bool> stop{false};
   std::thread control([&] { node.Run(stop, std::chrono::nanoseconds(0)); });
@@ -276,7 +276,7 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   std::unique_ptr<std::thread, decltype(stop_and_join)> joined(&control, stop_and_join);
 
   torch::manual_seed(1);
-  publisher.Publish(common::PolicyActor(cfg), 1);
+  publisher.Publish(common::nn::PolicyActor(cfg), 1);
   ASSERT_TRUE(WaitUntil([&] { return node.counters().control.policy_version == 1; }));
 
   const uint64_t ticks_before = node.counters().control.ticks;
@@ -293,9 +293,9 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   config::Config wide = cfg;
   wide.mutable_policy()->set_head_hidden(24);
   dds::Participant other(domain);
-  common::WeightsPublisher wrong(wide, other);
+  common::weights::WeightsPublisher wrong(wide, other);
   torch::manual_seed(4);
-  wrong.Publish(common::PolicyActor(wide), 4);
+  wrong.Publish(common::nn::PolicyActor(wide), 4);
   ASSERT_TRUE(WaitUntil([&] { return node.counters().weights_rejected == 3; }));
   // The loop went on under the old policy.
   const uint64_t ticks_after_bad = node.counters().control.ticks;
@@ -305,7 +305,7 @@ TEST(RobotNode, RejectsBadBlobsWhileTheLoopKeepsTickingAndSwapsInGoodOnes) {
   EXPECT_EQ(node.counters().control.swaps, 1u);
 
   torch::manual_seed(5);
-  publisher.Publish(common::PolicyActor(cfg), 5);
+  publisher.Publish(common::nn::PolicyActor(cfg), 5);
   ASSERT_TRUE(WaitUntil([&] { return node.counters().control.policy_version == 5; }));
   const uint64_t ticks_at_swap = node.counters().control.ticks;
   ASSERT_TRUE(WaitUntil([&] { return node.counters().control.ticks > ticks_at_swap + 5; }));
@@ -373,11 +373,11 @@ TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
 
   dds::Domain domain(TestOptions(146));
   dds::Participant learner(domain);
-  common::WeightsPublisher publisher(cfg, learner);
+  common::weights::WeightsPublisher publisher(cfg, learner);
   dds::Topic<wire::Stats> stats_topic(learner);
   dds::Reader<wire::Stats> stats(learner, stats_topic, dds::qos::Stats());
   torch::manual_seed(1);
-  const common::PolicyActor net(cfg);
+  const common::nn::PolicyActor net(cfg);
   publisher.Publish(net, 7);  // transient-local: the robot gets it whenever it joins
 
   std::map<std::string, double> values;

@@ -1,4 +1,4 @@
-// DDS wrappers, QoS profiles, generated Cyclone config and the StepRecord codec. Every test runs
+// DDS wrappers, QoS profiles, generated Cyclone config and the wire codec. Every test runs
 // on a domain id of its own (180-189), loopback only, inside this process.
 
 #include <gtest/gtest.h>
@@ -21,8 +21,8 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
 #include "tests/replay/test_records.h"
 
@@ -52,7 +52,7 @@ TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
   ASSERT_TRUE(writer.WaitForMatch(1, seconds(5)));
 
   std::mt19937 rng(1);
-  std::vector<replay::StepRecord> steps;
+  std::vector<common::StepRecord> steps;
   for (uint32_t i = 0; i < 64; ++i) steps.push_back(RandomRecord(rng, 7, i, 360));
   BatchEncoder encoder;
   writer.Write(encoder.Encode(7, 42, steps));
@@ -65,7 +65,7 @@ TEST(DdsTransport, TransitionBatchRoundTripKeepsEveryField) {
   EXPECT_EQ(got.actor, 7u);
   EXPECT_EQ(got.sequence_number, 42u);
   ASSERT_EQ(StepCount(got), 64u);
-  std::vector<replay::StepRecord> decoded;
+  std::vector<common::StepRecord> decoded;
   DecodeBatch(got, &decoded);
   ASSERT_EQ(decoded.size(), 64u);
   for (uint32_t i = 0; i < 64; ++i) ExpectSameRecord(decoded[i], steps[i]);
@@ -81,7 +81,7 @@ TEST(DdsTransport, BatchedWriterAndBatchingReaderDeliverEveryBatchInOrder) {
   ASSERT_TRUE(writer.WaitForMatch(1, seconds(5)));
 
   std::mt19937 rng(2);
-  std::vector<replay::StepRecord> steps;
+  std::vector<common::StepRecord> steps;
   for (uint32_t i = 0; i < 32; ++i) steps.push_back(RandomRecord(rng, 3, i, 360));
   BatchEncoder encoder;
   constexpr uint64_t kBatches = 50;
@@ -256,7 +256,7 @@ TEST(DdsTransport, RequestReplyClientsGetOnlyTheirOwnReplies) {
 
 TEST(DdsStepCodec, EncodeThenDecodeKeepsEveryFieldInColumns) {
   std::mt19937 rng(2);
-  std::vector<replay::StepRecord> in;
+  std::vector<common::StepRecord> in;
   for (uint32_t i = 0; i < 5; ++i) in.push_back(RandomRecord(rng, 3, 17 + i, 360));
   BatchEncoder encoder;
   const wire::TransitionBatch& batch = encoder.Encode(3, 8, in);
@@ -268,7 +268,7 @@ TEST(DdsStepCodec, EncodeThenDecodeKeepsEveryFieldInColumns) {
   EXPECT_EQ(batch.scan_mm._buffer[360 + 7], in[1].scan_mm[7]);  // step 1's scan follows step 0's
   EXPECT_FALSE(batch.scan_mm._release);
 
-  std::vector<replay::StepRecord> out(9);  // longer than needed: resized to the batch
+  std::vector<common::StepRecord> out(9);  // longer than needed: resized to the batch
   out[0].scan_mm.assign(720, 1);
   DecodeBatch(batch, &out);
   ASSERT_EQ(out.size(), in.size());
@@ -285,7 +285,7 @@ TEST(DdsStepCodec, EncodeThenDecodeKeepsEveryFieldInColumns) {
 
 TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedBatch) {
   std::mt19937 rng(3);
-  const std::vector<replay::StepRecord> good = {RandomRecord(rng, 1, 5, 360),
+  const std::vector<common::StepRecord> good = {RandomRecord(rng, 1, 5, 360),
                                                 RandomRecord(rng, 1, 6, 360)};
   StepLimits limits;
   limits.beams = 360;
@@ -300,7 +300,7 @@ TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedBatch) {
   const float inf = std::numeric_limits<float>::infinity();
   struct Case {
     const char* kind;
-    std::function<void(std::vector<replay::StepRecord>*)> corrupt;
+    std::function<void(std::vector<common::StepRecord>*)> corrupt;
   };
   const std::vector<Case> cases = {
       {"scan_length",
@@ -318,7 +318,7 @@ TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedBatch) {
       {"policy_version", [](auto* s) { (*s)[1].policy_version = 1001; }},
   };
   for (const Case& c : cases) {
-    std::vector<replay::StepRecord> bad = good;
+    std::vector<common::StepRecord> bad = good;
     c.corrupt(&bad);
     const std::optional<std::string> reason = ValidateBatch(encoder.Encode(1, 9, bad), limits);
     ASSERT_TRUE(reason.has_value()) << c.kind;
@@ -334,11 +334,11 @@ TEST(DdsStepCodec, ValidationNamesEachKindOfMalformedBatch) {
   const std::string reason = ValidateBatch(short_pose, limits).value();
   EXPECT_EQ(ReasonKind(reason), "column_length");
   EXPECT_NE(reason.find("pose"), std::string::npos) << reason;
-  std::vector<replay::StepRecord> out;
+  std::vector<common::StepRecord> out;
   EXPECT_THROW(DecodeBatch(short_pose, &out), std::invalid_argument);
 
   // Without a version policy any version is accepted.
-  std::vector<replay::StepRecord> future = good;
+  std::vector<common::StepRecord> future = good;
   future[0].policy_version = 1u << 30;
   EXPECT_EQ(ValidateBatch(encoder.Encode(1, 9, future), StepLimits{360, {}}), std::nullopt);
 }

@@ -24,10 +24,10 @@
 #include <vector>
 
 #include "common/config_loader.h"
+#include "replay/log_codec.h"
 #include "replay/replay_service.h"
 #include "replay/sample.h"
 #include "replay/segment_log.h"
-#include "replay/step_record_codec.h"
 #include "sim/encoders.h"
 #include "tests/integration/process_util.h"
 
@@ -146,7 +146,7 @@ TEST_F(ActorReplayTest, EveryPublishedStepIsStoredContiguouslyAndRebuildsTheActo
     EXPECT_EQ(b.sequence, ++last_sequence[b.actor]) << "actor " << b.actor;
     Published& s = stored[b.actor];
     ++s.batches;
-    for (const replay::StepRecord& r : b.records) {
+    for (const common::StepRecord& r : b.records) {
       EXPECT_EQ(r.actor, b.actor);
       ++s.records;
       s.transitions += r.step >= 1;
@@ -174,7 +174,7 @@ TEST_F(ActorReplayTest, EveryPublishedStepIsStoredContiguouslyAndRebuildsTheActo
   };
   std::map<std::tuple<uint32_t, uint32_t, uint32_t>, Stream> streams;
   for (const replay::StepBatch& b : batches_) {
-    for (const replay::StepRecord& r : b.records) {
+    for (const common::StepRecord& r : b.records) {
       Stream& s = streams[{r.actor, r.world, r.agent}];
       if (s.episodes == 0 || r.episode != s.episode) {
         if (s.episodes > 0) {

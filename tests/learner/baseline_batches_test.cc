@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "actors/actor_loop.h"
-#include "common/policy_net.h"
+#include "common/nn/policy_net.h"
 #include "learner/batch_assembly.h"
 #include "learner/learner.h"
 #include "learner/td3.h"
@@ -146,12 +146,12 @@ TEST_P(TrunksInTd3, AFewUpdatesOnAssembledRealSamplesRun) {
   for (uint32_t k = 1; k <= 8; ++k) real.push_back(testing::MakeSample(cfg, k, k == 8, false));
   const Td3Batch batch = assembler.Assemble(real, {});
   std::vector<int64_t> want{8};
-  for (const int64_t d : common::LaserShape(cfg)) want.push_back(d);
+  for (const int64_t d : common::nn::LaserShape(cfg)) want.push_back(d);
   ASSERT_EQ(batch.state.laser.sizes(), torch::IntArrayRef(want));
 
   Td3 td3(
-      cfg.td3(), [&] { return std::make_shared<common::PolicyActor>(cfg); },
-      [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), [&] { return std::make_shared<common::nn::PolicyActor>(cfg); },
+      [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
   std::vector<torch::Tensor> before;
   for (const torch::Tensor& p : td3.actor()->parameters()) before.push_back(p.detach().clone());
   bool actor_updated = false;

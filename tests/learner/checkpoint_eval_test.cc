@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "common/tensor_bundle.h"
+#include "common/weights/tensor_bundle.h"
 #include "learner/learner.h"
 #include "tests/learner/learner_test_util.h"
 #include "tests/support/read_file.h"
@@ -33,7 +33,7 @@ using testing::TinyConfig;
 // checkpointed; returns the checkpoint's path.
 std::string TrainEvaluateAndCheckpoint(const config::Config& cfg, const fs::path& run) {
   Learner learner(cfg, {run.string(), false, false}, torch::kCPU,
-                  [](const common::PolicyActor&, uint64_t) {});
+                  [](const common::nn::PolicyActor&, uint64_t) {});
   learner.Start();
   std::vector<replay::TransitionSample> real;
   for (uint32_t k = 1; k <= 4; ++k) real.push_back(MakeSample(cfg, k, k == 4, false));
@@ -114,7 +114,7 @@ TEST(CheckpointEvalErrors, OtherNetworksAreRefusedNamingTheFile) {
   std::string checkpoint;
   {
     Learner learner(cfg, {run.string(), false, false}, torch::kCPU,
-                    [](const common::PolicyActor&, uint64_t) {});
+                    [](const common::nn::PolicyActor&, uint64_t) {});
     learner.Start();
     checkpoint = learner.Checkpoint();
   }
@@ -126,7 +126,7 @@ TEST(CheckpointEvalErrors, OtherNetworksAreRefusedNamingTheFile) {
   try {
     EvaluateCheckpoint(other, options, torch::kCPU);
     FAIL() << "a checkpoint of other networks was accepted";
-  } catch (const common::BundleError& e) {
+  } catch (const common::weights::BundleError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("\"" + checkpoint + "\": ", 0), 0u) << e.what();
   }
   options.rounds = 0;

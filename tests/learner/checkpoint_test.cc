@@ -29,8 +29,8 @@ using testing::TinyConfig;
 std::unique_ptr<Td3> MakeTd3(const config::Config& cfg, uint64_t seed) {
   torch::manual_seed(seed);
   return std::make_unique<Td3>(
-      cfg.td3(), [&cfg] { return std::make_shared<common::PolicyActor>(cfg); },
-      [&cfg] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), [&cfg] { return std::make_shared<common::nn::PolicyActor>(cfg); },
+      [&cfg] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
 }
 
 Td3Batch Batch(const config::Config& cfg) {
@@ -60,8 +60,8 @@ TEST(Checkpoint, RoundTripIsBitExactAndTrainsOnIdentically) {
   EXPECT_EQ(loaded->policy_version, 7u);
   EXPECT_EQ(loaded->env_inserts, 1234u);
   EXPECT_EQ(b->updates(), a->updates());
-  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
-            common::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
+  EXPECT_EQ(common::weights::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
+            common::weights::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
 
   // The same next update (actor step included: policy delay 2 stays in phase).
   torch::manual_seed(5);
@@ -70,8 +70,8 @@ TEST(Checkpoint, RoundTripIsBitExactAndTrainsOnIdentically) {
   const Td3UpdateStats sb = b->Update(batch);
   EXPECT_EQ(sa.critic_loss, sb.critic_loss);
   EXPECT_EQ(sa.actor_loss.has_value(), sb.actor_loss.has_value());
-  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
-            common::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
+  EXPECT_EQ(common::weights::SerializeBundle(MakeCheckpoint(cfg, *b, counters)),
+            common::weights::SerializeBundle(MakeCheckpoint(cfg, *a, counters)));
 }
 
 TEST(Checkpoint, KeepsTheNewestTwo) {
@@ -115,16 +115,16 @@ TEST(Checkpoint, CorruptNewestFallsBackToTheOlderOneWithAWarning) {
   // Both bad: an error naming each file, and the networks untouched.
   std::ofstream(store.List()[1], std::ios::binary | std::ios::trunc) << "garbage";
   const std::unique_ptr<Td3> fresh = MakeTd3(cfg, 4);
-  const std::string before = common::SerializeBundle(MakeCheckpoint(cfg, *fresh, {}));
+  const std::string before = common::weights::SerializeBundle(MakeCheckpoint(cfg, *fresh, {}));
   try {
     store.LoadNewest(cfg, fresh.get(), nullptr);
     FAIL() << "no error";
-  } catch (const common::BundleError& e) {
+  } catch (const common::weights::BundleError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("ckpt-000000000020.bundle"), std::string::npos) << what;
     EXPECT_NE(what.find("ckpt-000000000010.bundle"), std::string::npos) << what;
   }
-  EXPECT_EQ(common::SerializeBundle(MakeCheckpoint(cfg, *fresh, {})), before);
+  EXPECT_EQ(common::weights::SerializeBundle(MakeCheckpoint(cfg, *fresh, {})), before);
 }
 
 TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
@@ -138,7 +138,9 @@ TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
   CheckpointStore store((dir / "ckpt").string());
   store.Save(cfg, *td3, {10, 0, 0, 4, 0});
   const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
-  EXPECT_EQ(common::ReadFileBytes(newest).rfind(std::string(common::kSignedMagic), 0), 0u);
+  EXPECT_EQ(
+      common::weights::ReadFileBytes(newest).rfind(std::string(common::weights::kSignedMagic), 0),
+      0u);
   const std::unique_ptr<Td3> restored = MakeTd3(cfg, 3);
   std::vector<std::string> warnings;
   ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 20u);
@@ -146,9 +148,9 @@ TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
   EXPECT_TRUE(LoadCheckpointActor(cfg, newest));
 
   // A byte changed in the newest: refused by name, the older (signed) one loads.
-  std::string bytes = common::ReadFileBytes(newest);
+  std::string bytes = common::weights::ReadFileBytes(newest);
   bytes[bytes.size() / 2] ^= 0x01;
-  common::WriteFileAtomically(bytes, newest);
+  common::weights::WriteFileAtomically(bytes, newest);
   ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 10u);
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("bad signature"), std::string::npos) << warnings[0];
@@ -159,7 +161,7 @@ TEST(Checkpoint, UnderSecurityFilesAreSignedAndOnlyTrustedOnesLoad) {
   try {
     LoadCheckpointActor(cfg, plain_file);
     FAIL() << "an unsigned checkpoint loaded under dds.security";
-  } catch (const common::BundleError& e) {
+  } catch (const common::weights::BundleError& e) {
     EXPECT_NE(std::string(e.what()).find("is not signed"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(LoadCheckpointActor(plain, plain_file)) << "and it still loads without security";
@@ -172,7 +174,7 @@ TEST(Checkpoint, AFileTooLargeToBeABundleFallsBackToTheOlderOne) {
   CheckpointStore store(dir.string());
   store.Save(cfg, *td3, {10, 0, 0, 4, 0});
   const std::string newest = store.Save(cfg, *td3, {20, 0, 0, 8, 0});
-  fs::resize_file(newest, common::kMaxBundleFileBytes + 1);  // sparse: no disk is used
+  fs::resize_file(newest, common::weights::kMaxBundleFileBytes + 1);  // sparse: no disk is used
   const std::unique_ptr<Td3> restored = MakeTd3(cfg, 3);
   std::vector<std::string> warnings;
   ASSERT_EQ(store.LoadNewest(cfg, restored.get(), &warnings)->updates, 10u);
@@ -190,7 +192,7 @@ TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
   try {
     RestoreCheckpoint(wider, MakeCheckpoint(cfg, *td3, {}), other.get());
     FAIL() << "no error";
-  } catch (const common::BundleError& e) {
+  } catch (const common::weights::BundleError& e) {
     EXPECT_NE(std::string(e.what()).find("architecture"), std::string::npos) << e.what();
   }
 }
@@ -206,7 +208,7 @@ TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
   const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),
                                                                 MakeImagined(cfg, 4, true)};
   std::vector<uint64_t> versions;
-  const auto record = [&versions](const common::PolicyActor&, uint64_t v) {
+  const auto record = [&versions](const common::nn::PolicyActor&, uint64_t v) {
     versions.push_back(v);
   };
   {

@@ -36,7 +36,7 @@ int Lines(const std::string& text) {
 TEST(Evaluation, RunsEveryAgentOfEveryScenarioOnTheActor) {
   const config::Config cfg = TinyConfig();
   torch::manual_seed(1);
-  common::PolicyActor actor(cfg);
+  common::nn::PolicyActor actor(cfg);
   const EvalResult a = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 9);
   ASSERT_EQ(a.episodes.size(), 4u * cfg.sim().num_agents());
   ASSERT_EQ(a.returns.size(), a.episodes.size());
@@ -56,7 +56,7 @@ TEST(Evaluation, RunsEveryAgentOfEveryScenarioOnTheActor) {
 TEST(EvalReport, WritesTablesCurveAndPng) {
   const config::Config cfg = TinyConfig();
   torch::manual_seed(2);
-  common::PolicyActor actor(cfg);
+  common::nn::PolicyActor actor(cfg);
   EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
   result.updates = 40;
   result.env_steps = 1234;
@@ -113,7 +113,7 @@ TEST(EvalReport, ACurveWithoutEnvStepsStillReadsAndGrows) {
   // A resumed run appends rows with env steps; the PNG falls back to updates for the mix.
   const config::Config cfg = TinyConfig();
   torch::manual_seed(2);
-  common::PolicyActor actor(cfg);
+  common::nn::PolicyActor actor(cfg);
   EvalResult result = EvaluatePolicy(cfg, actor, torch::kCPU, 1, 3);
   result.updates = 20;
   result.env_steps = 300;
@@ -174,7 +174,7 @@ TEST(LearnerEvaluation, EvaluatesEveryEvalEveryUpdatesAndAtTheEnd) {
   cfg.mutable_learner()->set_eval_rounds(1);
   const fs::path run = FreshDir("learner", "learner_eval");
   Learner learner(cfg, {run.string(), false, true}, torch::kCPU,
-                  [](const common::PolicyActor&, uint64_t) {});
+                  [](const common::nn::PolicyActor&, uint64_t) {});
   learner.Start();
   const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
   const std::vector<replay::ImaginedTransitionData> imagined = {
@@ -201,7 +201,7 @@ TEST(LearnerEvaluation, EvaluatesEachTimeTheEnvStepsPassAMultipleAndStopsAtTheBu
   cfg.mutable_learner()->set_eval_rounds(1);
   const fs::path run = FreshDir("learner", "learner_eval_env_steps");
   Learner learner(cfg, {run.string(), false, false}, torch::kCPU,
-                  [](const common::PolicyActor&, uint64_t) {});
+                  [](const common::nn::PolicyActor&, uint64_t) {});
   learner.Start();
   const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
   uint64_t updates = 0;
@@ -229,7 +229,7 @@ TEST(LearnerEvaluation, UnderStrictTheBudgetIsTheUpdatesItsEnvStepsGive) {
   cfg.mutable_mbpo()->set_schedule(config::STRICT);
   cfg.mutable_mbpo()->set_updates_per_step(3);
   Learner learner(cfg, {FreshDir("learner", "learner_strict_budget").string(), false, false},
-                  torch::kCPU, [](const common::PolicyActor&, uint64_t) {});
+                  torch::kCPU, [](const common::nn::PolicyActor&, uint64_t) {});
   learner.Start();
   const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false)};
   uint64_t updates = 0;

@@ -76,7 +76,7 @@ TEST(SocnavEvalProcess, WritesTheLibrarysTableForACheckpoint) {
   std::string checkpoint;
   {
     Learner learner(cfg, {(dir / "run").string(), false, false}, torch::kCPU,
-                    [](const common::PolicyActor&, uint64_t) {});
+                    [](const common::nn::PolicyActor&, uint64_t) {});
     learner.Start();
     checkpoint = learner.Checkpoint();
   }

@@ -8,14 +8,16 @@
 #include <limits>
 #include <vector>
 
+#include "common/schedule.h"
+
 namespace socnav::learner {
 namespace {
 
 namespace nn = torch::nn;
-using common::PolicyInput;
+using common::nn::PolicyInput;
 
 // Tiny networks on vector inputs: the 2D position rides in PolicyInput::goal.
-class MlpActor : public common::ActorNet {
+class MlpActor : public common::nn::ActorNet {
  public:
   explicit MlpActor(int64_t hidden)
       : fc1_(register_module("fc1", nn::Linear(2, hidden))),
@@ -29,7 +31,7 @@ class MlpActor : public common::ActorNet {
   nn::Linear fc1_, fc2_, out_;
 };
 
-class MlpCritic : public common::CriticNet {
+class MlpCritic : public common::nn::CriticNet {
  public:
   explicit MlpCritic(int64_t hidden)
       : fc1_(register_module("fc1", nn::Linear(4, hidden))),
@@ -89,7 +91,7 @@ bool Same(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>&
 }
 
 // Zero weights; output bias `q`: the critic answers q for every state and action.
-void MakeConstant(common::CriticNet& critic, float q) {
+void MakeConstant(common::nn::CriticNet& critic, float q) {
   torch::NoGradGuard no_grad;
   for (auto& p : critic.parameters()) p.zero_();
   critic.named_parameters()["out.bias"].fill_(q);
@@ -176,7 +178,7 @@ TEST(Td3Test, LearnsThePointMassGoalTask) {
       action = torch::rand({1, 2}) * 2 - 1;
     } else {
       torch::NoGradGuard no_grad;
-      const double std = ExplorationNoiseStd(cfg, steps);
+      const double std = common::ExplorationNoiseStd(cfg, steps);
       action = (td3.actor()->forward(Positions(pos)) + std * torch::randn({1, 2})).clamp(-1, 1);
     }
     torch::Tensor next, reward, terminal;
@@ -335,10 +337,10 @@ TEST(Td3Test, ExplorationNoiseDecaysLinearly) {
   cfg.set_exploration_noise_start(0.5);
   cfg.set_exploration_noise_end(0.1);
   cfg.set_exploration_decay_steps(100);
-  EXPECT_DOUBLE_EQ(ExplorationNoiseStd(cfg, 0), 0.5);
-  EXPECT_NEAR(ExplorationNoiseStd(cfg, 50), 0.3, 1e-12);
-  EXPECT_NEAR(ExplorationNoiseStd(cfg, 100), 0.1, 1e-12);
-  EXPECT_NEAR(ExplorationNoiseStd(cfg, 100000), 0.1, 1e-12);
+  EXPECT_DOUBLE_EQ(common::ExplorationNoiseStd(cfg, 0), 0.5);
+  EXPECT_NEAR(common::ExplorationNoiseStd(cfg, 50), 0.3, 1e-12);
+  EXPECT_NEAR(common::ExplorationNoiseStd(cfg, 100), 0.1, 1e-12);
+  EXPECT_NEAR(common::ExplorationNoiseStd(cfg, 100000), 0.1, 1e-12);
 }
 
 TEST(Td3Test, UpdatesThePaperNetworks) {
@@ -347,8 +349,8 @@ TEST(Td3Test, UpdatesThePaperNetworks) {
   cfg.mutable_encoder()->set_kind(config::RAW_SCANS);
   cfg.mutable_laser()->set_beams(32);
   Td3 td3(
-      cfg.td3(), [&] { return std::make_shared<common::PolicyActor>(cfg); },
-      [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), [&] { return std::make_shared<common::nn::PolicyActor>(cfg); },
+      [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
   auto state = [] {
     return PolicyInput{torch::rand({4, 3, 32}), torch::rand({4, 2}), torch::rand({4, 2})};
   };
@@ -362,10 +364,10 @@ TEST(Td3Test, UpdatesThePaperNetworks) {
 }
 
 // The paper's critic evaluated one twin at a time (CriticNet's default ForwardTwin).
-class SeparateTwinCritic : public common::PolicyCritic {
+class SeparateTwinCritic : public common::nn::PolicyCritic {
  public:
   using PolicyCritic::PolicyCritic;
-  std::array<torch::Tensor, 2> ForwardTwin(common::CriticNet& other, const PolicyInput& state,
+  std::array<torch::Tensor, 2> ForwardTwin(common::nn::CriticNet& other, const PolicyInput& state,
                                            const torch::Tensor& action) override {
     return CriticNet::ForwardTwin(other, state, action);
   }
@@ -394,10 +396,11 @@ TEST(Td3Test, FusedTwinCriticsUpdateLikeSeparateOnes) {
   cfg.mutable_map()->set_frames(4);
   cfg.mutable_map()->set_rows(16);
   cfg.mutable_map()->set_cols(32);
-  const auto actors = [&] { return std::make_shared<common::PolicyActor>(cfg); };
+  const auto actors = [&] { return std::make_shared<common::nn::PolicyActor>(cfg); };
   torch::manual_seed(8);
   Td3 fused(
-      cfg.td3(), actors, [&] { return std::make_shared<common::PolicyCritic>(cfg); }, torch::kCPU);
+      cfg.td3(), actors, [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); },
+      torch::kCPU);
   torch::manual_seed(8);
   Td3 separate(
       cfg.td3(), actors, [&] { return std::make_shared<SeparateTwinCritic>(cfg); }, torch::kCPU);

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "common/tensor_bundle.h"
+#include "common/weights/tensor_bundle.h"
 #include "modelserver/checkpoint.h"
 #include "modelserver/dataset.h"
 #include "modelserver/imagined_items.h"
@@ -139,6 +139,22 @@ TEST(ModelServerDataset, RejectsOtherEncodersAndBadScans) {
   std::vector<replay::TransitionSample> samples = HandMadeSamples(2, 2);
   samples[1].frames[0].scan_mm.resize(10);
   EXPECT_THROW(builder.Build(samples), std::invalid_argument);
+}
+
+TEST(ModelServerDataset, GatheredSamplesSplitIntoTrainingAndFreshByKey) {
+  std::vector<replay::TransitionSample> samples(6);
+  const std::vector<uint64_t> keys = {7, 3, 9, 3, 11, 7};  // 3 and 7 come again after the first 3
+  for (std::size_t i = 0; i < samples.size(); ++i) samples[i].key = keys[i];
+  const GatheredSamples split = SplitGathered(samples, 3);
+  ASSERT_EQ(split.train.size(), 3u);
+  EXPECT_EQ(split.train[0].key, 7u);
+  EXPECT_EQ(split.train[2].key, 9u);
+  ASSERT_EQ(split.fresh.size(), 1u);  // trained-on keys are no measure of prediction
+  EXPECT_EQ(split.fresh[0].key, 11u);
+
+  const GatheredSamples few = SplitGathered(std::vector<replay::TransitionSample>(2), 5);
+  EXPECT_EQ(few.train.size(), 2u);
+  EXPECT_TRUE(few.fresh.empty());
 }
 
 TEST(ModelServerItems, ItemsDecodeToTheRolloutsTensors) {
@@ -314,12 +330,12 @@ TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
   try {
     c.Resume(path);
     ADD_FAILURE() << "a checkpoint of 2 members restored into 3";
-  } catch (const common::BundleError& e) {
+  } catch (const common::weights::BundleError& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_TRUE(torch::equal(before, c.ensemble().member(0)->parameters()[0]));
   EXPECT_EQ(c.model_version(), 0u);
-  EXPECT_THROW(c.Resume((dir / "missing.bundle").string()), common::BundleError);
+  EXPECT_THROW(c.Resume((dir / "missing.bundle").string()), common::weights::BundleError);
   fs::remove_all(dir);
 }
 

@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "common/config_loader.h"
+#include "replay/log_codec.h"
 #include "replay/sample.h"
 #include "replay/segment_log.h"
-#include "replay/step_record_codec.h"
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
 #include "sim/scan_codec.h"
@@ -37,7 +37,7 @@
 namespace socnav::modelserver {
 namespace {
 
-using replay::StepRecord;
+using common::StepRecord;
 using Episode = std::vector<StepRecord>;
 
 constexpr uint32_t kActor = 3;

@@ -19,11 +19,11 @@
 #include "common/dds/open_domain.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
-#include "common/policy_net.h"
-#include "common/policy_weights.h"
+#include "common/nn/policy_net.h"
+#include "common/weights/policy_weights.h"
 #include "tests/replay/test_records.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
@@ -110,9 +110,9 @@ TEST(ModelServerProcess, BesideAReplayPublishesStatsTakesWeightsAndStopsCleanly)
     EXPECT_EQ(stats->Get(name, -1.0), 0.0) << name << " before any env data or weights";
   }
 
-  common::WeightsPublisher publisher(cfg, participant);
+  common::weights::WeightsPublisher publisher(cfg, participant);
   torch::manual_seed(1);
-  const auto actor = std::make_shared<common::PolicyActor>(cfg);
+  const auto actor = std::make_shared<common::nn::PolicyActor>(cfg);
   publisher.Publish(*actor, 5);
   EXPECT_TRUE(watcher.WaitFor(
       [&](const ClusterStats& s) {
@@ -153,9 +153,9 @@ TEST(ModelServerProcess, SigtermInTheMiddleOfATrainingStopsItAtOnceAndDiscardsIt
   // known without any weights.
   common::dds::BatchEncoder encoder;
   for (uint64_t episode = 1; episode <= 10; ++episode) {
-    std::vector<replay::StepRecord> steps =
+    std::vector<common::StepRecord> steps =
         replay::testing_records::MakeEpisode(1, episode, 12, cfg.laser().beams());
-    for (replay::StepRecord& r : steps) r.policy_version = 0;
+    for (common::StepRecord& r : steps) r.policy_version = 0;
     batches.Write(encoder.Encode(1, episode, steps));
   }
   ASSERT_TRUE(

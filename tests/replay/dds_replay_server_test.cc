@@ -18,10 +18,11 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
 #include "replay/sample.h"
+#include "replay/sample_wire.h"
 #include "sim/encoders.h"
 #include "tests/replay/replay_dds_fixture.h"
 #include "tests/replay/test_records.h"
@@ -121,15 +122,15 @@ TEST(DdsReplayServer, CountsMatchPerActorAcrossTwoActors) {
 
 TEST(DdsReplayServer, MalformedBatchesAreDroppedPerKindAndGoodOnesStillStored) {
   ServerFixture f(202, "malformed", TestConfig(), KnownUpToNewest);
-  std::vector<StepRecord> short_scan = MakeEpisode(5, 1, 3, kBeams);
-  for (StepRecord& r : short_scan) r.scan_mm.resize(kBeams - 1);
-  std::vector<StepRecord> ragged = MakeEpisode(5, 6, 3, kBeams);
+  std::vector<common::StepRecord> short_scan = MakeEpisode(5, 1, 3, kBeams);
+  for (common::StepRecord& r : short_scan) r.scan_mm.resize(kBeams - 1);
+  std::vector<common::StepRecord> ragged = MakeEpisode(5, 6, 3, kBeams);
   ragged[1].scan_mm.resize(kBeams - 1);
-  std::vector<StepRecord> nan_reward = MakeEpisode(5, 2, 3, kBeams);
+  std::vector<common::StepRecord> nan_reward = MakeEpisode(5, 2, 3, kBeams);
   nan_reward[2].reward = std::numeric_limits<float>::quiet_NaN();
-  std::vector<StepRecord> bad_action = MakeEpisode(5, 3, 3, kBeams);
+  std::vector<common::StepRecord> bad_action = MakeEpisode(5, 3, 3, kBeams);
   bad_action[1].action = {1.5f, 0.0f};
-  std::vector<StepRecord> bad_version = MakeEpisode(5, 4, 3, kBeams);
+  std::vector<common::StepRecord> bad_version = MakeEpisode(5, 4, 3, kBeams);
   bad_version[2].policy_version = kNewestPolicy + 1;
   f.Send(5, 1, short_scan);
   f.Send(5, 2, nan_reward);
@@ -199,7 +200,7 @@ TEST(DdsReplayServer, RateLimiterTimeoutIsAReplyErrorAndStatsArePublished) {
     EXPECT_NE(std::string(r.error).find("rate limiter timeout"), std::string::npos) << r.error;
   }));
 
-  std::vector<StepRecord> bad = MakeEpisode(9, 1, 3, kBeams);
+  std::vector<common::StepRecord> bad = MakeEpisode(9, 1, 3, kBeams);
   bad[0].scan_mm.clear();
   f.Send(9, 1, bad);
   f.Send(9, 2, MakeEpisode(9, 2, 3, kBeams));

@@ -22,7 +22,7 @@ TEST(ReplayEpisodeStore, StoresContiguousStepsOnce) {
   const Episode* e = store.Find({1, 1, 0, 7});
   ASSERT_NE(e, nullptr);
   ASSERT_EQ(e->size(), 5u);
-  const StepRecord want = MakeRecord(1, 7, 3, kBeams);
+  const common::StepRecord want = MakeRecord(1, 7, 3, kBeams);
   EXPECT_TRUE(std::equal(want.scan_mm.begin(), want.scan_mm.end(), e->step(3).scan_mm.get()));
   EXPECT_EQ(e->step(3).pose, want.pose);
   EXPECT_EQ(e->step(3).policy_version, want.policy_version);
@@ -60,7 +60,7 @@ TEST(ReplayEpisodeStore, AGapCutsTheEpisodeThere) {
 TEST(ReplayEpisodeStore, RejectsRecordsAfterTheEndAndWrongScans) {
   EpisodeStore store(kBeams);
   store.Append(MakeRecord(1, 7, 0, kBeams), 0);
-  StepRecord last = MakeRecord(1, 7, 1, kBeams);
+  common::StepRecord last = MakeRecord(1, 7, 1, kBeams);
   last.terminal = true;
   store.Append(last, 0);
   EXPECT_EQ(store.Append(MakeRecord(1, 7, 2, kBeams), 0).status, AppendStatus::kRejected);

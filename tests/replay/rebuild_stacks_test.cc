@@ -19,13 +19,13 @@ namespace {
 
 // One recorded agent-step: the record as an actor sends it, and the original float scan.
 struct Recorded {
-  StepRecord record;
+  common::StepRecord record;
   sim::Scan scan;
 };
 
 // The record actor 4 sends from world 2 for agent `agent`'s observation `obs`.
-StepRecord ToRecord(const sim::AgentObservation& obs, const config::Config& cfg, uint32_t agent,
-                    uint64_t episode, uint32_t step) {
+common::StepRecord ToRecord(const sim::AgentObservation& obs, const config::Config& cfg,
+                            uint32_t agent, uint64_t episode, uint32_t step) {
   return test_support::StepRecordOf(obs, cfg, 4, 2, agent, episode, step);
 }
 
@@ -106,7 +106,7 @@ TEST(ReplayRebuildStacks, MatchesTheEncoderOnMmQuantizedScans) {
   EnvTable table(options, cfg.laser().beams(), cfg.map().frames());
   std::size_t transitions = 0;
   for (const std::vector<Recorded>& episode : episodes) {
-    std::vector<StepRecord> records;
+    std::vector<common::StepRecord> records;
     for (const Recorded& r : episode) records.push_back(r.record);
     transitions += table.Insert(records, 0);
   }
@@ -131,7 +131,7 @@ TEST(ReplayRebuildStacks, MatchesTheEncoderOnMmQuantizedScans) {
     ASSERT_EQ(std::memcmp(obs.data(), want_obs.data(), stack_bytes), 0) << "obs, step " << s.step;
     ASSERT_EQ(std::memcmp(next.data(), want_next.data(), stack_bytes), 0)
         << "next, step " << s.step;
-    const StepRecord& r = episode[s.step].record;
+    const common::StepRecord& r = episode[s.step].record;
     EXPECT_EQ(s.action, r.action);
     EXPECT_EQ(s.reward, r.reward);
     EXPECT_EQ(s.terminal, r.terminal);

@@ -16,7 +16,7 @@ namespace {
 
 using testing_records::MakeEpisode;
 
-std::vector<StepRecord> Batch(uint64_t sequence) { return MakeEpisode(1, sequence, 2, 4); }
+std::vector<common::StepRecord> Batch(uint64_t sequence) { return MakeEpisode(1, sequence, 2, 4); }
 
 // Hands out everything contiguous after `watermark` as a store would, returning the sequences.
 std::vector<uint64_t> Drain(ReorderBuffer& buffer, uint32_t actor, uint64_t* watermark) {

@@ -113,7 +113,7 @@ class RawImaginedWriter {
 
 TEST(ReplayClient, EnvSampleEqualsWhatWasStored) {
   ServerFixture f(120, "client_env", TestConfig(), KnownUpTo1000);
-  const std::vector<StepRecord> episode = MakeEpisode(4, 1, 6, kBeams);
+  const std::vector<common::StepRecord> episode = MakeEpisode(4, 1, 6, kBeams);
   f.Send(4, 1, episode);
   ASSERT_TRUE(f.AwaitWatermark(4, 1));
 
@@ -328,7 +328,7 @@ TEST(DdsReplayServerReorder, NewestBatchFirstStillStoresAllInOrder) {
 
 TEST(DdsReplayServerReorder, AMalformedBatchDoesNotHoldBackTheOnesAfterIt) {
   ServerFixture f(126, "reorder_malformed", TestConfig(), KnownUpTo1000);
-  std::vector<StepRecord> bad = MakeEpisode(3, 2, 3, kBeams);
+  std::vector<common::StepRecord> bad = MakeEpisode(3, 2, 3, kBeams);
   bad[1].scan_mm.resize(kBeams - 1);
   f.Send(3, 1, MakeEpisode(3, 1, 3, kBeams));
   f.Send(3, 3, MakeEpisode(3, 3, 3, kBeams));
@@ -359,7 +359,7 @@ TEST(DdsReplayServerVersions, VersionsAboveTheNewestPublishedAreDropped) {
   weights.Write(w);
   ASSERT_TRUE(WaitUntil([&] { return watch->Newest() == 103; }));
 
-  std::vector<StepRecord> too_new = MakeEpisode(6, 1, 3, kBeams);  // versions 100..102
+  std::vector<common::StepRecord> too_new = MakeEpisode(6, 1, 3, kBeams);  // versions 100..102
   too_new[2].policy_version = 104;
   f.Send(6, 1, too_new);
   f.Send(6, 2, MakeEpisode(6, 2, 4, kBeams));  // versions 100..103: stored

@@ -19,8 +19,8 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
 #include "replay/dds_replay_server.h"
 #include "replay/replay_service.h"
@@ -72,7 +72,7 @@ class ServerFixture {
   // Stops and deletes the server (its readers and writers go with it), as a crash would.
   void StopServer() { server_.reset(); }
 
-  void Send(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& steps) {
+  void Send(uint32_t actor, uint64_t sequence, const std::vector<common::StepRecord>& steps) {
     batches_.Write(encoder_.Encode(actor, sequence, steps));
   }
 

@@ -32,8 +32,8 @@ config::Config Cfg(uint64_t segment_bytes = 1 << 20) {
 }
 
 // Batch `seq` of actor `actor`: steps [3 * (seq - 1), 3 * seq) of one long episode.
-std::vector<StepRecord> Batch(uint32_t actor, uint64_t seq) {
-  std::vector<StepRecord> out;
+std::vector<common::StepRecord> Batch(uint32_t actor, uint64_t seq) {
+  std::vector<common::StepRecord> out;
   for (uint32_t k = 3 * (seq - 1); k < 3 * seq; ++k) out.push_back(MakeRecord(actor, 1, k, kBeams));
   return out;
 }
@@ -186,8 +186,8 @@ TEST(ReplayService, GroupCommitStoresEveryBatchWithOneFsync) {
     service.Recover(dir);
     ASSERT_TRUE(service.InsertBatch(1, 1, Batch(1, 1)).stored);
     const uint64_t fsyncs = service.Counters().log.fsyncs;
-    const std::vector<StepRecord> b12 = Batch(1, 2), b13 = Batch(1, 3), b21 = Batch(2, 1);
-    const std::vector<StepRecord> b11 = Batch(1, 1);
+    const std::vector<common::StepRecord> b12 = Batch(1, 2), b13 = Batch(1, 3), b21 = Batch(2, 1);
+    const std::vector<common::StepRecord> b11 = Batch(1, 1);
     const std::vector<InsertResult> r = service.InsertBatches({{1, 2, &b12},
                                                                {2, 1, &b21},
                                                                {1, 1, &b11},  // duplicate
@@ -223,7 +223,7 @@ TEST(ReplayService, GroupCommitStoresEveryBatchWithOneFsync) {
 TEST(ReplayService, GroupCommitStopsAtACancelledWait) {
   ReplayService service(Cfg());
   service.Recover(test_support::ClearedDir("replay_service", "group_cancel"));
-  const std::vector<StepRecord> b1 = Batch(1, 1), b2 = Batch(1, 2);
+  const std::vector<common::StepRecord> b1 = Batch(1, 1), b2 = Batch(1, 2);
   service.Cancel();
   const std::vector<InsertResult> r = service.InsertBatches({{1, 1, &b1}, {1, 2, &b2}});
   ASSERT_EQ(r.size(), 2u);

@@ -24,8 +24,8 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
-#include "common/dds/step_codec.h"
 #include "common/dds/topic.h"
+#include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
 #include "replay/dds_replay_server.h"
 #include "tests/replay/test_records.h"
@@ -92,7 +92,7 @@ class Peer {
     weights_.Write(w);
   }
 
-  void Send(uint32_t actor, uint64_t sequence, const std::vector<StepRecord>& steps) {
+  void Send(uint32_t actor, uint64_t sequence, const std::vector<common::StepRecord>& steps) {
     batches_.Write(encoder_.Encode(actor, sequence, steps));
   }
 
@@ -231,9 +231,9 @@ TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
   Peer peer(kDomain);  // has published version kNewestPolicy
   const auto replay = StartReplay(config, dir, kDomain);
   ASSERT_TRUE(peer.AwaitReplay());
-  std::vector<StepRecord> too_new = MakeEpisode(2, 1, 4, kBeams);
+  std::vector<common::StepRecord> too_new = MakeEpisode(2, 1, 4, kBeams);
   too_new[3].policy_version = kNewestPolicy + 1;
-  std::vector<StepRecord> newest = MakeEpisode(2, 2, 4, kBeams);
+  std::vector<common::StepRecord> newest = MakeEpisode(2, 2, 4, kBeams);
   newest[3].policy_version = kNewestPolicy;
   peer.Send(2, 1, too_new);
   peer.Send(2, 2, newest);

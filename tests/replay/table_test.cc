@@ -23,7 +23,7 @@ TableOptions Options(uint64_t max_items, uint64_t max_bytes = UINT64_MAX) {
 TEST(ReplayEnvTable, StoreAndSampleRoundTrip) {
   constexpr uint32_t kFrames = 3;
   EnvTable table(Options(100), 8, kFrames);
-  const std::vector<StepRecord> records = MakeEpisode(2, 5, 6, 8);
+  const std::vector<common::StepRecord> records = MakeEpisode(2, 5, 6, 8);
   EXPECT_EQ(table.Insert(records, 0), 5u);
   EXPECT_EQ(table.size(), 5u);
   // Keys 0..4 are transitions 1..5; transition 1 has frames {0, 1}, transition 5 {2, 3, 4, 5}.

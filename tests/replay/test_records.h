@@ -7,14 +7,14 @@
 #include <random>
 #include <vector>
 
-#include "replay/step_record.h"
+#include "common/step_record.h"
 
 namespace socnav::replay::testing_records {
 
 // A record whose values follow from its ids.
-inline StepRecord MakeRecord(uint32_t actor, uint64_t episode, uint32_t step, uint32_t beams,
-                             uint32_t agent = 0) {
-  StepRecord r;
+inline common::StepRecord MakeRecord(uint32_t actor, uint64_t episode, uint32_t step,
+                                     uint32_t beams, uint32_t agent = 0) {
+  common::StepRecord r;
   r.actor = actor;
   r.world = 1;
   r.agent = agent;
@@ -34,19 +34,20 @@ inline StepRecord MakeRecord(uint32_t actor, uint64_t episode, uint32_t step, ui
 }
 
 // Records 0 .. steps - 1 of one episode, the last one terminal.
-inline std::vector<StepRecord> MakeEpisode(uint32_t actor, uint64_t episode, uint32_t steps,
-                                           uint32_t beams, uint32_t agent = 0) {
-  std::vector<StepRecord> out;
+inline std::vector<common::StepRecord> MakeEpisode(uint32_t actor, uint64_t episode, uint32_t steps,
+                                                   uint32_t beams, uint32_t agent = 0) {
+  std::vector<common::StepRecord> out;
   for (uint32_t k = 0; k < steps; ++k) out.push_back(MakeRecord(actor, episode, k, beams, agent));
   if (!out.empty()) out.back().terminal = true;
   return out;
 }
 
 // A record with every field drawn from `rng` (action in [-1, 1], scans of 210-4000 mm).
-inline StepRecord RandomRecord(std::mt19937& rng, uint32_t actor, uint32_t step, uint32_t beams) {
+inline common::StepRecord RandomRecord(std::mt19937& rng, uint32_t actor, uint32_t step,
+                                       uint32_t beams) {
   std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
   std::uniform_int_distribution<int> mm(210, 4000);
-  StepRecord r;
+  common::StepRecord r;
   r.actor = actor;
   r.world = rng() % 8;
   r.agent = rng() % 4;
@@ -66,7 +67,7 @@ inline StepRecord RandomRecord(std::mt19937& rng, uint32_t actor, uint32_t step,
 }
 
 // Expects `a` and `b` to agree on every field.
-inline void ExpectSameRecord(const StepRecord& a, const StepRecord& b) {
+inline void ExpectSameRecord(const common::StepRecord& a, const common::StepRecord& b) {
   EXPECT_EQ(a.actor, b.actor);
   EXPECT_EQ(a.world, b.world);
   EXPECT_EQ(a.agent, b.agent);

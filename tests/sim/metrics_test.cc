@@ -13,8 +13,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-StepRecord Step(double x, double y, double v, double laser, double dynamic, double separation) {
-  StepRecord s;
+StepMetrics Step(double x, double y, double v, double laser, double dynamic, double separation) {
+  StepMetrics s;
   s.pose = {x, y, 0.0};
   s.velocity = {v, 0.0};
   s.min_laser_m = laser;

@@ -4,8 +4,8 @@
 
 #include <cstdint>
 
+#include "common/step_record.h"
 #include "idl/config.pb.h"
-#include "replay/step_record.h"
 #include "sim/crowd_env.h"
 #include "sim/scan_codec.h"
 
@@ -14,10 +14,10 @@ namespace socnav::test_support {
 // Record `step` of `agent`'s episode `episode` in world `world` of actor `actor`: the
 // observation's scan in mm, odometry pose, velocity and local goal (action, reward and flags
 // are the caller's).
-inline replay::StepRecord StepRecordOf(const sim::AgentObservation& obs, const config::Config& cfg,
+inline common::StepRecord StepRecordOf(const sim::AgentObservation& obs, const config::Config& cfg,
                                        uint32_t actor, uint32_t world, uint32_t agent,
                                        uint64_t episode, uint32_t step) {
-  replay::StepRecord r;
+  common::StepRecord r;
   r.actor = actor;
   r.world = world;
   r.agent = agent;

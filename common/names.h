@@ -1,0 +1,73 @@
+#pragma once
+// The names processes, the monitor and tests share: the replay's tables and the Stats value
+// names per role (docs/ARCHITECTURE.md §2, Stats). A process publishes more than these; these are
+// the ones something else reads.
+
+namespace socnav::common {
+
+// The replay's tables (SampleRequest.table): real transitions and imagined ones.
+inline constexpr char kEnvTable[] = "env";
+inline constexpr char kModelTable[] = "model";
+
+// Shown by the monitor for any role that reports them.
+namespace stat_names {
+inline constexpr char kStepsPerS[] = "steps_per_s";
+inline constexpr char kInsertsPerS[] = "inserts_per_s";
+inline constexpr char kSamplesPerS[] = "samples_per_s";
+inline constexpr char kUpdatesPerS[] = "updates_per_s";               // the learner's
+inline constexpr char kUpdatesPerEnvStep[] = "updates_per_env_step";  // G as held (learner)
+inline constexpr char kQueuePrefix[] = "queue_";  // each queue_<name> shows as <name>=<value>
+inline constexpr char kPolicyVersion[] = "policy_version";
+inline constexpr char kPolicyLag[] = "policy_lag";
+}  // namespace stat_names
+
+// Role "replay".
+namespace replay_stats {
+using stat_names::kInsertsPerS;
+using stat_names::kSamplesPerS;
+inline constexpr char kModelInsertsPerS[] = "model_inserts_per_s";
+inline constexpr char kEnvItems[] = "env_items";
+inline constexpr char kEnvBytes[] = "env_bytes";
+inline constexpr char kModelItems[] = "model_items";
+inline constexpr char kModelBytes[] = "model_bytes";
+inline constexpr char kBatches[] = "batches";
+inline constexpr char kDuplicates[] = "duplicate_batches";
+inline constexpr char kDroppedPrefix[] = "dropped_";  // + reason kind; also "dropped_total"
+inline constexpr char kImaginedBatches[] = "imagined_batches";
+// Malformed imagined items, all kinds; "dropped_imagined_" + kind per reason kind.
+inline constexpr char kDroppedImagined[] = "dropped_imagined";
+inline constexpr char kReorderHeld[] = "reorder_held";          // batches waiting for a gap now
+inline constexpr char kReorderOverflow[] = "reorder_overflow";  // held batches dropped (resent)
+inline constexpr char kWatermarks[] = "watermarks";
+inline constexpr char kRequests[] = "requests";
+inline constexpr char kRequestErrors[] = "request_errors";
+inline constexpr char kRecoveredRecords[] = "recovery_records";
+inline constexpr char kRecoveredSegments[] = "recovery_segments";
+inline constexpr char kTornTailBytes[] = "recovery_torn_tail_bytes";
+inline constexpr char kCorruptRecords[] = "recovery_corrupt_records";
+}  // namespace replay_stats
+
+// Role "learner".
+namespace learner_stats {
+inline constexpr char kUpdates[] = "updates";
+using stat_names::kPolicyVersion;
+using stat_names::kUpdatesPerEnvStep;
+using stat_names::kUpdatesPerS;
+inline constexpr char kCriticLoss[] = "critic_loss";
+inline constexpr char kActorLoss[] = "actor_loss";
+inline constexpr char kMeanQ[] = "mean_q";
+inline constexpr char kSkipped[] = "skipped";  // updates refused by the NaN guard
+inline constexpr char kEnvInserts[] = "env_inserts";
+inline constexpr char kRealItems[] = "real_items";
+inline constexpr char kImaginedItems[] = "imagined_items";
+inline constexpr char kImaginedDropped[] = "imagined_dropped";
+inline constexpr char kModelUnavailable[] = "model_unavailable";
+inline constexpr char kModelWaits[] = "model_waits";
+inline constexpr char kEnvErrors[] = "env_errors";
+inline constexpr char kMalformedReplies[] = "malformed_replies";
+inline constexpr char kSampleWaitMs[] = "sample_wait_ms";
+inline constexpr char kCheckpoints[] = "checkpoints";
+inline constexpr char kEvaluations[] = "evaluations";
+}  // namespace learner_stats
+
+}  // namespace socnav::common

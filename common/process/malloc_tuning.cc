@@ -1,0 +1,30 @@
+#include "common/process/malloc_tuning.h"
+
+#include <malloc.h>
+
+#include <cstring>
+
+namespace socnav::common::process {
+
+MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables) {
+  if (glibc_tunables != nullptr && std::strstr(glibc_tunables, "glibc.malloc.") != nullptr) {
+    return MallocTuning::kLeftToGlibcTunables;
+  }
+  const bool mmap_set = mallopt(M_MMAP_MAX, 0) == 1;
+  const bool trim_set = mallopt(M_TRIM_THRESHOLD, -1) == 1;  // -1: never trim (mallopt(3))
+  return mmap_set && trim_set ? MallocTuning::kApplied : MallocTuning::kNotGlibcMalloc;
+}
+
+std::string DescribeMallocTuning(MallocTuning tuning) {
+  switch (tuning) {
+    case MallocTuning::kApplied:
+      return "malloc: every block from the heap and free heap kept (no mmap, no trim)";
+    case MallocTuning::kLeftToGlibcTunables:
+      return "malloc: GLIBC_TUNABLES sets glibc.malloc.*; its settings are used";
+    case MallocTuning::kNotGlibcMalloc:
+      return "malloc: the allocator does not take glibc's mallopt; its defaults are used";
+  }
+  return "malloc: unknown tuning";
+}
+
+}  // namespace socnav::common::process

@@ -1,0 +1,33 @@
+#pragma once
+// glibc malloc settings for processes that allocate and free large buffers at a high rate: DDS
+// samples of 25 KB to 9 MB and LibTorch activations of 1 MB to 2 GB. With glibc's defaults each
+// such buffer is a fresh mmap, or heap that is grown and trimmed back again, so every use pays
+// page faults and page zeroing. Measured on this kind of machine: that was half of a
+// TransitionBatch subscriber's CPU (44 k -> 100 k samples/s), 40 % of a TD3 update (71 -> 114
+// samples/s at 2 threads), and, for the 118 MB activations of the seed's world model (above the
+// largest mmap threshold glibc takes, 32 MiB, so mmap is turned off instead), 87 % of a training
+// step (1.96 -> 12.6 samples/s, with trimming off too: a 256 MiB trim threshold still gave 5.5).
+// The price is resident memory: a process keeps its peak heap until it exits.
+
+#include <cstddef>
+#include <cstdlib>
+#include <string>
+
+namespace socnav::common::process {
+
+// What TuneMallocForLargeBuffers did.
+enum class MallocTuning {
+  kApplied,              // mmap and trimming off
+  kLeftToGlibcTunables,  // GLIBC_TUNABLES sets glibc.malloc.*: the user's settings stay
+  kNotGlibcMalloc,       // the allocator refused mallopt (a sanitizer's or another malloc)
+};
+
+// Turns glibc's mmap of large blocks off (every block from the heap) and its trimming of free
+// heap off (none given back), unless `glibc_tunables` (the GLIBC_TUNABLES environment value, may
+// be null) already tunes glibc.malloc; call it first in main, before large allocations.
+MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"));
+
+// One line for a process log saying what `tuning` means.
+std::string DescribeMallocTuning(MallocTuning tuning);
+
+}  // namespace socnav::common::process

@@ -1,0 +1,53 @@
+// The malloc settings: the user's GLIBC_TUNABLES win, and under glibc's allocator a 64 MiB block
+// comes from the heap and stays there after free (no mmap, no trim); under a sanitizer's
+// allocator, which does not take mallopt, the refusal is reported.
+#include "common/process/malloc_tuning.h"
+
+#include <gtest/gtest.h>
+#include <malloc.h>
+
+#include <cstdlib>
+#include <cstring>
+
+namespace socnav::common::process {
+namespace {
+
+TEST(MallocTuning, GlibcMallocTunablesAreLeftAlone) {
+  EXPECT_EQ(TuneMallocForLargeBuffers("glibc.malloc.trim_threshold=4096"),
+            MallocTuning::kLeftToGlibcTunables);
+  EXPECT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2:glibc.malloc.arena_max=1"),
+            MallocTuning::kLeftToGlibcTunables);
+}
+
+TEST(MallocTuning, EveryOutcomeIsDescribed) {
+  EXPECT_NE(DescribeMallocTuning(MallocTuning::kApplied).find("no mmap"), std::string::npos);
+  EXPECT_NE(DescribeMallocTuning(MallocTuning::kLeftToGlibcTunables).find("GLIBC_TUNABLES"),
+            std::string::npos);
+  EXPECT_NE(DescribeMallocTuning(MallocTuning::kNotGlibcMalloc).find("defaults"),
+            std::string::npos);
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+TEST(MallocTuning, SanitizerAllocatorRefusalIsReported) {
+  EXPECT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kNotGlibcMalloc);
+}
+#else
+TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
+  ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kApplied);
+  // Above the largest mmap threshold glibc takes (32 MiB): only mmap off keeps it on the heap.
+  constexpr std::size_t kBlock = std::size_t{64} << 20;
+  const struct mallinfo2 before = mallinfo2();
+  auto* volatile block = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(block, nullptr);
+  std::memset(block, 1, 4096);
+  const struct mallinfo2 held = mallinfo2();
+  EXPECT_EQ(held.hblks, before.hblks);  // not mmapped
+  EXPECT_GE(held.arena, before.arena + kBlock);
+  std::free(block);
+  const struct mallinfo2 after = mallinfo2();
+  EXPECT_GE(after.arena, before.arena + kBlock);  // not trimmed: the next 64 MiB needs no faults
+}
+#endif
+
+}  // namespace
+}  // namespace socnav::common::process
