@@ -16,7 +16,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev zlib1g-dev
   procps iproute2 openssl libssl-dev
   slurm-wlm munge
-  clang python3
+  clang libclang-rt-14-dev python3
 )
 
 build=1

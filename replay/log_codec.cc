@@ -46,6 +46,7 @@ class Reader {
       throw CodecError("replay payload ends inside " + std::string(field) + " at byte " +
                        std::to_string(pos_) + " of " + std::to_string(data_.size()));
     }
+    if (bytes == 0) return;  // dst may be an empty vector's null data()
     std::memcpy(dst, data_.data() + pos_, bytes);
     pos_ += bytes;
   }

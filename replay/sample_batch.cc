@@ -19,9 +19,10 @@ bool Finite(const std::array<float, N>& values) {
 
 std::optional<std::string> TransitionError(const TransitionSample& s, std::size_t i,
                                            const SampleLimits& limits) {
-  if (s.frames.empty() || s.frames.size() > std::size_t{limits.frames} + 1) {
+  // Two records at least: the obs and the next obs (RebuildStacks needs both).
+  if (s.frames.size() < 2 || s.frames.size() > std::size_t{limits.frames} + 1) {
     return "frames: " + Item(i) + " has " + std::to_string(s.frames.size()) +
-           " records, expected 1 to " + std::to_string(limits.frames + 1);
+           " records, expected 2 to " + std::to_string(limits.frames + 1);
   }
   for (std::size_t f = 0; f < s.frames.size(); ++f) {
     if (s.frames[f].scan_mm.size() != limits.beams) {

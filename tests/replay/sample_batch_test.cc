@@ -39,7 +39,7 @@ std::string KindOf(const SampleBatch& batch) {
 TEST(ValidateSampleBatch, UsableRepliesPass) {
   SampleBatch batch;
   batch.transitions = {GoodTransition(), GoodTransition()};
-  batch.transitions[1].frames.resize(1);  // the first transition of an episode
+  batch.transitions[1].frames.resize(2);  // the first transition of an episode: records 0 and 1
   batch.imagined = {GoodImagined()};
   EXPECT_EQ(KindOf(batch), "");
   EXPECT_EQ(KindOf(SampleBatch{}), "") << "an empty reply (an error reply) has nothing wrong";
@@ -53,6 +53,9 @@ TEST(ValidateSampleBatch, EachBrokenFieldIsNamedWithItsItem) {
     return batch;
   };
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames.clear(); })), "frames");
+  // Found by Fuzz.sample_reply: one record is no transition, and the learner's RebuildStacks
+  // threw on it where the client had promised a usable batch.
+  EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames.resize(1); })), "frames");
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames.resize(5, s.frames[0]); })), "frames");
   EXPECT_EQ(KindOf(with([](TransitionSample& s) { s.frames[2].scan_mm.pop_back(); })),
             "scan_length");
