@@ -10,6 +10,7 @@
 #include "actors/torch_policy.h"
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
+#include "common/names.h"
 #include "common/nn/policy_net.h"
 
 namespace socnav::actors {
@@ -217,19 +218,20 @@ void DdsActor::PublishStats() {
   last_stats_ = now;
   last_stats_env_steps_ = c.loop.env_steps;
 
+  namespace names = common::actor_stats;
   stats_.Publish({
-      {"env_steps", static_cast<double>(c.loop.env_steps)},
-      {"steps_per_s", steps_per_s_.load()},
-      {"episodes", static_cast<double>(c.loop.episodes)},
-      {"policy_version", static_cast<double>(c.loop.policy_version)},
-      {"unacked_batches", static_cast<double>(c.unacked_batches)},
-      {"held_steps", static_cast<double>(c.held_steps)},
-      {"resent_batches", static_cast<double>(c.resent_batches)},
-      {"resend_timeouts", static_cast<double>(c.resend_timeouts)},
-      {"refused_watermarks", static_cast<double>(c.refused_watermarks)},
-      {"agent_steps", static_cast<double>(c.loop.agent_steps)},
-      {"sent_batches", static_cast<double>(c.sent_batches)},
-      {"weights_rejected", static_cast<double>(c.weights_rejected)},
+      {names::kEnvSteps, static_cast<double>(c.loop.env_steps)},
+      {names::kStepsPerS, steps_per_s_.load()},
+      {names::kEpisodes, static_cast<double>(c.loop.episodes)},
+      {names::kPolicyVersion, static_cast<double>(c.loop.policy_version)},
+      {names::kUnackedBatches, static_cast<double>(c.unacked_batches)},
+      {names::kHeldSteps, static_cast<double>(c.held_steps)},
+      {names::kResentBatches, static_cast<double>(c.resent_batches)},
+      {names::kResendTimeouts, static_cast<double>(c.resend_timeouts)},
+      {names::kRefusedWatermarks, static_cast<double>(c.refused_watermarks)},
+      {names::kAgentSteps, static_cast<double>(c.loop.agent_steps)},
+      {names::kSentBatches, static_cast<double>(c.sent_batches)},
+      {names::kWeightsRejected, static_cast<double>(c.weights_rejected)},
   });
 }
 

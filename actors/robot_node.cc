@@ -17,6 +17,7 @@
 
 #include "actors/torch_policy.h"
 #include "common/dds/qos.h"
+#include "common/names.h"
 #include "common/weights/policy_weights.h"
 
 namespace socnav::actors {
@@ -113,21 +114,22 @@ void RobotNode::Run(const std::atomic<bool>& stop, std::chrono::nanoseconds dura
 void RobotNode::PublishStats() {
   last_stats_ = Clock::now();
   const RobotNodeCounters c = counters();
+  namespace names = common::robot_stats;
   stats_.Publish({
-      {"ticks", static_cast<double>(c.control.ticks)},
-      {"missed_deadlines", static_cast<double>(c.missed_deadlines)},
-      {"max_tick_ms", c.max_tick_ms},
-      {"episodes", static_cast<double>(c.control.episodes)},
-      {"swaps", static_cast<double>(c.control.swaps)},
-      {"policy_version", static_cast<double>(c.control.policy_version)},
-      {"last_swap_latency_ms", c.control.last_swap_latency_ms},
-      {"max_swap_latency_ms", c.control.max_swap_latency_ms},
-      {"sense_ms_per_tick", PerTick(c.control.sense_ms_total, c.control.ticks)},
-      {"policy_ms_per_tick", PerTick(c.control.policy_ms_total, c.control.ticks)},
-      {"actuate_ms_per_tick", PerTick(c.control.actuate_ms_total, c.control.ticks)},
-      {"max_policy_ms", c.control.max_policy_ms},
-      {"weights_rejected", static_cast<double>(c.weights_rejected)},
-      {"weights_stale", static_cast<double>(c.weights_stale)},
+      {names::kTicks, static_cast<double>(c.control.ticks)},
+      {names::kMissedDeadlines, static_cast<double>(c.missed_deadlines)},
+      {names::kMaxTickMs, c.max_tick_ms},
+      {names::kEpisodes, static_cast<double>(c.control.episodes)},
+      {names::kSwaps, static_cast<double>(c.control.swaps)},
+      {names::kPolicyVersion, static_cast<double>(c.control.policy_version)},
+      {names::kLastSwapLatencyMs, c.control.last_swap_latency_ms},
+      {names::kMaxSwapLatencyMs, c.control.max_swap_latency_ms},
+      {names::kSenseMsPerTick, PerTick(c.control.sense_ms_total, c.control.ticks)},
+      {names::kPolicyMsPerTick, PerTick(c.control.policy_ms_total, c.control.ticks)},
+      {names::kActuateMsPerTick, PerTick(c.control.actuate_ms_total, c.control.ticks)},
+      {names::kMaxPolicyMs, c.control.max_policy_ms},
+      {names::kWeightsRejected, static_cast<double>(c.weights_rejected)},
+      {names::kWeightsStale, static_cast<double>(c.weights_stale)},
   });
 }
 

@@ -70,4 +70,51 @@ inline constexpr char kCheckpoints[] = "checkpoints";
 inline constexpr char kEvaluations[] = "evaluations";
 }  // namespace learner_stats
 
+// Role "actor".
+namespace actor_stats {
+using stat_names::kPolicyVersion;
+using stat_names::kStepsPerS;
+inline constexpr char kEnvSteps[] = "env_steps";
+inline constexpr char kEpisodes[] = "episodes";
+inline constexpr char kUnackedBatches[] = "unacked_batches";
+inline constexpr char kHeldSteps[] = "held_steps";
+inline constexpr char kResentBatches[] = "resent_batches";
+inline constexpr char kResendTimeouts[] = "resend_timeouts";
+inline constexpr char kRefusedWatermarks[] = "refused_watermarks";
+inline constexpr char kAgentSteps[] = "agent_steps";
+inline constexpr char kSentBatches[] = "sent_batches";
+inline constexpr char kWeightsRejected[] = "weights_rejected";
+}  // namespace actor_stats
+
+// Role "robot".
+namespace robot_stats {
+using stat_names::kPolicyVersion;
+inline constexpr char kTicks[] = "ticks";
+inline constexpr char kMissedDeadlines[] = "missed_deadlines";
+inline constexpr char kMaxTickMs[] = "max_tick_ms";
+inline constexpr char kEpisodes[] = "episodes";
+inline constexpr char kSwaps[] = "swaps";
+inline constexpr char kLastSwapLatencyMs[] = "last_swap_latency_ms";
+inline constexpr char kMaxSwapLatencyMs[] = "max_swap_latency_ms";
+inline constexpr char kSenseMsPerTick[] = "sense_ms_per_tick";
+inline constexpr char kPolicyMsPerTick[] = "policy_ms_per_tick";
+inline constexpr char kActuateMsPerTick[] = "actuate_ms_per_tick";
+inline constexpr char kMaxPolicyMs[] = "max_policy_ms";
+inline constexpr char kWeightsRejected[] = "weights_rejected";
+inline constexpr char kWeightsStale[] = "weights_stale";
+}  // namespace robot_stats
+
+// Role "modelserver".
+namespace modelserver_stats {
+using stat_names::kPolicyVersion;
+inline constexpr char kModelVersion[] = "model_version";
+inline constexpr char kTrainings[] = "trainings";
+inline constexpr char kHoldoutLoss[] = "holdout_loss";
+inline constexpr char kPredictionMse[] = "prediction_mse";
+inline constexpr char kImaginedTotal[] = "imagined_total";
+inline constexpr char kImaginedPerS[] = "imagined_per_s";
+inline constexpr char kRolloutLength[] = "rollout_length";
+inline constexpr char kEnvInserts[] = "env_inserts";
+}  // namespace modelserver_stats
+
 }  // namespace socnav::common

@@ -248,15 +248,16 @@ std::vector<std::pair<std::string, double>> DdsModelServer::StatValues() {
   last_time_ = now;
   last_imagined_ = counters_.imagined_total;
   const ModelServerCounters& c = counters_;
-  return {{"model_version", static_cast<double>(c.model_version)},
-          {"trainings", static_cast<double>(c.trainings)},
-          {"holdout_loss", c.holdout_loss},
-          {"prediction_mse", c.prediction_mse},
-          {"imagined_total", static_cast<double>(c.imagined_total)},
-          {"imagined_per_s", per_s},
-          {"policy_version", static_cast<double>(c.policy_version)},
-          {"rollout_length", static_cast<double>(c.rollout_length)},
-          {"env_inserts", static_cast<double>(c.env_inserts)}};
+  namespace names = common::modelserver_stats;
+  return {{names::kModelVersion, static_cast<double>(c.model_version)},
+          {names::kTrainings, static_cast<double>(c.trainings)},
+          {names::kHoldoutLoss, c.holdout_loss},
+          {names::kPredictionMse, c.prediction_mse},
+          {names::kImaginedTotal, static_cast<double>(c.imagined_total)},
+          {names::kImaginedPerS, per_s},
+          {names::kPolicyVersion, static_cast<double>(c.policy_version)},
+          {names::kRolloutLength, static_cast<double>(c.rollout_length)},
+          {names::kEnvInserts, static_cast<double>(c.env_inserts)}};
 }
 
 void DdsModelServer::StatsLoop() {
