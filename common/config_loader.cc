@@ -74,11 +74,12 @@ struct FieldSite {
   std::string path;  // dotted, e.g. "sim.num_agents"
 };
 
+// Where `field` (entry `index` of a repeated one, by default its first) was written.
 std::string Position(const std::string& source, const FieldSite& site,
-                     const pb::FieldDescriptor* field) {
+                     const pb::FieldDescriptor* field, int index = 0) {
   if (site.tree != nullptr) {
     const pb::TextFormat::ParseLocation loc =
-        site.tree->GetLocation(field, field->is_repeated() ? 0 : -1);
+        site.tree->GetLocation(field, field->is_repeated() ? index : -1);
     if (loc.line >= 0) return fmt::format("{}:{}:{}", source, loc.line + 1, loc.column + 1);
   }
   return fmt::format("{}: (default)", source);
@@ -104,6 +105,27 @@ double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field) {
   }
 }
 
+// Entry `i` of the repeated numeric `field`.
+double RepeatedNumericValue(const pb::Message& msg, const pb::FieldDescriptor* field, int i) {
+  const pb::Reflection* r = msg.GetReflection();
+  switch (field->cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_INT32:
+      return r->GetRepeatedInt32(msg, field, i);
+    case pb::FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(r->GetRepeatedInt64(msg, field, i));
+    case pb::FieldDescriptor::CPPTYPE_UINT32:
+      return r->GetRepeatedUInt32(msg, field, i);
+    case pb::FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(r->GetRepeatedUInt64(msg, field, i));
+    case pb::FieldDescriptor::CPPTYPE_FLOAT:
+      return r->GetRepeatedFloat(msg, field, i);
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+      return r->GetRepeatedDouble(msg, field, i);
+    default:
+      return 0.0;
+  }
+}
+
 bool IsNumeric(const pb::FieldDescriptor* field) {
   switch (field->cpp_type()) {
     case pb::FieldDescriptor::CPPTYPE_INT32:
@@ -118,7 +140,44 @@ bool IsNumeric(const pb::FieldDescriptor* field) {
   }
 }
 
-// Checks every written numeric field of `msg` (recursively) against its declared range.
+// Throws unless `value`, written at `position` as `path`, is finite and within `opts`' range.
+void CheckValue(const std::string& position, const std::string& path, double value,
+                const pb::FieldOptions& opts) {
+  if (!std::isfinite(value)) {
+    throw ConfigError(
+        fmt::format("{}: {}: must be a finite number, got {}", position, path, value));
+  }
+  if (opts.HasExtension(config::min) && value < opts.GetExtension(config::min)) {
+    throw ConfigError(fmt::format("{}: {}: {} is below the minimum {}", position, path, value,
+                                  opts.GetExtension(config::min)));
+  }
+  if (opts.HasExtension(config::max) && value > opts.GetExtension(config::max)) {
+    throw ConfigError(fmt::format("{}: {}: {} is above the maximum {}", position, path, value,
+                                  opts.GetExtension(config::max)));
+  }
+}
+
+// Checks a written repeated field: at most (max_count) entries, and each numeric entry as
+// CheckValue does, named path[i].
+void CheckRepeated(const std::string& source, const FieldSite& site,
+                   const pb::FieldDescriptor* field, const std::string& path) {
+  const pb::Message& msg = *site.message;
+  const int count = msg.GetReflection()->FieldSize(msg, field);
+  const pb::FieldOptions& opts = field->options();
+  if (opts.HasExtension(config::max_count) &&
+      static_cast<uint64_t>(count) > opts.GetExtension(config::max_count)) {
+    throw ConfigError(fmt::format("{}: {}: {} entries, at most {}", Position(source, site, field),
+                                  path, count, opts.GetExtension(config::max_count)));
+  }
+  if (!IsNumeric(field)) return;
+  for (int i = 0; i < count; ++i) {
+    CheckValue(Position(source, site, field, i), fmt::format("{}[{}]", path, i),
+               RepeatedNumericValue(msg, field, i), opts);
+  }
+}
+
+// Checks every written field of `msg` (recursively): numbers against their declared range,
+// repeated fields against their entry count.
 void CheckRanges(const std::string& source, const FieldSite& site) {
   const pb::Message& msg = *site.message;
   std::vector<const pb::FieldDescriptor*> fields;
@@ -131,23 +190,12 @@ void CheckRanges(const std::string& source, const FieldSite& site) {
       CheckRanges(source, {sub, &msg.GetReflection()->GetMessage(msg, field), path});
       continue;
     }
-    if (!IsNumeric(field) || field->is_repeated()) continue;
-    const double value = NumericValue(msg, field);
-    const pb::FieldOptions& opts = field->options();
-    if (!std::isfinite(value)) {
-      throw ConfigError(fmt::format("{}: {}: must be a finite number, got {}",
-                                    Position(source, site, field), path, value));
+    if (field->is_repeated()) {
+      CheckRepeated(source, site, field, path);
+      continue;
     }
-    if (opts.HasExtension(config::min) && value < opts.GetExtension(config::min)) {
-      throw ConfigError(fmt::format("{}: {}: {} is below the minimum {}",
-                                    Position(source, site, field), path, value,
-                                    opts.GetExtension(config::min)));
-    }
-    if (opts.HasExtension(config::max) && value > opts.GetExtension(config::max)) {
-      throw ConfigError(fmt::format("{}: {}: {} is above the maximum {}",
-                                    Position(source, site, field), path, value,
-                                    opts.GetExtension(config::max)));
-    }
+    if (!IsNumeric(field)) continue;
+    CheckValue(Position(source, site, field), path, NumericValue(msg, field), field->options());
   }
 }
 

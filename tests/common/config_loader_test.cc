@@ -65,6 +65,24 @@ TEST(ConfigLoader, WrongTypeIsAParseError) {
   EXPECT_THAT(ErrorOf("encoder { kind: SONAR }"), HasSubstr("SONAR"));
 }
 
+TEST(ConfigLoader, RepeatedFieldsAreRangeCheckedEntryByEntryAndCounted) {
+  EXPECT_THAT(ErrorOf("policy {\n conv_channels: 4\n conv_channels: 2000000000\n}"),
+              HasSubstr("test.textproto:3:2: policy.conv_channels[1]: 2000000000 is above the "
+                        "maximum 1024"));
+  EXPECT_THAT(ErrorOf("world_model { encoder_channels: 0 }"),
+              HasSubstr("world_model.encoder_channels[0]: 0 is below the minimum 1"));
+  std::string channels = "policy {";
+  for (int i = 0; i < 9; ++i) channels += " conv_channels: 4";
+  EXPECT_THAT(ErrorOf(channels + " }"), HasSubstr("policy.conv_channels: 9 entries, at most 8"));
+  std::string peers = "dds {";
+  for (int i = 0; i < 257; ++i) peers += " peers: \"10.0.0.1\"";
+  EXPECT_THAT(ErrorOf(peers + " }"), HasSubstr("dds.peers: 257 entries, at most 256"));
+  std::string kinds = "scenario {";
+  for (int i = 0; i < 65; ++i) kinds += " kinds: CROSSING";
+  EXPECT_THAT(ErrorOf(kinds + " }"), HasSubstr("scenario.kinds: 65 entries, at most 64"));
+  EXPECT_NO_THROW(ParseConfig("policy { conv_channels: [4, 8, 16, 32] }", "ok.textproto"));
+}
+
 TEST(ConfigLoader, NonFiniteValuesRejected) {
   EXPECT_THAT(ErrorOf("reward { w1: nan }"), HasSubstr("reward.w1: must be a finite number"));
 }
