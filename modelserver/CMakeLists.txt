@@ -21,7 +21,8 @@ if(Torch_FOUND)
 add_library(socnav_modelserver STATIC dataset.cc imagined_items.cc actor_policy.cc checkpoint.cc
                                       model_server_core.cc)
 target_link_libraries(socnav_modelserver PUBLIC socnav_world_model socnav_replay socnav_bundle
-                                                socnav_policy socnav_modelserver_figure)
+                                                socnav_signing socnav_policy
+                                                socnav_modelserver_figure)
 target_precompile_headers(socnav_modelserver PRIVATE <torch/torch.h>)
 # The DDS loop (replay client, policy weights, Stats) and the socnav-modelserver executable.
 add_library(socnav_modelserver_dds STATIC dds_model_server.cc)

@@ -68,7 +68,8 @@ bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& s
                                      state.model_version, std::move(entries));
 }
 
-void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path) {
+void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path,
+                    const common::weights::WeightsSigner* signer) {
   const bundle::TensorBundle bundle = CheckpointBundle(ensemble, state);
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   std::error_code ec;
@@ -77,7 +78,12 @@ void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::s
     throw common::weights::BundleError("SaveCheckpoint: cannot create " + folder.string() + ": " +
                                        ec.message());
   }
-  common::weights::WriteBundleFile(bundle, path);
+  if (signer != nullptr) {
+    common::weights::WriteFileAtomically(signer->SignFile(common::weights::SerializeBundle(bundle)),
+                                         path);
+  } else {
+    common::weights::WriteBundleFile(bundle, path);
+  }
 }
 
 EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
@@ -120,8 +126,20 @@ EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& 
   return state;
 }
 
-EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path) {
-  return RestoreCheckpoint(ensemble, common::weights::ReadBundleFile(path), path);
+EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path,
+                             const common::weights::WeightsVerifier* verifier) {
+  if (verifier == nullptr) {
+    return RestoreCheckpoint(ensemble, common::weights::ReadBundleFile(path), path);
+  }
+  const std::string bytes = common::weights::ReadFileBytes(path);
+  const std::string_view inside = verifier->OpenFile(bytes, path);  // errors name the path
+  bundle::TensorBundle bundle;
+  try {
+    bundle = common::weights::ParseBundle(std::string(inside));
+  } catch (const common::weights::BundleError& e) {
+    throw common::weights::BundleError(path + ": " + e.what());
+  }
+  return RestoreCheckpoint(ensemble, bundle, path);
 }
 
 }  // namespace socnav::modelserver

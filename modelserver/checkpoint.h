@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/weights/weights_signature.h"
 #include "idl/tensor_bundle.pb.h"
 #include "modelserver/ensemble.h"
 
@@ -37,12 +38,15 @@ bundle::TensorBundle CheckpointBundle(Ensemble& ensemble, const EnsembleState& s
 EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& bundle,
                                 const std::string& source);
 
-// Writes CheckpointBundle(ensemble, state) to `path` atomically, creating its folder. Throws
-// common::weights::BundleError.
-void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path);
+// Writes CheckpointBundle(ensemble, state) to `path` atomically, creating its folder, inside a
+// signed envelope when `signer` is given (dds.security). Throws common::weights::BundleError.
+void SaveCheckpoint(Ensemble& ensemble, const EnsembleState& state, const std::string& path,
+                    const common::weights::WeightsSigner* signer = nullptr);
 
-// Restores what SaveCheckpoint wrote into `ensemble` (same config) and returns the state.
-// Throws common::weights::BundleError naming the path and the first mismatch; then nothing changed.
-EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path);
+// Restores what SaveCheckpoint wrote into `ensemble` (same config) and returns the state; with
+// `verifier`, only a file signed by its key loads. Throws common::weights::BundleError naming the
+// path and the first problem (a bad or missing signature among them); then nothing changed.
+EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path,
+                             const common::weights::WeightsVerifier* verifier = nullptr);
 
 }  // namespace socnav::modelserver

@@ -35,7 +35,9 @@ ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOpti
       rng_(seed ^ 0x6d6f64656c736576ULL),
       // Under STRICT trainings follow env steps alone: the time share is a FREE_RUNNING knob.
       training_time_share_(common::StrictSchedule(cfg) ? 1.0
-                                                       : cfg.modelserver().training_time_share()) {
+                                                       : cfg.modelserver().training_time_share()),
+      signer_(common::weights::CheckpointSignerFromConfig(cfg)),
+      verifier_(common::weights::CheckpointVerifierFromConfig(cfg)) {
   state_.holdout_loss.assign(ensemble_.size(), 0.0);
 }
 
@@ -128,8 +130,12 @@ Imagined ModelServerCore::Imagine(const StartStates& start, const PolicyFn& poli
   return out;
 }
 
-void ModelServerCore::Save(const std::string& path) { SaveCheckpoint(ensemble_, state_, path); }
+void ModelServerCore::Save(const std::string& path) {
+  SaveCheckpoint(ensemble_, state_, path, signer_.get());
+}
 
-void ModelServerCore::Resume(const std::string& path) { state_ = LoadCheckpoint(&ensemble_, path); }
+void ModelServerCore::Resume(const std::string& path) {
+  state_ = LoadCheckpoint(&ensemble_, path, verifier_.get());
+}
 
 }  // namespace socnav::modelserver

@@ -5,10 +5,12 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "common/weights/weights_signature.h"
 #include "idl/config.pb.h"
 #include "modelserver/checkpoint.h"
 #include "modelserver/ensemble.h"
@@ -66,10 +68,11 @@ class ModelServerCore {
   Imagined Imagine(const StartStates& start, const PolicyFn& policy, uint64_t policy_version,
                    uint64_t env_inserts, const StopFn& stop = {});
 
-  // Writes the checkpoint (checkpoint.h) to `path`.
+  // Writes the checkpoint (checkpoint.h) to `path`, signed with the model server's checkpoint
+  // key under dds.security.
   void Save(const std::string& path);
-  // Restores a checkpoint written by Save; throws common::weights::BundleError (then nothing
-  // changed).
+  // Restores a checkpoint written by Save (under dds.security: only one signed by that key);
+  // throws common::weights::BundleError (then nothing changed).
   void Resume(const std::string& path);
 
   // Whether the model has weights worth rolling out (trained here or restored).
@@ -89,6 +92,9 @@ class ModelServerCore {
   std::mt19937_64 rng_;
   EnsembleState state_;
   double training_time_share_;
+  // Loaded once (null without dds.security): the checkpoint key pair.
+  std::unique_ptr<common::weights::WeightsSigner> signer_;
+  std::unique_ptr<common::weights::WeightsVerifier> verifier_;
 };
 
 }  // namespace socnav::modelserver

@@ -177,4 +177,20 @@ std::unique_ptr<WeightsVerifier> VerifierFromConfig(const config::Config& cfg) {
       std::filesystem::absolute(std::filesystem::path(dir) / "weights-pub.pem").string());
 }
 
+std::unique_ptr<WeightsSigner> CheckpointSignerFromConfig(const config::Config& cfg) {
+  const std::string& dir = cfg.dds().security().directory();
+  if (dir.empty()) return nullptr;
+  return std::make_unique<WeightsSigner>(
+      std::filesystem::absolute(std::filesystem::path(dir) / "modelserver" / "checkpoint-key.pem")
+          .string());
+}
+
+std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Config& cfg) {
+  const std::string& dir = cfg.dds().security().directory();
+  if (dir.empty()) return nullptr;
+  return std::make_unique<WeightsVerifier>(
+      std::filesystem::absolute(std::filesystem::path(dir) / "modelserver" / "checkpoint-pub.pem")
+          .string());
+}
+
 }  // namespace socnav::common::weights

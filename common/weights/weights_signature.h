@@ -83,5 +83,10 @@ std::unique_ptr<WeightsSigner> SignerFromConfig(const config::Config& cfg);
 // A receiver's verifier when cfg.dds().security() names a directory, else null; throws
 // BundleError when the key file is missing or unusable.
 std::unique_ptr<WeightsVerifier> VerifierFromConfig(const config::Config& cfg);
+// The model server's checkpoint signer and verifier (its own key pair,
+// modelserver/checkpoint-{key,pub}.pem) when cfg.dds().security() names a directory, else null;
+// throw BundleError when a key file is missing or unusable.
+std::unique_ptr<WeightsSigner> CheckpointSignerFromConfig(const config::Config& cfg);
+std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Config& cfg);
 
 }  // namespace socnav::common::weights

@@ -19,6 +19,8 @@
 #   OUTDIR/<role>/{cert.pem,key.pem,permissions.p7s}   per role (permissions.xml beside it)
 #   OUTDIR/learner/weights-key.pem, OUTDIR/weights-pub.pem  Ed25519 key that signs the weights,
 #                                                      and the public key every receiver trusts
+#   OUTDIR/modelserver/checkpoint-{key,pub}.pem        Ed25519 pair of the model server's own
+#                                                      checkpoints (it alone writes and reads them)
 # The unsigned governance*.xml and permissions.xml stay beside the signed ones for reading only;
 # Cyclone reads the .p7s files.
 set -euo pipefail
@@ -229,6 +231,11 @@ openssl genpkey -algorithm ed25519 -out "$tmp/learner/weights-key.pem" 2>/dev/nu
 openssl pkey -in "$tmp/learner/weights-key.pem" -pubout -out "$tmp/weights-pub.pem" 2>/dev/null
 chmod 600 "$tmp/learner/weights-key.pem"
 chmod 644 "$tmp/weights-pub.pem"
+# The model server signs its checkpoints with a key of its own: it must not hold the learner's.
+openssl genpkey -algorithm ed25519 -out "$tmp/modelserver/checkpoint-key.pem" 2>/dev/null
+openssl pkey -in "$tmp/modelserver/checkpoint-key.pem" -pubout \
+  -out "$tmp/modelserver/checkpoint-pub.pem" 2>/dev/null
+chmod 600 "$tmp/modelserver/checkpoint-key.pem"
 
 # ---- into OUTDIR --------------------------------------------------------------------------------
 for role in "${ROLES[@]}"; do
@@ -239,5 +246,6 @@ mv -f "$tmp"/governance*.xml "$tmp"/governance*.p7s "$tmp/weights-pub.pem" "$out
 [[ $mode == reuse ]] || mv -f "$tmp/ca-key.pem" "$tmp/ca.pem" "$outdir/"
 
 echo "made in $outdir: ca.pem, governance.p7s, governance-encrypted.p7s, weights-pub.pem;" \
-  "roles: ${ROLES[*]} (learner/weights-key.pem signs the weights)"
+  "roles: ${ROLES[*]} (learner/weights-key.pem signs the weights," \
+  "modelserver/checkpoint-key.pem the model server's checkpoints)"
 echo "valid $not_before .. $not_after; domains $dom_min-$dom_max"

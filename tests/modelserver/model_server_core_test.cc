@@ -22,6 +22,7 @@
 #include "replay/imagined_codec.h"
 #include "replay/sample.h"
 #include "sim/state_normalization.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 
 namespace socnav::modelserver {
@@ -336,6 +337,57 @@ TEST(ModelServerCheckpoint, RoundTripIsBitExact) {
   EXPECT_TRUE(torch::equal(before, c.ensemble().member(0)->parameters()[0]));
   EXPECT_EQ(c.model_version(), 0u);
   EXPECT_THROW(c.Resume((dir / "missing.bundle").string()), common::weights::BundleError);
+  fs::remove_all(dir);
+}
+
+TEST(ModelServerCheckpoint, UnderSecurityItIsSignedWithItsOwnKeyAndOnlySignedOnesLoad) {
+  torch::manual_seed(9);
+  config::Config cfg = Tiny();
+  const config::Config plain = cfg;
+  cfg.mutable_dds()->mutable_security()->set_directory(
+      test_support::MakeIdentities("modelserver", "signed_ids"));
+  const fs::path dir = test_support::FreshDir("modelserver", "signed");
+  const TransitionDataset d = DatasetBuilder(cfg).Build(HandMadeSamples(8, 7));
+  ModelServerCore a(cfg, TinyOptions(cfg), 31);
+  a.Train(d, 100);
+  const std::string path = (dir / "signed.bundle").string();
+  a.Save(path);
+  EXPECT_EQ(
+      common::weights::ReadFileBytes(path).rfind(std::string(common::weights::kSignedMagic), 0),
+      0u);
+  ModelServerCore b(cfg, TinyOptions(cfg), 32);
+  b.Resume(path);
+  EXPECT_EQ(b.model_version(), 1u);
+
+  // A byte changed: refused naming the file, nothing restored.
+  std::string bytes = common::weights::ReadFileBytes(path);
+  bytes[bytes.size() / 2] ^= 0x01;
+  const std::string tampered = (dir / "tampered.bundle").string();
+  common::weights::WriteFileAtomically(bytes, tampered);
+  ModelServerCore c(cfg, TinyOptions(cfg), 33);
+  try {
+    c.Resume(tampered);
+    ADD_FAILURE() << "a tampered checkpoint loaded";
+  } catch (const common::weights::BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad signature"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(tampered), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(c.model_version(), 0u);
+
+  // One written without security is not signed: refused under it, loaded without it.
+  ModelServerCore unsigned_writer(plain, TinyOptions(plain), 34);
+  unsigned_writer.Train(d, 100);
+  const std::string unsigned_path = (dir / "plain.bundle").string();
+  unsigned_writer.Save(unsigned_path);
+  try {
+    c.Resume(unsigned_path);
+    ADD_FAILURE() << "an unsigned checkpoint loaded under dds.security";
+  } catch (const common::weights::BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not signed"), std::string::npos) << e.what();
+  }
+  ModelServerCore plain_reader(plain, TinyOptions(plain), 35);
+  plain_reader.Resume(unsigned_path);
+  EXPECT_EQ(plain_reader.model_version(), 1u);
   fs::remove_all(dir);
 }
 
