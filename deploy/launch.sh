@@ -5,7 +5,7 @@
 # Usage: deploy/launch.sh [--config F] [--method NAME] [--actors N] [--learner] [--modelserver]
 #          [--robot] [--all] [--build-dir D] [--run-dir D] [--duration-s S] [--domain N]
 #          [--no-monitor] [--max-restarts K] [--grace-s S] [--hang-timeout-s S] [--secure [DIR]]
-#          [--dry-run]
+#          [--insecure] [--dry-run]
 #
 # --method NAME picks one of the paper's methods on top of --config (the base preset): ours,
 # ours-wo-1, ours-wo-20, fdmca or mnds, from deploy/configs/methods/NAME.textproto. The run's
@@ -15,7 +15,8 @@
 # --secure runs every process with DDS Security by role (README "DDS Security"): with DIR, the
 # identities deploy/security/make-identities.sh made there; without, it makes them once in the
 # run directory's identities/ (kept for a relaunch). The run's config gets a
-# "dds { security { directory: ... } }" overlay.
+# "dds { security { directory: ... } }" overlay. A config with dds.peers (several hosts) and no
+# dds.security.directory turns --secure on by itself; --insecure keeps it off.
 # --dry-run writes the run directory's config.textproto, prints what would start and exits 0.
 #
 # The run directory gets config.textproto (the config every process reads), logs/<process>.log,
@@ -58,6 +59,7 @@ monitor_on_terminal=1
 method=""
 dry_run=0
 secure=0
+insecure=0
 identities=""
 max_restarts=3
 grace_s=10
@@ -103,6 +105,7 @@ while [[ $# -gt 0 ]]; do
       secure=1
       if [[ $# -ge 2 && "$2" != --* ]]; then identities="$2"; shift; fi
       shift ;;
+    --insecure) insecure=1; shift ;;
     -h | --help) usage; exit 0 ;;
     *) bad_usage "unknown option '$1'" ;;
   esac
@@ -183,6 +186,21 @@ else
   with_overlay "$config" \
     "deploy/configs/methods/$method.textproto (launch.sh --method $method)" "$(cat "$overlay")" \
     >"$run_config"
+fi
+[[ "$secure" == 0 || "$insecure" == 0 ]] || bad_usage "--secure and --insecure contradict each other"
+# Several hosts: DDS Security unless --insecure (a config naming its identities keeps them).
+if [[ "$secure" == 0 && "$insecure" == 0 ]]; then
+  config_tool="$build_dir/common/socnav-config"
+  [[ -x "$config_tool" ]] || {
+    echo "launch.sh: no executable $config_tool (cmake --build $build_dir --target socnav-config)" >&2
+    exit 1
+  }
+  peers="$("$config_tool" --config "$run_config" --print-field dds.peers)"
+  security_dir="$("$config_tool" --config "$run_config" --print-field dds.security.directory)"
+  if [[ -n "$peers" && -z "$security_dir" ]]; then
+    echo "launch.sh: dds.peers names other hosts: DDS Security on (--insecure runs without)" >&2
+    secure=1
+  fi
 fi
 if [[ "$secure" == 1 ]]; then
   if [[ -z "$identities" ]]; then

@@ -11,7 +11,9 @@
 # wins): SOCNAV_CONFIG (default deploy/configs/quickstart.textproto), SOCNAV_RUN_DIR (default
 # runs/<run.name>-<UTC time>-job<id>), SOCNAV_BUILD_DIR (default build/release), SOCNAV_DOMAIN
 # (default the config's dds.domain_id), SOCNAV_DURATION_S (default 0: until scancel or the time
-# limit), SOCNAV_MAX_RESTARTS (default 3 per process). Relative paths are taken from the job's
+# limit), SOCNAV_MAX_RESTARTS (default 3 per process), SOCNAV_SECURITY (default on: DDS
+# Security by role with the identities of the config's dds.security.directory, or else ones made
+# once in <run-dir>/identities; off runs without). Relative paths are taken from the job's
 # working directory (where sbatch ran, or its --chdir). SOCNAV_ROOT names the checkout should
 # Slurm not tell (the script finds itself through `scontrol show job`); SOCNAV_DDS_INTERFACE the
 # network interface of every node (default: each node's address on its route to the others).
@@ -131,6 +133,19 @@ run_dir=$(readlink -m "$run_dir")
 mkdir -p "$run_dir/logs" "$run_dir/slurm"
 rm -f "$run_dir"/slurm/ready-* "$run_dir/slurm/failed-$SLURM_JOB_ID" "$run_dir"/slurm/node-*
 cp "$config" "$run_dir/config.textproto"
+if [[ "${SOCNAV_SECURITY:-on}" != off ]] && [[ -z "$("$build_dir/common/socnav-config" \
+  --config "$config" --print-field dds.security.directory)" ]]; then
+  if [[ ! -f "$run_dir/identities/ca.pem" ]] && ! bash "$root/deploy/security/make-identities.sh" \
+    "$run_dir/identities" >"$run_dir/logs/make-identities.log" 2>&1; then
+    echo "socnav.sbatch: make-identities.sh failed; see $run_dir/logs/make-identities.log" >&2
+    exit 1
+  fi
+  secured="$(with_overlay "$config" "DDS Security by role (socnav.sbatch)" \
+    "dds { security { directory: \"$run_dir/identities\" } }")"
+  printf '%s\n' "$secured" >"$run_dir/config.textproto"
+  echo "socnav.sbatch: DDS Security on, identities in $run_dir/identities (SOCNAV_SECURITY=off:" \
+    "without)"
+fi
 echo "sbatch $(hostname -s) $$ job $SLURM_JOB_ID" >>"$run_dir/pids"
 
 mapfile -t nodes < <(scontrol show hostnames "$SLURM_JOB_NODELIST")

@@ -377,6 +377,37 @@ TEST(Launch, MethodsMergeOverTheBasePresetAndModelFreeOnesRunNoModelServer) {
   }
 }
 
+TEST(Launch, AConfigWithPeersRunsWithDdsSecurityUnlessToldInsecure) {
+  const std::string dir = FreshDir("integration", "launch_peers");
+  const std::string config = dir + "/peers.textproto";
+  {
+    std::ofstream out(config);
+    out << ReadFile(std::string(SOCNAV_SOURCE_DIR) + "/deploy/configs/smoke.textproto")
+        << "\n# socnav-overlay: another host\ndds { peers: \"127.0.0.2\" }\n";
+  }
+  const auto dry_run = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args = {std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh",
+                                     "--config",
+                                     config,
+                                     "--dry-run",
+                                     "--run-dir",
+                                     dir + "/" + name,
+                                     "--build-dir",
+                                     SOCNAV_BUILD_DIR};
+    args.insert(args.end(), extra.begin(), extra.end());
+    ChildProcess launch(args, dir + "/" + name + ".out");
+    EXPECT_EQ(ExitCode(launch.Wait()), 0) << ReadFile(dir + "/" + name + ".out");
+    return common::LoadConfig(dir + "/" + name + "/config.textproto");
+  };
+  const config::Config secured = dry_run("secure", {});
+  EXPECT_EQ(secured.dds().security().directory(), dir + "/secure/identities");
+  EXPECT_TRUE(std::filesystem::exists(dir + "/secure/identities/ca.pem"));
+  EXPECT_NE(ReadFile(dir + "/secure.out").find("dds.peers names other hosts: DDS Security on"),
+            std::string::npos)
+      << ReadFile(dir + "/secure.out");
+  EXPECT_TRUE(dry_run("insecure", {"--insecure"}).dds().security().directory().empty());
+}
+
 TEST(Launch, AnUnknownMethodIsAUsageError) {
   const std::string dir = FreshDir("integration", "launch_bad_method");
   ChildProcess launch({std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh", "--method", "sac",

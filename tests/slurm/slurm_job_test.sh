@@ -261,6 +261,8 @@ check_job() {
   done
   grep -q "node-config localhost: one node: loopback DDS" "$out" ||
     die "job $job: node-config.sh did not report"
+  grep -q "socnav.sbatch: DDS Security on, identities in " "$out" ||
+    die "job $job: the Slurm path did not turn DDS Security on"
   local bad
   bad=$(grep -l -e "ERROR: AddressSanitizer" -e "runtime error:" "$run_dir"/logs/*.log || true)
   [[ -z "$bad" ]] || die "sanitizer reports in: $bad"
