@@ -147,14 +147,7 @@ CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
 bundle::TensorBundle ReadCheckpointFile(const config::Config& cfg, const std::string& path) {
   const std::unique_ptr<common::weights::WeightsVerifier> verifier =
       common::weights::VerifierFromConfig(cfg);
-  if (!verifier) return common::weights::ReadBundleFile(path);
-  const std::string bytes = common::weights::ReadFileBytes(path);
-  const std::string_view inside = verifier->OpenFile(bytes, path);
-  try {
-    return common::weights::ParseBundle(std::string(inside));
-  } catch (const common::weights::BundleError& e) {
-    throw common::weights::BundleError(fmt::format("\"{}\": {}", path, e.what()));
-  }
+  return common::weights::ReadSignedBundleFile(path, verifier.get());
 }
 
 std::shared_ptr<common::nn::PolicyActor> LoadCheckpointActor(const config::Config& cfg,

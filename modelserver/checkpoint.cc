@@ -128,18 +128,7 @@ EnsembleState RestoreCheckpoint(Ensemble* ensemble, const bundle::TensorBundle& 
 
 EnsembleState LoadCheckpoint(Ensemble* ensemble, const std::string& path,
                              const common::weights::WeightsVerifier* verifier) {
-  if (verifier == nullptr) {
-    return RestoreCheckpoint(ensemble, common::weights::ReadBundleFile(path), path);
-  }
-  const std::string bytes = common::weights::ReadFileBytes(path);
-  const std::string_view inside = verifier->OpenFile(bytes, path);  // errors name the path
-  bundle::TensorBundle bundle;
-  try {
-    bundle = common::weights::ParseBundle(std::string(inside));
-  } catch (const common::weights::BundleError& e) {
-    throw common::weights::BundleError(path + ": " + e.what());
-  }
-  return RestoreCheckpoint(ensemble, bundle, path);
+  return RestoreCheckpoint(ensemble, common::weights::ReadSignedBundleFile(path, verifier), path);
 }
 
 }  // namespace socnav::modelserver

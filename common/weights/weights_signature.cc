@@ -193,4 +193,16 @@ std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Conf
           .string());
 }
 
+bundle::TensorBundle ReadSignedBundleFile(const std::string& path,
+                                          const WeightsVerifier* verifier) {
+  if (verifier == nullptr) return ReadBundleFile(path);
+  const std::string bytes = ReadFileBytes(path);
+  const std::string_view inside = verifier->OpenFile(bytes, path);  // errors name the path
+  try {
+    return ParseBundle(std::string(inside));
+  } catch (const BundleError& e) {
+    throw BundleError(fmt::format("\"{}\": {}", path, e.what()));
+  }
+}
+
 }  // namespace socnav::common::weights

@@ -17,6 +17,7 @@
 #include <string_view>
 
 #include "idl/config.pb.h"
+#include "idl/tensor_bundle.pb.h"
 
 namespace socnav::common::weights {
 
@@ -88,5 +89,9 @@ std::unique_ptr<WeightsVerifier> VerifierFromConfig(const config::Config& cfg);
 // throw BundleError when a key file is missing or unusable.
 std::unique_ptr<WeightsSigner> CheckpointSignerFromConfig(const config::Config& cfg);
 std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Config& cfg);
+
+// The bundle in the file at `path`: with `verifier`, only from inside an envelope its key signed;
+// without, as ReadBundleFile reads it. Throws BundleError naming the path.
+bundle::TensorBundle ReadSignedBundleFile(const std::string& path, const WeightsVerifier* verifier);
 
 }  // namespace socnav::common::weights
