@@ -5,8 +5,8 @@
 # after the other in each round, give the figure: the median over rounds of each round's ratio,
 # so drift of the machine between rounds cancels (medians of each side are printed too); the
 # in-process pair (BM_TransitionThroughput vs ddsperf -L) is printed beside it. Our processes
-# tune glibc malloc (common/malloc_tuning.h: mmap and trim off); ddsperf runs both as shipped and
-# with the same settings through GLIBC_TUNABLES, and both ratios are given.
+# tune glibc malloc (common/process/malloc_tuning.h: mmap and trim off); ddsperf runs both as
+# shipped and with the same settings through GLIBC_TUNABLES, and both ratios are given.
 # usage: bench/dds_vs_ddsperf.sh [BUILD_DIR]   (default build/release)
 #   DUR=seconds per run (3), ROUNDS=alternated two-process rounds (5); about 25 s per round.
 set -euo pipefail
@@ -40,7 +40,8 @@ ddsperf_pair() {
 
 # Two-process pairs, alternated ROUNDS times (machines shared with other jobs drift); each
 # round's ratios are kept for the figure.
-# common/malloc_tuning.h's settings (mmap off, trim off: 1 TiB) as glibc tunables, for ddsperf.
+# common/process/malloc_tuning.h's settings (mmap off, trim off: 1 TiB) as glibc tunables, for
+# ddsperf.
 same_malloc=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=1099511627776
 export CYCLONEDDS_URI
 CYCLONEDDS_URI=$("$perf_tool" xml --domain 192)

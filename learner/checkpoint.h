@@ -3,7 +3,7 @@
 // one TensorBundle file, written atomically as <dir>/ckpt-<updates>.bundle; the newest `keep`
 // files are kept. Loading validates everything before it changes anything. Under DDS Security
 // (dds.security.directory) the files are signed with the learner's weights key and only files
-// signed by the trusted key load (common/weights_signature.h).
+// signed by the trusted key load (common/weights/weights_signature.h).
 
 #include <cstdint>
 #include <memory>

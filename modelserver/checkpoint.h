@@ -1,5 +1,5 @@
 #pragma once
-// The modelserver's checkpoint: one tensor bundle (common/tensor_bundle.h) holding every
+// The modelserver's checkpoint: one tensor bundle (common/weights/tensor_bundle.h) holding every
 // ensemble member ("model.<m>") and its Adam state ("model.<m>.adam") as their own entries, and
 // a "state" entry with the elites, the members' held-out losses, the training counters and the
 // last training's wall time; the bundle's version is the model version. Written atomically;

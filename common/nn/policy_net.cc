@@ -62,7 +62,7 @@ class FcHead {
 };
 
 // The first block of the 3D-CNN: with policy.sparse_first_layer, the fused sparse op over the
-// binary maps (common/sparse_conv3d.h: same function, same parameter names), else dense layers.
+// binary maps (common/nn/sparse_conv3d.h: same function, same parameter names), else dense layers.
 nn::AnyModule MakeFirstBlock(int64_t in, int64_t out, double slope, std::vector<int64_t> pool,
                              bool sparse) {
   if (sparse && in == 1) {

@@ -53,8 +53,9 @@ std::string SecurityRole(const std::string& process);
 std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
                                                const config::Config& cfg);
 
-// Applies common/malloc_tuning.h's settings and returns the line saying what was done (for the
-// process log once it runs; a bad config must still print one line only); call it first in main.
+// Applies common/process/malloc_tuning.h's settings and returns the line saying what was done
+// (for the process log once it runs; a bad config must still print one line only); call it first
+// in main.
 std::string TuneMalloc();
 
 // Makes SIGINT and SIGTERM raise the returned flag (one flag per process).

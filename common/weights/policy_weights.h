@@ -4,7 +4,7 @@
 // it, restore it into a standby network off their own thread and take it between steps. A bad
 // blob is rejected with a log line naming what is wrong; the running policy is never touched.
 // Under DDS Security (dds.security.directory) the learner signs each blob and receivers accept
-// only blobs signed by the trusted key (common/weights_signature.h).
+// only blobs signed by the trusted key (common/weights/weights_signature.h).
 
 #include <atomic>
 #include <chrono>

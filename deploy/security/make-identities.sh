@@ -224,7 +224,7 @@ EOF
   chmod 755 "$d"
 done
 
-# ---- the weights signing key (end to end: common/weights_signature.h) -------------------------
+# ---- the weights signing key (end to end: common/weights/weights_signature.h) -------------------------
 # Ed25519: the learner signs every weights blob with learner/weights-key.pem; every receiver
 # trusts weights-pub.pem.
 openssl genpkey -algorithm ed25519 -out "$tmp/learner/weights-key.pem" 2>/dev/null
