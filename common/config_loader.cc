@@ -85,42 +85,25 @@ std::string Position(const std::string& source, const FieldSite& site,
   return fmt::format("{}: (default)", source);
 }
 
-double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field) {
+// The numeric `field` of `msg` as a double; entry `index` of it when it is repeated.
+double NumericValue(const pb::Message& msg, const pb::FieldDescriptor* field, int index = 0) {
   const pb::Reflection* r = msg.GetReflection();
+  const bool repeated = field->is_repeated();
   switch (field->cpp_type()) {
     case pb::FieldDescriptor::CPPTYPE_INT32:
-      return r->GetInt32(msg, field);
+      return repeated ? r->GetRepeatedInt32(msg, field, index) : r->GetInt32(msg, field);
     case pb::FieldDescriptor::CPPTYPE_INT64:
-      return static_cast<double>(r->GetInt64(msg, field));
+      return static_cast<double>(repeated ? r->GetRepeatedInt64(msg, field, index)
+                                          : r->GetInt64(msg, field));
     case pb::FieldDescriptor::CPPTYPE_UINT32:
-      return r->GetUInt32(msg, field);
+      return repeated ? r->GetRepeatedUInt32(msg, field, index) : r->GetUInt32(msg, field);
     case pb::FieldDescriptor::CPPTYPE_UINT64:
-      return static_cast<double>(r->GetUInt64(msg, field));
+      return static_cast<double>(repeated ? r->GetRepeatedUInt64(msg, field, index)
+                                          : r->GetUInt64(msg, field));
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
-      return r->GetFloat(msg, field);
+      return repeated ? r->GetRepeatedFloat(msg, field, index) : r->GetFloat(msg, field);
     case pb::FieldDescriptor::CPPTYPE_DOUBLE:
-      return r->GetDouble(msg, field);
-    default:
-      return 0.0;
-  }
-}
-
-// Entry `i` of the repeated numeric `field`.
-double RepeatedNumericValue(const pb::Message& msg, const pb::FieldDescriptor* field, int i) {
-  const pb::Reflection* r = msg.GetReflection();
-  switch (field->cpp_type()) {
-    case pb::FieldDescriptor::CPPTYPE_INT32:
-      return r->GetRepeatedInt32(msg, field, i);
-    case pb::FieldDescriptor::CPPTYPE_INT64:
-      return static_cast<double>(r->GetRepeatedInt64(msg, field, i));
-    case pb::FieldDescriptor::CPPTYPE_UINT32:
-      return r->GetRepeatedUInt32(msg, field, i);
-    case pb::FieldDescriptor::CPPTYPE_UINT64:
-      return static_cast<double>(r->GetRepeatedUInt64(msg, field, i));
-    case pb::FieldDescriptor::CPPTYPE_FLOAT:
-      return r->GetRepeatedFloat(msg, field, i);
-    case pb::FieldDescriptor::CPPTYPE_DOUBLE:
-      return r->GetRepeatedDouble(msg, field, i);
+      return repeated ? r->GetRepeatedDouble(msg, field, index) : r->GetDouble(msg, field);
     default:
       return 0.0;
   }
@@ -172,7 +155,7 @@ void CheckRepeated(const std::string& source, const FieldSite& site,
   if (!IsNumeric(field)) return;
   for (int i = 0; i < count; ++i) {
     CheckValue(Position(source, site, field, i), fmt::format("{}[{}]", path, i),
-               RepeatedNumericValue(msg, field, i), opts);
+               NumericValue(msg, field, i), opts);
   }
 }
 

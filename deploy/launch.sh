@@ -163,15 +163,21 @@ for kind in "${kinds[@]}"; do
   fi
 done
 
-# Without --run-dir: runs/<run.name of the config (its default when unset)>[-<method>]-<UTC time>.
-if [[ -z "$run_dir" ]]; then
-  config_tool="$build_dir/common/socnav-config"
-  if [[ ! -x "$config_tool" ]]; then
-    echo "launch.sh: socnav-config is not built: no executable $config_tool" >&2
+# Prints field $2 of config $1 (socnav-config, which must be built: it is needed only without
+# --run-dir and for the multi-host check below).
+config_field() {
+  local tool="$build_dir/common/socnav-config"
+  if [[ ! -x "$tool" ]]; then
+    echo "launch.sh: socnav-config is not built: no executable $tool" >&2
     echo "launch.sh: build it with: cmake --build $build_dir --target socnav-config" >&2
     exit 1
   fi
-  run_name="$("$config_tool" --config "$config" --print-field run.name)"
+  "$tool" --config "$1" --print-field "$2"
+}
+
+# Without --run-dir: runs/<run.name of the config (its default when unset)>[-<method>]-<UTC time>.
+if [[ -z "$run_dir" ]]; then
+  run_name="$(config_field "$config" run.name)"
   [[ -z "$method" ]] || run_name="$run_name-$method"
   run_name="${run_name//[^A-Za-z0-9._-]/_}"
   run_dir="$root/$(run_dir_name "$run_name")"
@@ -190,13 +196,8 @@ fi
 [[ "$secure" == 0 || "$insecure" == 0 ]] || bad_usage "--secure and --insecure contradict each other"
 # Several hosts: DDS Security unless --insecure (a config naming its identities keeps them).
 if [[ "$secure" == 0 && "$insecure" == 0 ]]; then
-  config_tool="$build_dir/common/socnav-config"
-  [[ -x "$config_tool" ]] || {
-    echo "launch.sh: no executable $config_tool (cmake --build $build_dir --target socnav-config)" >&2
-    exit 1
-  }
-  peers="$("$config_tool" --config "$run_config" --print-field dds.peers)"
-  security_dir="$("$config_tool" --config "$run_config" --print-field dds.security.directory)"
+  peers="$(config_field "$run_config" dds.peers)"
+  security_dir="$(config_field "$run_config" dds.security.directory)"
   if [[ -n "$peers" && -z "$security_dir" ]]; then
     echo "launch.sh: dds.peers names other hosts: DDS Security on (--insecure runs without)" >&2
     secure=1
@@ -205,17 +206,15 @@ fi
 if [[ "$secure" == 1 ]]; then
   if [[ -z "$identities" ]]; then
     identities="$run_dir/identities"
-    if [[ ! -f "$identities/ca.pem" ]] &&
-      ! bash "$root/deploy/security/make-identities.sh" "$identities" >>"$logs/launch.log" 2>&1; then
+    ensure_identities "$identities" "$logs/launch.log" || {
       echo "launch.sh: deploy/security/make-identities.sh failed; see $logs/launch.log" >&2
       exit 1
-    fi
+    }
   fi
   identities="$(readlink -m "$identities")"
   [[ -f "$identities/ca.pem" ]] ||
     bad_usage "--secure $identities: no ca.pem there (make it with deploy/security/make-identities.sh)"
-  secured="$(with_overlay "$run_config" "DDS Security by role (launch.sh --secure)" \
-    "dds { security { directory: \"$identities\" } }")"
+  secured="$(secure_config "$run_config" "$identities" "launch.sh --secure")"
   printf '%s\n' "$secured" >"$run_config"
 fi
 echo "launch $$" >"$run_dir/pids"

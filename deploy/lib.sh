@@ -57,6 +57,21 @@ as_root() {
   fi
 }
 
+# Makes DDS Security identities in directory $1 (deploy/security/make-identities.sh, its output
+# appended to file $2) unless $1/ca.pem is there already; returns make-identities.sh's status.
+# Usage: ensure_identities "$run_dir/identities" "$logs/launch.log" || exit 1
+ensure_identities() {
+  [[ -f "$1/ca.pem" ]] && return 0
+  bash "$(dirname "${BASH_SOURCE[0]}")/security/make-identities.sh" "$1" >>"$2" 2>&1
+}
+
+# Prints config $1 with an overlay that runs every process under DDS Security with the identities
+# in directory $2; $3 says who added it. Usage:
+#   secure_config run.textproto "$dir" "launch.sh --secure" > secured.textproto
+secure_config() {
+  with_overlay "$1" "DDS Security by role ($3)" "dds { security { directory: \"$2\" } }"
+}
+
 # Sets the array process_argv to the command line every socnav process starts with (launch.sh and
 # the Slurm tasks): binary $1 for process $2 (replay, monitor, learner, modelserver, robot or
 # actor-N) with --config $3; --actor-id N for an actor, --run-dir $4 for the others, --resume for

@@ -320,8 +320,7 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
     } else {
       const ImaginedItem& m = std::get<ImaginedItem>(item);
       wire::ImaginedTransition& out = imagined.emplace_back();
-      BorrowSequence(&out.data, reinterpret_cast<uint8_t*>(const_cast<char*>(m.data.data())),
-                     m.data.size());
+      dds::BorrowSequence(&out.data, const_cast<char*>(m.data.data()), m.data.size());
       out.model_version = m.model_version;
       out.policy_version = m.policy_version;
     }
@@ -329,9 +328,9 @@ void DdsReplayServer::Reply(const ParkedRequest& request, const SampleResult& re
   wire::SampleReply reply{};
   reply.header.client_id = CString(client);
   reply.header.correlation_id = request.correlation_id;
-  BorrowSequence(&reply.items, items.data(), items.size());
+  dds::BorrowSequence(&reply.items, items.data(), items.size());
   reply.error = CString(error);
-  BorrowSequence(&reply.imagined, imagined.data(), imagined.size());
+  dds::BorrowSequence(&reply.imagined, imagined.data(), imagined.size());
   reply.env_inserts = service_->EnvInserts();
 
   try {

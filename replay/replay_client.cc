@@ -14,6 +14,7 @@
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
+#include "common/dds/sequence.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
 #include "common/thread_annotations.h"
@@ -270,18 +271,14 @@ void ReplayClient::InsertImagined(const std::vector<ImaginedItem>& items,
     wire_items.assign(end - begin, wire::ImaginedTransition{});
     for (std::size_t i = begin; i < end; ++i) {
       wire::ImaginedTransition& out = wire_items[i - begin];
-      out.data._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(items[i].data.data()));
-      out.data._length = out.data._maximum = static_cast<uint32_t>(items[i].data.size());
-      out.data._release = false;
+      dds::BorrowSequence(&out.data, const_cast<char*>(items[i].data.data()), items[i].data.size());
       out.model_version = items[i].model_version;
       out.policy_version = items[i].policy_version;
     }
     wire::ImaginedBatch batch{};
     batch.source = CString(e.client_id);
     batch.sequence_number = ++e.imagined_sequence;
-    batch.items._buffer = wire_items.data();
-    batch.items._length = batch.items._maximum = static_cast<uint32_t>(wire_items.size());
-    batch.items._release = false;
+    dds::BorrowSequence(&batch.items, wire_items);
     const auto deadline = std::chrono::steady_clock::now() + e.options.insert_timeout;
     for (;;) {
       try {

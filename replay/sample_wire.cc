@@ -27,10 +27,11 @@ void BorrowToWire(const TransitionSample& sample, std::vector<wire::ScanFrame>* 
   for (std::size_t i = 0; i < sample.frames.size(); ++i) {
     const SampleFrame& in = sample.frames[i];
     wire::ScanFrame& f = (*frames)[i];
-    BorrowSequence(&f.scan_mm, const_cast<uint16_t*>(in.scan_mm.data()), in.scan_mm.size());
+    common::dds::BorrowSequence(&f.scan_mm, const_cast<uint16_t*>(in.scan_mm.data()),
+                                in.scan_mm.size());
     CopyTo(in.pose, f.pose);
   }
-  BorrowSequence(&out->frames, frames->data(), frames->size());
+  common::dds::BorrowSequence(&out->frames, frames->data(), frames->size());
   CopyTo(sample.obs_velocity, out->obs_velocity);
   CopyTo(sample.obs_goal, out->obs_goal);
   CopyTo(sample.next_velocity, out->next_velocity);

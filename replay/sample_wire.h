@@ -7,20 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "common/dds/sequence.h"
 #include "common/dds/wire_types.h"
 #include "replay/sample.h"
 #include "replay/sample_batch.h"
 
 namespace socnav::replay {
-
-// Points a C sequence at `n` elements of caller-owned storage (not released by DDS).
-template <class Seq, class T>
-void BorrowSequence(Seq* seq, T* data, std::size_t n) {
-  seq->_maximum = static_cast<uint32_t>(n);
-  seq->_length = static_cast<uint32_t>(n);
-  seq->_buffer = data;
-  seq->_release = false;
-}
 
 // A sampled transition as the reply's wire type; its scans borrow `sample`'s storage through
 // `frames` (sized here), so both must stay unchanged while `out` is written.

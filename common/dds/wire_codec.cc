@@ -6,22 +6,12 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
-#include <type_traits>
 #include <utility>
+
+#include "common/dds/sequence.h"
 
 namespace socnav::common::dds {
 namespace {
-
-// Points a C sequence at the elements of `v` (not released by DDS; dds_write only reads them).
-template <class Seq, class T>
-void Borrow(const std::vector<T>& v, Seq* seq) {
-  using Elem = std::remove_pointer_t<decltype(seq->_buffer)>;
-  static_assert(sizeof(Elem) == sizeof(T), "column element size");
-  seq->_maximum = static_cast<uint32_t>(v.size());
-  seq->_length = static_cast<uint32_t>(v.size());
-  seq->_buffer = reinterpret_cast<Elem*>(const_cast<T*>(v.data()));
-  seq->_release = false;
-}
 
 // Writes `in` as step `step` of a column of width N.
 template <std::size_t N>
@@ -113,19 +103,19 @@ const wire::TransitionBatch& BatchEncoder::Encode(uint32_t actor, uint64_t seque
   batch_.actor = actor;
   batch_.sequence_number = sequence_number;
   batch_.beams = steps.empty() ? 0 : static_cast<uint32_t>(steps.front().scan_mm.size());
-  Borrow(world_, &batch_.world);
-  Borrow(agent_, &batch_.agent);
-  Borrow(episode_, &batch_.episode);
-  Borrow(step_, &batch_.step);
-  Borrow(pose_, &batch_.pose);
-  Borrow(velocity_, &batch_.velocity);
-  Borrow(goal_local_, &batch_.goal_local);
-  Borrow(action_, &batch_.action);
-  Borrow(reward_, &batch_.reward);
-  Borrow(terminal_, &batch_.terminal);
-  Borrow(truncated_, &batch_.truncated);
-  Borrow(policy_version_, &batch_.policy_version);
-  Borrow(scan_mm_, &batch_.scan_mm);
+  BorrowSequence(&batch_.world, world_);
+  BorrowSequence(&batch_.agent, agent_);
+  BorrowSequence(&batch_.episode, episode_);
+  BorrowSequence(&batch_.step, step_);
+  BorrowSequence(&batch_.pose, pose_);
+  BorrowSequence(&batch_.velocity, velocity_);
+  BorrowSequence(&batch_.goal_local, goal_local_);
+  BorrowSequence(&batch_.action, action_);
+  BorrowSequence(&batch_.reward, reward_);
+  BorrowSequence(&batch_.terminal, terminal_);
+  BorrowSequence(&batch_.truncated, truncated_);
+  BorrowSequence(&batch_.policy_version, policy_version_);
+  BorrowSequence(&batch_.scan_mm, scan_mm_);
   return batch_;
 }
 

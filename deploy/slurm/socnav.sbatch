@@ -135,13 +135,11 @@ rm -f "$run_dir"/slurm/ready-* "$run_dir/slurm/failed-$SLURM_JOB_ID" "$run_dir"/
 cp "$config" "$run_dir/config.textproto"
 if [[ "${SOCNAV_SECURITY:-on}" != off ]] && [[ -z "$("$build_dir/common/socnav-config" \
   --config "$config" --print-field dds.security.directory)" ]]; then
-  if [[ ! -f "$run_dir/identities/ca.pem" ]] && ! bash "$root/deploy/security/make-identities.sh" \
-    "$run_dir/identities" >"$run_dir/logs/make-identities.log" 2>&1; then
+  ensure_identities "$run_dir/identities" "$run_dir/logs/make-identities.log" || {
     echo "socnav.sbatch: make-identities.sh failed; see $run_dir/logs/make-identities.log" >&2
     exit 1
-  fi
-  secured="$(with_overlay "$config" "DDS Security by role (socnav.sbatch)" \
-    "dds { security { directory: \"$run_dir/identities\" } }")"
+  }
+  secured="$(secure_config "$config" "$run_dir/identities" "socnav.sbatch")"
   printf '%s\n' "$secured" >"$run_dir/config.textproto"
   echo "socnav.sbatch: DDS Security on, identities in $run_dir/identities (SOCNAV_SECURITY=off:" \
     "without)"

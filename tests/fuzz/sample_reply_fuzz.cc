@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/dds/sequence.h"
 #include "idl/config.pb.h"
 #include "replay/imagined_codec.h"
 #include "replay/sample.h"
@@ -70,11 +71,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     for (std::size_t f = 0; f < n; ++f) {
       scans[i][f].resize(in.ConsumeBool() ? kBeams : in.ConsumeIntegralInRange<std::size_t>(0, 12));
       for (uint16_t& mm : scans[i][f]) mm = in.ConsumeIntegral<uint16_t>();
-      replay::BorrowSequence(&frames[i][f].scan_mm, scans[i][f].data(), scans[i][f].size());
+      socnav::common::dds::BorrowSequence(&frames[i][f].scan_mm, scans[i][f].data(),
+                                          scans[i][f].size());
       Fill(in, frames[i][f].pose);
     }
     wire::SampledTransition& t = transitions[i];
-    replay::BorrowSequence(&t.frames, frames[i].data(), frames[i].size());
+    socnav::common::dds::BorrowSequence(&t.frames, frames[i].data(), frames[i].size());
     Fill(in, t.obs_velocity);
     Fill(in, t.obs_goal);
     Fill(in, t.next_velocity);
@@ -91,15 +93,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   std::vector<wire::ImaginedTransition> models(imagined);
   for (std::size_t i = 0; i < imagined; ++i) {
     bytes[i] = in.ConsumeRandomLengthString(2 * replay::EncodedImaginedSize(client->limits.shape));
-    replay::BorrowSequence(&models[i].data, reinterpret_cast<uint8_t*>(bytes[i].data()),
-                           bytes[i].size());
+    socnav::common::dds::BorrowSequence(
+        &models[i].data, reinterpret_cast<uint8_t*>(bytes[i].data()), bytes[i].size());
     models[i].model_version = in.ConsumeIntegral<uint64_t>();
     models[i].policy_version = in.ConsumeIntegral<uint64_t>();
   }
   std::string error = in.ConsumeRandomLengthString(16);
   wire::SampleReply reply{};
-  replay::BorrowSequence(&reply.items, transitions.data(), transitions.size());
-  replay::BorrowSequence(&reply.imagined, models.data(), models.size());
+  socnav::common::dds::BorrowSequence(&reply.items, transitions.data(), transitions.size());
+  socnav::common::dds::BorrowSequence(&reply.imagined, models.data(), models.size());
   reply.error = error.data();
   reply.env_inserts = in.ConsumeIntegral<uint64_t>();
 

@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/dds/sequence.h"
 #include "common/dds/wire_codec.h"
 
 namespace {
@@ -36,14 +37,6 @@ std::vector<T> Column(FuzzedDataProvider& in, std::size_t width) {
   return out;
 }
 
-// Points a C sequence at `v`'s storage.
-template <class Seq, class T>
-void Point(Seq* seq, std::vector<T>& v) {
-  seq->_maximum = seq->_length = static_cast<uint32_t>(v.size());
-  seq->_buffer = reinterpret_cast<decltype(seq->_buffer)>(v.data());
-  seq->_release = false;
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
@@ -61,19 +54,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
                      reward = Column<float>(in, 1);
   std::vector<uint8_t> terminal = Column<uint8_t>(in, 1), truncated = Column<uint8_t>(in, 1);
   std::vector<uint16_t> scan_mm = Column<uint16_t>(in, kBeams);
-  Point(&batch.world, world);
-  Point(&batch.agent, agent);
-  Point(&batch.step, step);
-  Point(&batch.episode, episode);
-  Point(&batch.policy_version, policy_version);
-  Point(&batch.pose, pose);
-  Point(&batch.velocity, velocity);
-  Point(&batch.goal_local, goal);
-  Point(&batch.action, action);
-  Point(&batch.reward, reward);
-  Point(&batch.terminal, terminal);
-  Point(&batch.truncated, truncated);
-  Point(&batch.scan_mm, scan_mm);
+  dds::BorrowSequence(&batch.world, world);
+  dds::BorrowSequence(&batch.agent, agent);
+  dds::BorrowSequence(&batch.step, step);
+  dds::BorrowSequence(&batch.episode, episode);
+  dds::BorrowSequence(&batch.policy_version, policy_version);
+  dds::BorrowSequence(&batch.pose, pose);
+  dds::BorrowSequence(&batch.velocity, velocity);
+  dds::BorrowSequence(&batch.goal_local, goal);
+  dds::BorrowSequence(&batch.action, action);
+  dds::BorrowSequence(&batch.reward, reward);
+  dds::BorrowSequence(&batch.terminal, terminal);
+  dds::BorrowSequence(&batch.truncated, truncated);
+  dds::BorrowSequence(&batch.scan_mm, scan_mm);
 
   dds::StepLimits limits;
   limits.beams = kBeams;
