@@ -28,7 +28,8 @@ add_library(socnav_robot_core STATIC robot_sim_driver.cc robot_observation.cc ro
 target_link_libraries(socnav_robot_core PUBLIC socnav_actor_loop socnav_sim)
 
 add_library(socnav_robot STATIC robot_node.cc)
-target_link_libraries(socnav_robot PUBLIC socnav_robot_core socnav_weights spdlog::spdlog)
+target_link_libraries(socnav_robot PUBLIC socnav_robot_core socnav_weights spdlog::spdlog
+                                    PRIVATE socnav_realtime)
 
 add_executable(socnav-robot socnav_robot_main.cc)
 target_link_libraries(socnav-robot PRIVATE socnav_robot socnav_process)

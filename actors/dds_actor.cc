@@ -231,6 +231,7 @@ void DdsActor::PublishStats() {
       {names::kRefusedWatermarks, static_cast<double>(c.refused_watermarks)},
       {names::kAgentSteps, static_cast<double>(c.loop.agent_steps)},
       {names::kSentBatches, static_cast<double>(c.sent_batches)},
+      {names::kAcknowledgedSequence, static_cast<double>(c.watermark)},
       {names::kWeightsRejected, static_cast<double>(c.weights_rejected)},
   });
 }

@@ -61,7 +61,9 @@ std::optional<RobotSwap> RobotController::Tick() {
   const RobotSensors sensors = driver_->Read();
   observation_.Push(sensors);
   const auto sensed = Clock::now();
-  Add(&sense_ms_, Ms(sensed - start));
+  const double sense_ms = Ms(sensed - start);
+  Add(&sense_ms_, sense_ms);
+  max_sense_ms_ = std::max(max_sense_ms_.load(), sense_ms);
   sim::Velocity command;  // standing still until a policy is in charge
   auto decided = sensed;
   if (policy_) {
@@ -83,7 +85,9 @@ std::optional<RobotSwap> RobotController::Tick() {
     observation_.Clear();
     ++episodes_;
   }
-  Add(&actuate_ms_, Ms(Clock::now() - decided));
+  const double actuate_ms = Ms(Clock::now() - decided);
+  Add(&actuate_ms_, actuate_ms);
+  max_actuate_ms_ = std::max(max_actuate_ms_.load(), actuate_ms);
   ++ticks_;
   return swap;
 }
@@ -99,7 +103,9 @@ RobotCounters RobotController::counters() const {
   c.sense_ms_total = sense_ms_.load();
   c.policy_ms_total = policy_ms_.load();
   c.actuate_ms_total = actuate_ms_.load();
+  c.max_sense_ms = max_sense_ms_.load();
   c.max_policy_ms = max_policy_ms_.load();
+  c.max_actuate_ms = max_actuate_ms_.load();
   return c;
 }
 

@@ -39,7 +39,10 @@ struct RobotCounters {
   double sense_ms_total = 0;
   double policy_ms_total = 0;
   double actuate_ms_total = 0;
+  // The worst single tick of each phase.
+  double max_sense_ms = 0;
   double max_policy_ms = 0;  // the slowest forward pass
+  double max_actuate_ms = 0;
 };
 
 class RobotController {
@@ -81,7 +84,8 @@ class RobotController {
   std::atomic<uint64_t> ticks_{0}, episodes_{0}, swaps_{0}, policy_version_{0};
   std::atomic<double> last_swap_ms_{0.0}, max_swap_ms_{0.0};
   // Written by the control thread only.
-  std::atomic<double> sense_ms_{0.0}, policy_ms_{0.0}, actuate_ms_{0.0}, max_policy_ms_{0.0};
+  std::atomic<double> sense_ms_{0.0}, policy_ms_{0.0}, actuate_ms_{0.0};
+  std::atomic<double> max_sense_ms_{0.0}, max_policy_ms_{0.0}, max_actuate_ms_{0.0};
 };
 
 }  // namespace socnav::actors

@@ -18,6 +18,7 @@
 #include "actors/torch_policy.h"
 #include "common/dds/qos.h"
 #include "common/names.h"
+#include "common/process/realtime.h"
 #include "common/weights/policy_weights.h"
 
 namespace socnav::actors {
@@ -81,6 +82,17 @@ RobotNode::RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> dri
 RobotNode::~RobotNode() { weights_.reset(); }
 
 void RobotNode::Run(const std::atomic<bool>& stop, std::chrono::nanoseconds duration) {
+  const common::process::RealtimeScope realtime(cfg_.robot().realtime_priority(),
+                                                cfg_.robot().lock_memory());
+  const common::process::RealtimeOutcome& rt = realtime.outcome();
+  if ((rt.realtime || cfg_.robot().realtime_priority() == 0) &&
+      (rt.memory_locked || !cfg_.robot().lock_memory())) {
+    spdlog::info("{}: {}", options_.process, rt.message);
+  } else {
+    spdlog::warn("{}: {}", options_.process, rt.message);
+  }
+  realtime_ = rt.realtime;
+  memory_locked_ = rt.memory_locked;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / cfg_.robot().rate_hz()));
   const auto start = Clock::now();
@@ -88,6 +100,8 @@ void RobotNode::Run(const std::atomic<bool>& stop, std::chrono::nanoseconds dura
   while (!stop.load() && (duration.count() <= 0 || release - start < duration)) {
     const auto deadline = release + period;
     const auto tick_start = Clock::now();
+    const double late_ms = std::chrono::duration<double, std::milli>(tick_start - release).count();
+    max_wake_late_ms_ = std::max(max_wake_late_ms_.load(), late_ms);
     const std::optional<RobotSwap> swap = controller_.Tick();
     const auto end = Clock::now();
     const double tick_ms = std::chrono::duration<double, std::milli>(end - tick_start).count();
@@ -127,7 +141,12 @@ void RobotNode::PublishStats() {
       {names::kSenseMsPerTick, PerTick(c.control.sense_ms_total, c.control.ticks)},
       {names::kPolicyMsPerTick, PerTick(c.control.policy_ms_total, c.control.ticks)},
       {names::kActuateMsPerTick, PerTick(c.control.actuate_ms_total, c.control.ticks)},
+      {names::kMaxSenseMs, c.control.max_sense_ms},
       {names::kMaxPolicyMs, c.control.max_policy_ms},
+      {names::kMaxActuateMs, c.control.max_actuate_ms},
+      {names::kMaxWakeLateMs, c.max_wake_late_ms},
+      {names::kRealtime, c.realtime ? 1.0 : 0.0},
+      {names::kMemoryLocked, c.memory_locked ? 1.0 : 0.0},
       {names::kWeightsRejected, static_cast<double>(c.weights_rejected)},
       {names::kWeightsStale, static_cast<double>(c.weights_stale)},
   });
@@ -138,6 +157,9 @@ RobotNodeCounters RobotNode::counters() const {
   c.control = controller_.counters();
   c.missed_deadlines = missed_.load();
   c.max_tick_ms = max_tick_ms_.load();
+  c.max_wake_late_ms = max_wake_late_ms_.load();
+  c.realtime = realtime_.load();
+  c.memory_locked = memory_locked_.load();
   const common::weights::WeightsReceiverCounters w = weights_->counters();
   c.weights_rejected = w.rejected;
   c.weights_stale = w.stale;

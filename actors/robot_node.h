@@ -4,7 +4,9 @@
 // the controller's standby slot (swapped in at the start of a tick only; a bad blob is logged
 // and rejected while the old policy keeps driving), and Stats about once a second, with the
 // mean time per tick of each phase (sense, policy, actuate) so that misses can be explained.
-// The weights loader thread runs niced below the control loop.
+// The control thread runs SCHED_FIFO with the process's memory locked where the host permits
+// (robot.realtime_priority, robot.lock_memory; the log says what was refused); the weights
+// loader thread runs niced below it.
 
 #include <atomic>
 #include <chrono>
@@ -37,6 +39,9 @@ struct RobotNodeCounters {
   RobotCounters control;
   uint64_t missed_deadlines = 0;  // ticks whose work ended after their deadline
   double max_tick_ms = 0.0;       // the longest tick's work
+  double max_wake_late_ms = 0.0;  // the latest a tick started after its release time
+  bool realtime = false;          // the control thread ran SCHED_FIFO (robot.realtime_priority)
+  bool memory_locked = false;     // mlockall took (robot.lock_memory)
   uint64_t weights_rejected = 0;  // bad checksum, architecture or bundle; the old policy kept
   uint64_t weights_stale = 0;     // versions not newer than the newest accepted
 };
@@ -53,9 +58,9 @@ class RobotNode {
   RobotNode(const RobotNode&) = delete;
   RobotNode& operator=(const RobotNode&) = delete;
 
-  // Ticks at robot.rate_hz until `stop` is set or `duration` has passed (0: no limit); a tick
-  // that overruns is followed at once by the next. Publishes Stats every stats_period and at the
-  // end.
+  // Ticks at robot.rate_hz on the calling thread, real-time for the call where the host permits,
+  // until `stop` is set or `duration` has passed (0: no limit); a tick that overruns is followed
+  // at once by the next. Publishes Stats every stats_period and at the end.
   void Run(const std::atomic<bool>& stop, std::chrono::nanoseconds duration);
 
   // A snapshot of the counters (thread-safe).
@@ -74,6 +79,9 @@ class RobotNode {
 
   std::atomic<uint64_t> missed_{0};
   std::atomic<double> max_tick_ms_{0.0};
+  std::atomic<double> max_wake_late_ms_{0.0};
+  std::atomic<bool> realtime_{false};
+  std::atomic<bool> memory_locked_{false};
   std::chrono::steady_clock::time_point last_stats_;
 };
 

@@ -56,10 +56,12 @@ int main(int argc, char** argv) {
     node.Run(stop.signal_flag(), stop.duration());
     const actors::RobotNodeCounters c = node.counters();
     spdlog::info(
-        "robot: stopped after {} ticks ({} missed deadlines, longest {:.1f} ms), {} episodes, "
+        "robot: stopped after {} ticks ({} missed deadlines, longest {:.1f} ms; worst sense "
+        "{:.2f} ms, policy {:.2f} ms, actuate {:.2f} ms, wake-up {:.2f} ms late), {} episodes, "
         "{} swaps, policy version {}, {} blobs rejected",
-        c.control.ticks, c.missed_deadlines, c.max_tick_ms, c.control.episodes, c.control.swaps,
-        c.control.policy_version, c.weights_rejected);
+        c.control.ticks, c.missed_deadlines, c.max_tick_ms, c.control.max_sense_ms,
+        c.control.max_policy_ms, c.control.max_actuate_ms, c.max_wake_late_ms, c.control.episodes,
+        c.control.swaps, c.control.policy_version, c.weights_rejected);
     return process::kExitOk;
   });
 }

@@ -57,8 +57,12 @@ rtt_max_us=$(grep -o ' max [0-9.]*us' "$tmp/ping.txt" | tr -d 'us' | awk '{ prin
 for rate in 10 100; do
   echo "robot at $rate Hz: $(grep -E '^(ticks|missed_deadlines|max_tick_ms|swaps|rejected) ' \
     "$tmp/robot_$rate.txt" | tr '\n' ' ')"
-  echo "  mean ms per tick: $(grep -E '^(sense_ms|policy_ms|actuate_ms|max_policy_ms) ' \
+  echo "  mean ms per tick: $(grep -E '^(sense_ms|policy_ms|actuate_ms) ' \
     "$tmp/robot_$rate.txt" | tr '\n' ' ')"
+  echo "  worst tick per phase: $(grep -E '^(max_sense_ms|max_policy_ms|max_actuate_ms) ' \
+    "$tmp/robot_$rate.txt" | tr '\n' ' ')"
+  echo "  $(grep -E '^(max_wake_late_ms|realtime|memory_locked) ' "$tmp/robot_$rate.txt" |
+    tr '\n' ' ')"
 done
 printf '%-52s %10s %10s\n' "weights broadcast (${bytes} B, reliable, loopback)" "median ms" "max ms"
 for rate in 10 100; do

@@ -6,8 +6,9 @@
 //   socnav_weights_perf robot --config C --domain D --rate-hz R -s SECS
 //       a RobotNode on the sim driver; "swap VERSION RECEIVED_NS SWAPPED_NS" per swap, then
 //       "ticks N", "missed_deadlines N", "max_tick_ms X", "swaps N", "rejected N", then the mean
-//       milliseconds per tick of each phase ("sense_ms", "policy_ms", "actuate_ms") and
-//       "max_policy_ms X"
+//       milliseconds per tick of each phase ("sense_ms", "policy_ms", "actuate_ms"), each
+//       phase's worst tick ("max_sense_ms", "max_policy_ms", "max_actuate_ms"), the latest
+//       wake-up ("max_wake_late_ms") and "realtime 0|1", "memory_locked 0|1"
 //   socnav_weights_perf pub   --config C --domain D --count N --period-s P
 //       waits for a weights reader, then publishes versions 1..N every P seconds;
 //       "publish VERSION NS BYTES" per version (NS taken before serializing)
@@ -68,9 +69,12 @@ int RunRobot(const socnav::config::Config& cfg, double seconds) {
               static_cast<unsigned long>(c.control.swaps),
               static_cast<unsigned long>(c.weights_rejected));
   const double ticks = static_cast<double>(std::max<uint64_t>(c.control.ticks, 1));
-  std::printf("sense_ms %.3f\npolicy_ms %.3f\nactuate_ms %.3f\nmax_policy_ms %.3f\n",
-              c.control.sense_ms_total / ticks, c.control.policy_ms_total / ticks,
-              c.control.actuate_ms_total / ticks, c.control.max_policy_ms);
+  std::printf("sense_ms %.3f\npolicy_ms %.3f\nactuate_ms %.3f\n", c.control.sense_ms_total / ticks,
+              c.control.policy_ms_total / ticks, c.control.actuate_ms_total / ticks);
+  std::printf("max_sense_ms %.3f\nmax_policy_ms %.3f\nmax_actuate_ms %.3f\nmax_wake_late_ms %.3f\n",
+              c.control.max_sense_ms, c.control.max_policy_ms, c.control.max_actuate_ms,
+              c.max_wake_late_ms);
+  std::printf("realtime %d\nmemory_locked %d\n", c.realtime ? 1 : 0, c.memory_locked ? 1 : 0);
   return 0;
 }
 

@@ -76,4 +76,8 @@ endif()
 # What every process main shares: options, config, domain, stop signals, exit codes.
 add_library(socnav_process STATIC process/process_main.cc)
 target_link_libraries(socnav_process PUBLIC socnav_dds socnav_malloc CLI11::CLI11)
+# A control thread's real-time class and locked memory (DDS-free).
+add_library(socnav_realtime STATIC process/realtime.cc)
+target_include_directories(socnav_realtime PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_realtime PRIVATE fmt::fmt)
 # --- end process support ---

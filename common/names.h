@@ -19,6 +19,8 @@ inline constexpr char kUpdatesPerEnvStep[] = "updates_per_env_step";  // G as he
 inline constexpr char kQueuePrefix[] = "queue_";  // each queue_<name> shows as <name>=<value>
 inline constexpr char kPolicyVersion[] = "policy_version";
 inline constexpr char kPolicyLag[] = "policy_lag";
+// Every process's: how often its supervisor restarted it (SOCNAV_RESTARTS; StatsPublisher).
+inline constexpr char kRestarts[] = "restarts";
 }  // namespace stat_names
 
 // Role "replay".
@@ -83,6 +85,8 @@ inline constexpr char kResendTimeouts[] = "resend_timeouts";
 inline constexpr char kRefusedWatermarks[] = "refused_watermarks";
 inline constexpr char kAgentSteps[] = "agent_steps";
 inline constexpr char kSentBatches[] = "sent_batches";
+// The replay's newest watermark for this actor: every batch up to it is stored.
+inline constexpr char kAcknowledgedSequence[] = "acknowledged_sequence";
 inline constexpr char kWeightsRejected[] = "weights_rejected";
 }  // namespace actor_stats
 
@@ -99,7 +103,12 @@ inline constexpr char kMaxSwapLatencyMs[] = "max_swap_latency_ms";
 inline constexpr char kSenseMsPerTick[] = "sense_ms_per_tick";
 inline constexpr char kPolicyMsPerTick[] = "policy_ms_per_tick";
 inline constexpr char kActuateMsPerTick[] = "actuate_ms_per_tick";
+inline constexpr char kMaxSenseMs[] = "max_sense_ms";
 inline constexpr char kMaxPolicyMs[] = "max_policy_ms";
+inline constexpr char kMaxActuateMs[] = "max_actuate_ms";
+inline constexpr char kMaxWakeLateMs[] = "max_wake_late_ms";  // the control thread's worst wake
+inline constexpr char kRealtime[] = "realtime";               // 1: SCHED_FIFO control thread
+inline constexpr char kMemoryLocked[] = "memory_locked";      // 1: mlockall took
 inline constexpr char kWeightsRejected[] = "weights_rejected";
 inline constexpr char kWeightsStale[] = "weights_stale";
 }  // namespace robot_stats

@@ -263,6 +263,8 @@ start() {
   process_command "${binary[$kind]}" "$name" "$run_config" "$run_dir"
   local argv=("${process_argv[@]}" "${domain_args[@]}")
   echo "=== $(date -u +%Y-%m-%dT%H:%M:%SZ) ${argv[*]}" >>"$log"
+  # SOCNAV_RESTARTS: the process reports it in its stats (the monitor's RESTARTS column).
+  export SOCNAV_RESTARTS="${restarts[$name]:-0}"
   if [[ "$kind" == monitor && "$monitor_on_terminal" == 1 ]]; then
     setsid "${argv[@]}" 2>>"$log" 3>&- &
   elif [[ "$kind" == monitor ]]; then
@@ -442,9 +444,16 @@ start_and_await() {
   say "$name (pid ${pid[$name]}) ready"
 }
 
+# True once the replay serves: its log has more "serving on DDS domain" lines than $1 (the count
+# before this start; an earlier launch on this run directory wrote some).
+replay_serves() {
+  [[ "$(grep -c "serving on DDS domain" "$logs/replay.log" 2>/dev/null)" -gt "$1" ]]
+}
+
 # The replay first (it recovers its log, then serves), then the monitor (it has opened its CSVs),
 # so that both see everything the others do.
-start_and_await replay grep -q "serving on DDS domain" "$logs/replay.log"
+serving_before="$(grep -c "serving on DDS domain" "$logs/replay.log" 2>/dev/null || true)"
+start_and_await replay replay_serves "${serving_before:-0}"
 start_and_await monitor test -e "$run_dir/monitor.csv"
 for name in "${names[@]}"; do
   [[ "$name" == replay || "$name" == monitor ]] || start "$name"

@@ -66,6 +66,9 @@ bool Learner::Start() {
     }
   }
   Publish();
+  // A fresh run checkpoints its first version at once: a learner that dies before its first
+  // periodic checkpoint then resumes from this one, with versions above what it published.
+  if (!resumed) Checkpoint();
   return resumed;
 }
 

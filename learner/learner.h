@@ -56,7 +56,9 @@ class Learner {
   // With options.resume, loads the newest checkpoint that loads (logging a warning for each one
   // that does not; common::weights::BundleError when none does) and continues its counters,
   // skipping versions far enough ahead that none collides with one a crashed run published after
-  // that checkpoint. Then publishes the actor as the next version. Returns whether it resumed.
+  // that checkpoint. Then publishes the actor as the next version, and checkpoints it when it
+  // did not resume (so a crash before the first periodic checkpoint resumes with versions still
+  // increasing). Returns whether it resumed.
   bool Start();
 
   // One TD3 update on `real` + `imagined`, then what is due: publish, checkpoint, evaluation.

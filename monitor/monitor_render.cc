@@ -37,19 +37,20 @@ double AgeS(const ProcessStats& stats, int64_t now_ns) {
 
 std::string RenderTable(const MonitorState& state, int64_t now_ns) {
   namespace n = stat_names;
-  std::string out =
-      fmt::format("{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>6} {:<5}  {}\n",
-                  "PROCESS", "ROLE", "STEPS/S", "INSERTS/S", "SAMPLES/S", "UPDATES/S", "UPD/STEP",
-                  "POLICY", "LAG", "AGE_S", "STATE", "QUEUES");
+  std::string out = fmt::format(
+      "{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>8} {:>6} {:<5}  {}\n",
+      "PROCESS", "ROLE", "STEPS/S", "INSERTS/S", "SAMPLES/S", "UPDATES/S", "UPD/STEP", "POLICY",
+      "LAG", "RESTARTS", "AGE_S", "STATE", "QUEUES");
   for (const auto& [name, s] : state.processes()) {
     const double age_s = AgeS(s, now_ns);
     const std::optional<double> g = s.Value(n::kUpdatesPerEnvStep);
     out += fmt::format(
-        "{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>6.1f} {:<5}  {}\n", name,
-        s.role, Rate(s.Value(n::kStepsPerS)), Rate(s.Value(n::kInsertsPerS)),
+        "{:<16} {:<12} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>6} {:>8} {:>6.1f} {:<5}  {}\n",
+        name, s.role, Rate(s.Value(n::kStepsPerS)), Rate(s.Value(n::kInsertsPerS)),
         Rate(s.Value(n::kSamplesPerS)), Rate(s.Value(n::kUpdatesPerS)),
         g ? fmt::format("{:.2f}", *g) : std::string("-"), Integer(s.Value(n::kPolicyVersion)),
-        Integer(s.Value(n::kPolicyLag)), age_s, age_s > kStaleAfterS ? "STALE" : "up", Queues(s));
+        Integer(s.Value(n::kPolicyLag)), Integer(s.Value(n::kRestarts)), age_s,
+        age_s > kStaleAfterS ? "STALE" : "up", Queues(s));
   }
   out += fmt::format("\n{:<16} {:>8} {:>9} {:>10} {:>9} {:>10}   (last {} episodes)\n", "SCENARIO",
                      "EPISODES", "SUCCESS%", "COLLISION%", "TIMEOUT%", "ARRIVE_S",

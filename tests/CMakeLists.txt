@@ -18,6 +18,7 @@ endfunction()
 socnav_add_test(socnav_test_config common/config_loader_test.cc common/config_field_test.cc
                 LIBS socnav_common)
 socnav_add_test(socnav_test_malloc common/process/malloc_tuning_test.cc LIBS socnav_malloc)
+socnav_add_test(socnav_test_realtime common/process/realtime_test.cc LIBS socnav_realtime)
 socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_test.cc
                 LIBS socnav_sim_core)
 
@@ -161,7 +162,8 @@ endif()
 # --- end learner process ---
 
 # --- integration ---
-# Multi-process tests over the built binaries (domains 60-79): deploy/launch.sh, actors
+# Multi-process tests over the built binaries (domains 60-79): deploy/launch.sh (and a cluster
+# that loses each process), actors
 # streaming into a replay whose log is then checked offline, and the paper harness
 # (bench/paper/run_all.sh).
 if(Torch_FOUND)
@@ -170,6 +172,14 @@ socnav_add_test(socnav_test_launch integration/launch_test.cc LIBS socnav_common
 target_include_directories(socnav_test_launch PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(socnav_test_launch PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(socnav_test_launch socnav-replay socnav-actor socnav-monitor)
+# The whole cluster under launch.sh loses each process to SIGKILL in turn (domain 69).
+socnav_add_test(socnav_test_survive_kills integration/survive_kills_test.cc
+                LIBS socnav_replay ZLIB::ZLIB TIMEOUT 480)
+target_include_directories(socnav_test_survive_kills PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(socnav_test_survive_kills
+                           PRIVATE SOCNAV_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(socnav_test_survive_kills socnav-replay socnav-actor socnav-monitor
+                 socnav-learner socnav-modelserver socnav-robot)
 socnav_add_test(socnav_test_actor_replay integration/actor_replay_test.cc
                 LIBS socnav_replay socnav_sim ZLIB::ZLIB)
 target_compile_definitions(socnav_test_actor_replay
@@ -253,6 +263,19 @@ else()
 endif()
 endif()
 # --- end slurm ---
+
+# --- multihost ---
+# The multi-host DDS path (dds.peers, dds.interface) across three network-namespace hosts on
+# 10.193.0.0/24 (tests/support/netns_hosts.sh), domain 193: the replay and the learner on one
+# host, an actor on each of the two others. Exit 77 (no namespaces: not root) shows as skipped.
+if(Torch_FOUND)
+  add_test(NAME MultiHost.ActorsOnTwoHostsReachTheReplayAndWeightsReachThem
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/multihost/multihost_test.sh
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(MultiHost.ActorsOnTwoHostsReachTheReplayAndWeightsReachThem
+                       PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77)
+endif()
+# --- end multihost ---
 # Include layering (docs/ARCHITECTURE.md's layers block): the checker on this tree, and its own test.
 add_test(NAME Layering.SourceTreeFollowsTheRules
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.sh ${PROJECT_SOURCE_DIR})

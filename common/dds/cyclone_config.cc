@@ -73,6 +73,7 @@ CycloneOptions OptionsFromConfig(const config::DdsConfig& cfg, const std::string
   options.interface = cfg.interface();
   options.peers.assign(cfg.peers().begin(), cfg.peers().end());
   options.receive_buffer_bytes = static_cast<uint64_t>(cfg.receive_buffer_mb()) << 20;
+  options.max_auto_participant_index = cfg.processes_per_host();
   if (!cfg.security().directory().empty()) {
     if (cfg.domain_id() > kMaxSecureDomainId) {
       throw std::invalid_argument(fmt::format(

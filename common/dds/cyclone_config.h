@@ -17,7 +17,8 @@ struct CycloneOptions {
   // Empty interface and no peers: 127.0.0.1 only, no multicast, discovery to 127.0.0.1.
   std::string interface;           // network interface name ("eth0") or address
   std::vector<std::string> peers;  // unicast discovery: every host of the run, this one too
-  // Processes of this domain per host; unicast discovery probes this many ports per peer.
+  // Processes of this domain per host (dds.processes_per_host); unicast discovery probes this
+  // many ports per peer.
   uint32_t max_auto_participant_index = 32;
   // SocketReceiveBufferSize min=: must exceed the largest sample or lost fragments cause
   // retransmit storms. Creating the participant fails if the kernel grants less.

@@ -152,12 +152,24 @@ echo "socnav.sbatch: job $SLURM_JOB_ID, $ntasks tasks on ${#nodes[@]} node(s)" \
 echo "socnav.sbatch: config $config, DDS domain ${domain:-from the config}, build $build_dir"
 echo "socnav.sbatch: results in $run_dir (config.textproto, logs/, monitor.csv, slurm/)"
 # Cyclone's ParticipantIndex auto takes indices 0 to MaxAutoParticipantIndex on each host
-# (common/dds/cyclone_config.h: 32); a process more than that on one node has no index.
+# (dds.processes_per_host, 32 by default); a process more than that on one node has no index. The
+# busiest node's task count, plus 2 for a socnav-monitor or socnav-eval started there by hand, is
+# written over a smaller setting.
 tasks_per_node=$(awk -F, '{ for (i = 1; i <= NF; i++) { n = $i + 0; if (n > m) m = n } print m }' \
   <<<"${SLURM_TASKS_PER_NODE:-$ntasks}")
-if [[ "$tasks_per_node" -gt 32 ]]; then
-  echo "socnav.sbatch: warning: $tasks_per_node processes on one node, more than Cyclone's" \
-    "MaxAutoParticipantIndex (32): spread the tasks (--ntasks-per-node=32 or fewer)" >&2
+per_host=$("$build_dir/common/socnav-config" --config "$run_dir/config.textproto" \
+  --print-field dds.processes_per_host)
+needed=$((tasks_per_node + 2))
+if [[ "$needed" -gt 119 ]]; then
+  echo "socnav.sbatch: $tasks_per_node tasks on one node: Cyclone takes at most 117 processes" \
+    "per host and domain; spread them (--ntasks-per-node=117 or fewer)" >&2
+  exit 2
+fi
+if [[ "$per_host" -lt "$needed" ]]; then
+  overlaid="$(with_overlay "$run_dir/config.textproto" \
+    "$tasks_per_node tasks on the busiest node (socnav.sbatch)" \
+    "dds { processes_per_host: $needed }")"
+  printf '%s\n' "$overlaid" >"$run_dir/config.textproto"
 fi
 
 # Each node checks its receive buffer limit and writes its DDS config (several nodes).

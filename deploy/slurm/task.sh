@@ -187,7 +187,7 @@ while :; do
   [[ "$stopping" == 0 ]] || exit 0
   lines_before=$(grep -c "serving on DDS domain" "$log" 2>/dev/null || true)
   echo "=== $(date -u +%Y-%m-%dT%H:%M:%SZ) $node ${argv[*]}" >>"$log"
-  "${argv[@]}" >>"$log" 2>&1 &
+  SOCNAV_RESTARTS=$restarts "${argv[@]}" >>"$log" 2>&1 &  # in its stats: the monitor's RESTARTS
   child=$!
   echo "$name $node $child" >>"$run_dir/pids"
   say "started (pid $child): ${argv[*]}"

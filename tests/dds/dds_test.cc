@@ -13,6 +13,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
+#include "common/dds/stats_publisher.h"
 #include "common/dds/topic.h"
 #include "common/dds/wire_codec.h"
 #include "common/dds/writer.h"
@@ -433,6 +435,22 @@ TEST(DdsConfigTest, WriterWindowFitsTheReceiveBuffer) {
   EXPECT_GT(participant.handle(), 0);
 }
 
+TEST(StatsPublisherTest, RestartsComeFromTheEnvironmentAndABadValueIsNamed) {
+  EXPECT_EQ(ParseRestarts(nullptr), 0u);
+  EXPECT_EQ(ParseRestarts("0"), 0u);
+  EXPECT_EQ(ParseRestarts("12"), 12u);
+  for (const char* bad : {"", "-1", "3x", "two"}) {
+    try {
+      ParseRestarts(bad);
+      ADD_FAILURE() << "'" << bad << "' was taken";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("SOCNAV_RESTARTS='" + std::string(bad) + "'"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(DdsConfigTest, OptionsFromConfigUsesEveryField) {
   config::DdsConfig cfg;
   cfg.set_domain_id(12);
@@ -440,12 +458,17 @@ TEST(DdsConfigTest, OptionsFromConfigUsesEveryField) {
   cfg.add_peers("10.0.0.2");
   cfg.set_interface("eth0");
   cfg.set_receive_buffer_mb(16);
+  cfg.set_processes_per_host(70);
   const CycloneOptions options = OptionsFromConfig(cfg);
   EXPECT_EQ(options.domain_id, 12u);
   EXPECT_EQ(options.peers, (std::vector<std::string>{"10.0.0.1", "10.0.0.2"}));
   EXPECT_EQ(options.interface, "eth0");
   EXPECT_EQ(options.receive_buffer_bytes, 16ull << 20);
+  EXPECT_EQ(options.max_auto_participant_index, 70u);
+  EXPECT_NE(CycloneXml(options).find("<MaxAutoParticipantIndex>70</MaxAutoParticipantIndex>"),
+            std::string::npos);
   EXPECT_EQ(OptionsFromConfig(config::DdsConfig()).receive_buffer_bytes, 8ull << 20);
+  EXPECT_EQ(OptionsFromConfig(config::DdsConfig()).max_auto_participant_index, 32u);
 }
 
 }  // namespace

@@ -17,77 +17,13 @@
 #include <vector>
 
 #include "common/config_loader.h"
+#include "tests/integration/launch_util.h"
 #include "tests/integration/process_util.h"
 
 namespace socnav::integration {
 namespace {
 
 using std::chrono::seconds;
-
-// The "<process> <pid>" lines of run_dir/pids, in order.
-std::vector<std::pair<std::string, pid_t>> ReadPids(const std::string& run_dir) {
-  std::vector<std::pair<std::string, pid_t>> pids;
-  std::ifstream in(run_dir + "/pids");
-  std::string name;
-  pid_t pid = 0;
-  while (in >> name >> pid) pids.emplace_back(name, pid);
-  return pids;
-}
-
-// The PIDs `name` was started with, in order.
-std::vector<pid_t> PidsOf(const std::string& run_dir, const std::string& name) {
-  std::vector<pid_t> out;
-  for (const auto& [n, pid] : ReadPids(run_dir)) {
-    if (n == name) out.push_back(pid);
-  }
-  return out;
-}
-
-// A launch.sh child whose output goes to dir/launch.out; on destruction it and every process in
-// the run's pids file still running are SIGKILLed (they are this test's processes).
-class Launch {
- public:
-  // `config_extra` is appended to the smoke config; output goes to dir/`output`.
-  Launch(const std::string& dir, const std::string& run_dir, uint32_t domain,
-         const std::vector<std::string>& extra, const std::string& config_extra = "",
-         const std::string& output = "launch.out")
-      : run_dir_(run_dir),
-        output_(dir + "/" + output),
-        child_(Args(dir, run_dir, domain, extra, config_extra), output_) {}
-  ~Launch() {
-    child_.Signal(SIGKILL);
-    child_.Wait();
-    for (const auto& [name, pid] : ReadPids(run_dir_)) {
-      if (name != "launch" && Alive(pid)) kill(pid, SIGKILL);
-    }
-  }
-
-  ChildProcess& child() { return child_; }
-  std::string output() const { return ReadFile(output_); }
-
- private:
-  static std::vector<std::string> Args(const std::string& dir, const std::string& run_dir,
-                                       uint32_t domain, const std::vector<std::string>& extra,
-                                       const std::string& config_extra) {
-    std::vector<std::string> args = {std::string(SOCNAV_SOURCE_DIR) + "/deploy/launch.sh",
-                                     "--config",
-                                     WriteSmokeConfig(dir, config_extra),
-                                     "--build-dir",
-                                     SOCNAV_BUILD_DIR,
-                                     "--run-dir",
-                                     run_dir,
-                                     "--domain",
-                                     std::to_string(domain),
-                                     "--actors",
-                                     "2"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    return args;
-  }
-
-  std::string run_dir_;
-  std::string output_;
-  ChildProcess child_;
-};
 
 // Whether every process of a 2-actor cluster has been started, both actors are stepping (their
 // signal handlers are in place) and the monitor has written stats rows.
@@ -132,7 +68,7 @@ TEST(Launch, TimedRunWritesTheRunDirectory) {
   EXPECT_EQ(ReadPids(run_dir).size(), 5u);  // launch, replay, monitor, actor-0, actor-1
 }
 
-TEST(Launch, KilledActorIsRestarted) {
+TEST(Launch, KilledActorIsRestartedAndReportsItsRestart) {
   const std::string dir = FreshDir("integration", "launch_restart");
   const std::string run_dir = dir + "/run";
   Launch launch(dir, run_dir, 61, {"--max-restarts", "2"});
@@ -155,6 +91,14 @@ TEST(Launch, KilledActorIsRestarted) {
     return log.find("actor-1: 2 worlds") != log.rfind("actor-1: 2 worlds");  // started twice
   })) << ReadFile(run_dir + "/logs/actor-1.log");
   EXPECT_EQ(PidsOf(run_dir, "actor-0").size(), 1u);
+  // The restarted actor reports its restart (the monitor's RESTARTS column); the other none.
+  EXPECT_TRUE(WaitUntil([&] {
+    return ReadFile(run_dir + "/monitor.csv").find(",actor-1,actor,restarts,1\n") !=
+           std::string::npos;
+  })) << ReadFile(run_dir + "/logs/monitor.log");
+  const std::string csv = ReadFile(run_dir + "/monitor.csv");
+  EXPECT_NE(csv.find(",actor-0,actor,restarts,0\n"), std::string::npos);
+  EXPECT_EQ(csv.find(",actor-0,actor,restarts,1\n"), std::string::npos);
 
   launch.child().Signal(SIGTERM);
   EXPECT_EQ(ExitCode(launch.child().Wait()), 0) << launch.output();

@@ -197,6 +197,34 @@ TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
   }
 }
 
+TEST(LearnerResume, ACrashBeforeTheFirstPeriodicCheckpointStillResumesWithNewerVersions) {
+  config::Config cfg = TinyConfig();
+  cfg.mutable_learner()->set_publish_every(2);
+  cfg.mutable_learner()->set_checkpoint_every(100);
+  cfg.mutable_learner()->set_eval_every(0);
+  const fs::path run = FreshDir("learner", "resume_early");
+  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false),
+                                                      MakeSample(cfg, 2, false, false)};
+  const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),
+                                                                MakeImagined(cfg, 4, true)};
+  std::vector<uint64_t> versions;
+  const auto record = [&versions](const common::nn::PolicyActor&, uint64_t v) {
+    versions.push_back(v);
+  };
+  {
+    Learner first(cfg, {run.string(), false, false}, torch::kCPU, record);
+    EXPECT_FALSE(first.Start());
+    EXPECT_EQ(first.counters().checkpoints, 1u);  // the fresh start's
+    for (int i = 0; i < 6; ++i) first.Train(real, imagined, 10 + i);
+  }  // gone without a checkpoint since: as a crash leaves it
+  ASSERT_EQ(versions, (std::vector<uint64_t>{1, 2, 3, 4}));
+  Learner second(cfg, {run.string(), true, false}, torch::kCPU, record);
+  EXPECT_TRUE(second.Start());
+  EXPECT_EQ(second.counters().updates, 0u);  // from the start's checkpoint
+  ASSERT_EQ(versions.size(), 5u);
+  EXPECT_GT(versions[4], versions[3]);
+}
+
 TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
   config::Config cfg = TinyConfig();
   cfg.mutable_learner()->set_publish_every(2);
@@ -215,9 +243,10 @@ TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
     Learner first(cfg, {run.string(), true, false}, torch::kCPU, record);
     EXPECT_FALSE(first.Start());  // nothing to resume yet
     for (int i = 0; i < 4; ++i) first.Train(real, imagined, 50 + i);
-    // Published at start (1) and after updates 2 and 4; a checkpoint after update 3.
+    // Published at start (1) and after updates 2 and 4; checkpoints at the start and after
+    // update 3.
     EXPECT_EQ(versions, (std::vector<uint64_t>{1, 2, 3}));
-    EXPECT_EQ(first.counters().checkpoints, 1u);
+    EXPECT_EQ(first.counters().checkpoints, 2u);
   }
   Learner second(cfg, {run.string(), true, false}, torch::kCPU, record);
   EXPECT_TRUE(second.Start());

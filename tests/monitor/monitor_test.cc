@@ -79,7 +79,7 @@ TEST(MonitorState, SuccessRatePerScenarioOverTheLastNEpisodes) {
   EXPECT_DOUBLE_EQ(s[1].mean_success_time_s, 5.0);
 }
 
-TEST(MonitorRender, OneRowPerProcessAndPerScenario) {
+TEST(MonitorRender, OneRowPerProcessWithItsRestartsAndOneRowPerScenario) {
   MonitorState state(10);
   state.Update(Actor("actor-1", 1234.4, 9 * kSecond));
   state.Update(
@@ -87,7 +87,10 @@ TEST(MonitorRender, OneRowPerProcessAndPerScenario) {
   state.Update({"learner",
                 "learner",
                 10 * kSecond,
-                {{"updates_per_s", 24.5}, {"updates_per_env_step", 0.987}, {"policy_version", 7}}});
+                {{"updates_per_s", 24.5},
+                 {"updates_per_env_step", 0.987},
+                 {"policy_version", 7},
+                 {"restarts", 2}}});
   state.AddEpisode(Episode("towards", true, 5.5));
   state.AddEpisode(Episode("towards", false, 2.0));
   const std::vector<std::string> lines = Lines(RenderTable(state, 10 * kSecond));
@@ -95,13 +98,13 @@ TEST(MonitorRender, OneRowPerProcessAndPerScenario) {
   EXPECT_EQ(lines[0].find("PROCESS"), 0u);
   EXPECT_EQ(lines[1],
             "actor-1          actor              1234          -          -          -        -  "
-            "     12      2    1.0 up     pending=3");
+            "     12      2        -    1.0 up     pending=3");
   EXPECT_EQ(lines[2],
             "learner          learner               -          -          -       24.5     0.99  "
-            "      7      -    0.0 up     -");
+            "      7      -        2    0.0 up     -");
   EXPECT_EQ(lines[3],
             "replay           replay                -       80.2       32.0          -        -  "
-            "      -      -    0.0 up     -");
+            "      -      -        -    0.0 up     -");
   EXPECT_TRUE(lines[4].empty());
   EXPECT_EQ(lines[5].find("SCENARIO"), 0u);
   EXPECT_NE(lines[5].find("(last 10 episodes)"), std::string::npos);
