@@ -30,6 +30,7 @@
 #include "replay/segment_log.h"
 #include "sim/encoders.h"
 #include "tests/integration/process_util.h"
+#include "tests/support/stored_batches.h"
 
 namespace socnav::integration {
 namespace {
@@ -110,18 +111,8 @@ class ActorReplayTest : public ::testing::Test {
     ASSERT_EQ(ExitCode(replay.Wait()), 0) << ReadFile(dir_ + "/replay.log");
 
     // The log as stored, batch by batch.
-    replay::SegmentLogOptions options;
-    options.directory = dir_ + "/replay";
-    options.fsync = false;
     replay::RecoveryReport report;
-    replay::SegmentLog::Open(
-        options,
-        [&](const replay::LogPosition&, std::string_view payload) {
-          if (replay::PeekPayloadKind(payload) == replay::PayloadKind::kStepBatch) {
-            batches_.push_back(replay::DecodeStepBatch(payload));
-          }
-        },
-        &report);
+    batches_ = test_support::ReadStoredBatches(dir_ + "/replay", &report);
     EXPECT_EQ(report.corrupt_records, 0u);
     EXPECT_EQ(report.torn_tail_bytes, 0u);
   }

@@ -137,13 +137,6 @@ constexpr char kSmallNetworks[] =
     "policy { conv_channels: [4, 8] trunk_hidden: 32 embed: 8 head_hidden: 16 }\n"
     "td3 { batch_size: 8 }\n";
 
-// How many times `text` occurs in `log`.
-std::size_t Count(const std::string& log, const std::string& text) {
-  std::size_t n = 0;
-  for (std::size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
-  return n;
-}
-
 TEST(Launch, KilledLearnerAndReplayAreRestartedAndARelaunchContinuesTheRun) {
   const std::string dir = FreshDir("integration", "launch_supervise");
   const std::string run_dir = dir + "/run";

@@ -4,6 +4,7 @@
 
 #include <signal.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <string>
@@ -31,6 +32,13 @@ inline std::vector<pid_t> PidsOf(const std::string& run_dir, const std::string& 
     if (n == name) out.push_back(pid);
   }
   return out;
+}
+
+// How many times `text` occurs in `log`.
+inline std::size_t Count(const std::string& log, const std::string& text) {
+  std::size_t n = 0;
+  for (std::size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++n;
+  return n;
 }
 
 // A launch.sh child whose output goes to dir/launch.out; on destruction it and every process in

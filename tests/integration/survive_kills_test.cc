@@ -15,13 +15,11 @@
 #include <set>
 #include <sstream>
 #include <string>
-#include <string_view>
 #include <vector>
 
-#include "replay/log_codec.h"
-#include "replay/segment_log.h"
 #include "tests/integration/launch_util.h"
 #include "tests/integration/process_util.h"
+#include "tests/support/stored_batches.h"
 
 namespace socnav::integration {
 namespace {
@@ -88,28 +86,13 @@ double MaxOf(const std::vector<StatRow>& rows, const std::string& process, const
 
 // The (actor, sequence) pairs of every step batch in the replay's segment log under run_dir.
 std::map<uint32_t, std::set<uint64_t>> StoredBatches(const std::string& run_dir) {
-  std::map<uint32_t, std::set<uint64_t>> stored;
-  replay::SegmentLogOptions options;
-  options.directory = run_dir + "/replay";
-  options.fsync = false;
   replay::RecoveryReport report;
-  replay::SegmentLog::Open(
-      options,
-      [&](const replay::LogPosition&, std::string_view payload) {
-        if (replay::PeekPayloadKind(payload) == replay::PayloadKind::kStepBatch) {
-          const replay::StepBatch batch = replay::DecodeStepBatch(payload);
-          stored[batch.actor].insert(batch.sequence);
-        }
-      },
-      &report);
+  std::map<uint32_t, std::set<uint64_t>> stored;
+  for (const replay::StepBatch& b : test_support::ReadStoredBatches(run_dir + "/replay", &report)) {
+    stored[b.actor].insert(b.sequence);
+  }
   EXPECT_EQ(report.corrupt_records, 0u);
   return stored;
-}
-
-std::size_t Count(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
 }
 
 TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBatches) {

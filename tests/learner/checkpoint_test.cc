@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -197,69 +198,70 @@ TEST(Checkpoint, AnotherArchitectureIsRejectedByName) {
   }
 }
 
-TEST(LearnerResume, ACrashBeforeTheFirstPeriodicCheckpointStillResumesWithNewerVersions) {
-  config::Config cfg = TinyConfig();
-  cfg.mutable_learner()->set_publish_every(2);
-  cfg.mutable_learner()->set_checkpoint_every(100);
-  cfg.mutable_learner()->set_eval_every(0);
-  const fs::path run = FreshDir("learner", "resume_early");
-  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false),
-                                                      MakeSample(cfg, 2, false, false)};
-  const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),
-                                                                MakeImagined(cfg, 4, true)};
+// A learner's run directory, training data and the versions it publishes, for resume tests.
+struct ResumeRun {
+  ResumeRun(const std::string& name, uint64_t checkpoint_every)
+      : cfg(TinyConfig()),
+        run(FreshDir("learner", name)),
+        real{MakeSample(cfg, 1, false, false), MakeSample(cfg, 2, false, false)},
+        imagined{MakeImagined(cfg, 3, false), MakeImagined(cfg, 4, true)} {
+    cfg.mutable_learner()->set_publish_every(2);
+    cfg.mutable_learner()->set_checkpoint_every(checkpoint_every);
+    cfg.mutable_learner()->set_eval_every(0);
+  }
+  // A learner on this run that records what it publishes; `resume` as LearnerOptions::resume.
+  std::unique_ptr<Learner> Make(bool resume) {
+    return std::make_unique<Learner>(
+        cfg, LearnerOptions{run.string(), resume, false}, torch::kCPU,
+        [this](const common::nn::PolicyActor&, uint64_t v) { versions.push_back(v); });
+  }
+
+  config::Config cfg;
+  fs::path run;
+  std::vector<replay::TransitionSample> real;
+  std::vector<replay::ImaginedTransitionData> imagined;
   std::vector<uint64_t> versions;
-  const auto record = [&versions](const common::nn::PolicyActor&, uint64_t v) {
-    versions.push_back(v);
-  };
+};
+
+TEST(LearnerResume, ACrashBeforeTheFirstPeriodicCheckpointStillResumesWithNewerVersions) {
+  ResumeRun r("resume_early", 100);
   {
-    Learner first(cfg, {run.string(), false, false}, torch::kCPU, record);
-    EXPECT_FALSE(first.Start());
-    EXPECT_EQ(first.counters().checkpoints, 1u);  // the fresh start's
-    for (int i = 0; i < 6; ++i) first.Train(real, imagined, 10 + i);
+    const std::unique_ptr<Learner> first = r.Make(false);
+    EXPECT_FALSE(first->Start());
+    EXPECT_EQ(first->counters().checkpoints, 1u);  // the fresh start's
+    for (int i = 0; i < 6; ++i) first->Train(r.real, r.imagined, 10 + i);
   }  // gone without a checkpoint since: as a crash leaves it
-  ASSERT_EQ(versions, (std::vector<uint64_t>{1, 2, 3, 4}));
-  Learner second(cfg, {run.string(), true, false}, torch::kCPU, record);
-  EXPECT_TRUE(second.Start());
-  EXPECT_EQ(second.counters().updates, 0u);  // from the start's checkpoint
-  ASSERT_EQ(versions.size(), 5u);
-  EXPECT_GT(versions[4], versions[3]);
+  ASSERT_EQ(r.versions, (std::vector<uint64_t>{1, 2, 3, 4}));
+  const std::unique_ptr<Learner> second = r.Make(true);
+  EXPECT_TRUE(second->Start());
+  EXPECT_EQ(second->counters().updates, 0u);  // from the start's checkpoint
+  ASSERT_EQ(r.versions.size(), 5u);
+  EXPECT_GT(r.versions[4], r.versions[3]);
 }
 
 TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
-  config::Config cfg = TinyConfig();
-  cfg.mutable_learner()->set_publish_every(2);
-  cfg.mutable_learner()->set_checkpoint_every(3);
-  cfg.mutable_learner()->set_eval_every(0);
-  const fs::path run = FreshDir("learner", "resume");
-  const std::vector<replay::TransitionSample> real = {MakeSample(cfg, 1, false, false),
-                                                      MakeSample(cfg, 2, false, false)};
-  const std::vector<replay::ImaginedTransitionData> imagined = {MakeImagined(cfg, 3, false),
-                                                                MakeImagined(cfg, 4, true)};
-  std::vector<uint64_t> versions;
-  const auto record = [&versions](const common::nn::PolicyActor&, uint64_t v) {
-    versions.push_back(v);
-  };
+  ResumeRun r("resume", 3);
   {
-    Learner first(cfg, {run.string(), true, false}, torch::kCPU, record);
-    EXPECT_FALSE(first.Start());  // nothing to resume yet
-    for (int i = 0; i < 4; ++i) first.Train(real, imagined, 50 + i);
+    const std::unique_ptr<Learner> first = r.Make(true);
+    EXPECT_FALSE(first->Start());  // nothing to resume yet
+    for (int i = 0; i < 4; ++i) first->Train(r.real, r.imagined, 50 + i);
     // Published at start (1) and after updates 2 and 4; checkpoints at the start and after
     // update 3.
-    EXPECT_EQ(versions, (std::vector<uint64_t>{1, 2, 3}));
-    EXPECT_EQ(first.counters().checkpoints, 2u);
+    EXPECT_EQ(r.versions, (std::vector<uint64_t>{1, 2, 3}));
+    EXPECT_EQ(first->counters().checkpoints, 2u);
   }
-  Learner second(cfg, {run.string(), true, false}, torch::kCPU, record);
-  EXPECT_TRUE(second.Start());
-  EXPECT_EQ(second.counters().updates, 3u);
-  EXPECT_EQ(second.counters().env_inserts, 52u);
-  ASSERT_EQ(versions.size(), 4u);
-  EXPECT_GT(versions[3], 3u);  // above what the first run published after its checkpoint
-  second.Train(real, imagined, 60);
-  ASSERT_EQ(versions.size(), 5u);  // update 4: publish_every 2
-  EXPECT_EQ(versions[4], versions[3] + 1);
-  EXPECT_EQ(second.td3().updates(), 4u);
-  second.Finish();
-  EXPECT_EQ(fs::path(CheckpointStore(CheckpointDir(cfg, run.string())).List()[0]).filename(),
+  const std::unique_ptr<Learner> second = r.Make(true);
+  EXPECT_TRUE(second->Start());
+  EXPECT_EQ(second->counters().updates, 3u);
+  EXPECT_EQ(second->counters().env_inserts, 52u);
+  ASSERT_EQ(r.versions.size(), 4u);
+  EXPECT_GT(r.versions[3], 3u);  // above what the first run published after its checkpoint
+  second->Train(r.real, r.imagined, 60);
+  ASSERT_EQ(r.versions.size(), 5u);  // update 4: publish_every 2
+  EXPECT_EQ(r.versions[4], r.versions[3] + 1);
+  EXPECT_EQ(second->td3().updates(), 4u);
+  second->Finish();
+  EXPECT_EQ(fs::path(CheckpointStore(CheckpointDir(r.cfg, r.run.string())).List()[0]).filename(),
             "ckpt-000000000004.bundle");
 }
 
