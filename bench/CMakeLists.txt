@@ -65,3 +65,10 @@ add_executable(socnav_weights_perf weights_perf_main.cc)
 target_link_libraries(socnav_weights_perf PRIVATE socnav_robot socnav_malloc CLI11::CLI11)
 endif()
 # --- end weights broadcast ---
+
+# --- soak plot ---
+# socnav-soak-plot: bench/soak.sh's soak.png (resident memory and throughput per process against
+# time) from its soak.csv; no DDS, no LibTorch.
+add_executable(socnav-soak-plot soak_plot_main.cc)
+target_link_libraries(socnav-soak-plot PRIVATE socnav_plot fmt::fmt CLI11::CLI11)
+# --- end soak plot ---
