@@ -20,18 +20,26 @@ endif()
 # --- end actor ---
 
 # --- robot ---
-# socnav-robot: a fixed-rate control loop over a RobotDriver (sim-backed here) on the newest
-# policy. socnav_robot_core (DDS-free): driver, observation, controller; socnav_robot: the node,
-# whose weights come through common/weights (socnav_weights), as for the actor.
+# socnav-robot: a fixed-rate control loop over a RobotDriver (sim-backed or ROS 2) on the newest
+# policy. socnav_robot_core (DDS-free): drivers' interface, the sim driver, observation,
+# controller, and the ROS 2 driver's scan resampling and robot state; socnav_robot: the node,
+# whose weights come through common/weights (socnav_weights), as for the actor;
+# socnav_robot_ros2: the ROS 2 driver over common/dds.
 if(Torch_FOUND)
-add_library(socnav_robot_core STATIC robot_sim_driver.cc robot_observation.cc robot_controller.cc)
-target_link_libraries(socnav_robot_core PUBLIC socnav_actor_loop socnav_sim)
+add_library(socnav_robot_core STATIC robot_sim_driver.cc robot_observation.cc robot_controller.cc
+                                     ros2_scan.cc ros2_robot_state.cc)
+target_link_libraries(socnav_robot_core PUBLIC socnav_actor_loop socnav_sim
+                                        PRIVATE spdlog::spdlog)
+
+add_library(socnav_robot_ros2 STATIC ros2_driver.cc ros2_driver_config.cc)
+target_link_libraries(socnav_robot_ros2 PUBLIC socnav_robot_core socnav_dds
+                                        PRIVATE spdlog::spdlog fmt::fmt)
 
 add_library(socnav_robot STATIC robot_node.cc)
 target_link_libraries(socnav_robot PUBLIC socnav_robot_core socnav_weights spdlog::spdlog
                                     PRIVATE socnav_realtime)
 
 add_executable(socnav-robot socnav_robot_main.cc)
-target_link_libraries(socnav-robot PRIVATE socnav_robot socnav_process)
+target_link_libraries(socnav-robot PRIVATE socnav_robot socnav_robot_ros2 socnav_process)
 endif()
 # --- end robot ---

@@ -1,12 +1,15 @@
-// socnav-robot: a fixed-rate control loop (robot.rate_hz) driving a sim-backed robot with the
-// newest policy weights, hot-swapped between ticks; stats over DDS. Stops cleanly on SIGINT /
-// SIGTERM. Exit codes: 0 clean stop, 1 runtime failure, 2 bad config or arguments, 3 no DDS
-// domain.
+// socnav-robot: a fixed-rate control loop (robot.rate_hz) driving a sim-backed robot or a ROS 2
+// robot (robot.driver, or --driver SIM|ROS2) with the newest policy weights, hot-swapped between
+// ticks; stats over DDS. Stops cleanly on SIGINT / SIGTERM. Exit codes: 0 clean stop, 1 runtime
+// failure, 2 bad config or arguments (a bad ROS_DOMAIN_ID too), 3 no DDS domain (socnav's or
+// ROS 2's).
 
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,18 +18,34 @@
 #include "actors/actor_loop.h"
 #include "actors/robot_node.h"
 #include "actors/robot_sim_driver.h"
+#include "actors/ros2_driver.h"
+#include "actors/ros2_driver_config.h"
+#include "common/dds/open_domain.h"
 #include "common/nn/compute.h"
 #include "common/process/process_main.h"
 
 namespace {
 
+namespace actors = socnav::actors;
+using socnav::config::RobotConfig;
+
 // The stream id of the simulated world's seed.
 constexpr uint32_t kRobotWorldStream = 0xfffffffdu;
+
+// The driver cfg.robot().driver() names; the ROS 2 one joins its domain (ROS_DOMAIN_ID first).
+std::unique_ptr<actors::RobotDriver> MakeDriver(const socnav::config::Config& cfg,
+                                                const socnav::common::dds::Domain& domain) {
+  if (cfg.robot().driver() == RobotConfig::ROS2) {
+    return std::make_unique<actors::Ros2RobotDriver>(
+        cfg, actors::Ros2DomainId(cfg, std::getenv("ROS_DOMAIN_ID")), domain);
+  }
+  return std::make_unique<actors::SimRobotDriver>(
+      cfg, actors::DeriveSeed(cfg.run().seed(), 0, kRobotWorldStream));
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  namespace actors = socnav::actors;
   namespace dds = socnav::common::dds;
   namespace process = socnav::common::process;
   const std::string name = "socnav-robot";
@@ -37,18 +56,34 @@ int main(int argc, char** argv) {
   process::AddCommonOptions(&app, &options,
                             "run directory (taken for a uniform command line; the robot writes "
                             "no files)");
+  std::string driver_name;  // empty: robot.driver
+  app.add_option("--driver", driver_name, "what the loop drives (overrides robot.driver)")
+      ->check(CLI::IsMember({"SIM", "ROS2"}));
   if (const auto rc = process::ParseCommandLine(&app, argc, argv)) return *rc;
-  const std::optional<socnav::config::Config> cfg = process::LoadProcessConfig(
-      name, &options,
-      [](const socnav::config::Config& c) { socnav::common::nn::ApplyComputeConfig(c.compute()); });
+  const auto driver_of = [&](const socnav::config::Config& c) {
+    RobotConfig::Driver driver = c.robot().driver();
+    if (!driver_name.empty()) RobotConfig::Driver_Parse(driver_name, &driver);
+    return driver;
+  };
+  std::optional<socnav::config::Config> cfg =
+      process::LoadProcessConfig(name, &options, [&](const socnav::config::Config& c) {
+        socnav::common::nn::ApplyComputeConfig(c.compute());
+        actors::CheckRos2DriverConfig(c, driver_of(c), std::getenv("ROS_DOMAIN_ID"));
+      });
   if (!cfg) return process::kExitBadConfig;
+  cfg->mutable_robot()->set_driver(driver_of(*cfg));
   const std::unique_ptr<dds::Domain> domain = process::OpenProcessDomain(name, *cfg);
   if (!domain) return process::kExitNoDomain;
   const process::StopCondition stop(options.duration_s);
 
   return process::RunReportingFailure(name, [&] {
-    auto driver = std::make_unique<actors::SimRobotDriver>(
-        *cfg, actors::DeriveSeed(cfg->run().seed(), 0, kRobotWorldStream));
+    std::unique_ptr<actors::RobotDriver> driver;
+    try {
+      driver = MakeDriver(*cfg, *domain);
+    } catch (const dds::DomainStartupError& e) {
+      std::fprintf(stderr, "%s: ROS 2: %s\n", name.c_str(), e.what());
+      return process::kExitNoDomain;
+    }
     actors::RobotNode node(*cfg, std::move(driver), *domain);
     spdlog::info("{}", malloc_tuning);
     spdlog::info("robot: {} Hz on DDS domain {}; standing still until weights arrive",

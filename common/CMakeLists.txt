@@ -47,13 +47,15 @@ endif()
 endif()
 
 # --- dds wrappers ---
-# Thin RAII over the Cyclone DDS C API, QoS profiles, config XML, the wire codec (TransitionBatch); no LibTorch.
+# Thin RAII over the Cyclone DDS C API, QoS profiles, config XML, the wire codec (TransitionBatch),
+# ROS 2's wire types and topic names; no LibTorch.
 add_library(socnav_dds STATIC dds/cyclone_config.cc dds/security.cc dds/wire_codec.cc
                               dds/dds_error.cc dds/participant.cc dds/qos.cc dds/reader_core.cc
-                              dds/matching.cc dds/open_domain.cc dds/stats_publisher.cc)
+                              dds/matching.cc dds/open_domain.cc dds/stats_publisher.cc
+                              dds/ros2_topics.cc)
 target_include_directories(socnav_dds PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_common CycloneDDS::ddsc
-                      PRIVATE fmt::fmt spdlog::spdlog)
+target_link_libraries(socnav_dds PUBLIC socnav_idl_dds socnav_idl_ros2 socnav_common
+                                        CycloneDDS::ddsc PRIVATE fmt::fmt spdlog::spdlog)
 # --- end dds wrappers ---
 
 # --- policy weights ---

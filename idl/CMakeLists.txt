@@ -29,4 +29,11 @@ add_library(socnav_idl_dds STATIC)
 target_link_libraries(socnav_idl_dds PRIVATE socnav_idl_dds_gen PUBLIC CycloneDDS::ddsc)
 target_include_directories(socnav_idl_dds PUBLIC ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 set_target_properties(socnav_idl_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# ROS 2's message types under their wire names (ros2.idl: sensor_msgs::msg::dds_::LaserScan_, ...),
+# wrapped the same way; consumers include "idl/ros2.h".
+idlc_generate(TARGET socnav_idl_ros2_gen FILES ros2.idl WARNINGS no-implicit-extensibility)
+add_library(socnav_idl_ros2 STATIC)
+target_link_libraries(socnav_idl_ros2 PRIVATE socnav_idl_ros2_gen PUBLIC CycloneDDS::ddsc)
+target_include_directories(socnav_idl_ros2 PUBLIC ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+set_target_properties(socnav_idl_ros2 PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # --- end dds idl ---

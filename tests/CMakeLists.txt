@@ -140,6 +140,12 @@ if(Torch_FOUND)
 socnav_add_test(socnav_test_robot actors/robot_test.cc LIBS socnav_robot ZLIB::ZLIB)
 target_compile_definitions(socnav_test_robot PRIVATE SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>")
 add_dependencies(socnav_test_robot socnav-robot)
+# The ROS 2 driver: its DDS-free parts, the driver on loopback sharing the test's domain (194,
+# 195), and socnav-robot --driver ROS2 against a stand-in ROS 2 robot (196, ROS 2 domain 197).
+socnav_add_test(socnav_test_ros2 actors/ros2_scan_test.cc actors/ros2_robot_state_test.cc
+                actors/ros2_driver_test.cc LIBS socnav_robot_ros2 socnav_weights ZLIB::ZLIB)
+target_compile_definitions(socnav_test_ros2 PRIVATE SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>")
+add_dependencies(socnav_test_ros2 socnav-robot)
 endif()
 # --- end robot ---
 

@@ -9,6 +9,12 @@ namespace {
 
 dds_duration_t Ns(std::chrono::nanoseconds d) { return static_cast<dds_duration_t>(d.count()); }
 
+// Plain CDR (XCDR1) only, as ROS 2's rmw_cyclonedds_cpp writes and reads.
+void SetXcdr1(Qos& q) {
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q.get(), 1, &xcdr1);
+}
+
 }  // namespace
 
 Qos Transitions(int32_t max_samples, std::chrono::nanoseconds max_blocking) {
@@ -62,6 +68,24 @@ Qos Watermarks() {
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+  return q;
+}
+
+Qos Ros2SensorData() {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 5);
+  SetXcdr1(q);
+  return q;
+}
+
+Qos Ros2Reliable(int32_t depth) {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
+  SetXcdr1(q);
   return q;
 }
 

@@ -65,6 +65,14 @@ Qos RequestReply(const std::string& partition,
 // (re)starts learns at once what the replay already stored.
 Qos Watermarks();
 
+// ROS 2's SensorDataQoS (laser scans, odometry): BEST_EFFORT, VOLATILE, KEEP_LAST 5, XCDR1 (what
+// rmw_cyclonedds_cpp speaks). A best-effort reader matches reliable and best-effort writers.
+Qos Ros2SensorData();
+
+// ROS 2's reliable QoS of depth `depth` (the default QoS at 10: velocity commands; 1: goals):
+// RELIABLE, VOLATILE, KEEP_LAST `depth`, XCDR1.
+Qos Ros2Reliable(int32_t depth);
+
 // The partition of client `client_id`'s requests and replies ("socnav.rr.<client_id>").
 std::string ClientPartition(const std::string& client_id);
 
