@@ -444,16 +444,11 @@ start_and_await() {
   say "$name (pid ${pid[$name]}) ready"
 }
 
-# True once the replay serves: its log has more "serving on DDS domain" lines than $1 (the count
-# before this start; an earlier launch on this run directory wrote some).
-replay_serves() {
-  [[ "$(grep -c "serving on DDS domain" "$logs/replay.log" 2>/dev/null)" -gt "$1" ]]
-}
-
-# The replay first (it recovers its log, then serves), then the monitor (it has opened its CSVs),
-# so that both see everything the others do.
-serving_before="$(grep -c "serving on DDS domain" "$logs/replay.log" 2>/dev/null || true)"
-start_and_await replay replay_serves "${serving_before:-0}"
+# The replay first (it recovers its log, then serves: a new "serving" line, since an earlier
+# launch on this run directory wrote some), then the monitor (it has opened its CSVs), so that
+# both see everything the others do.
+serving_before="$(serving_lines "$logs/replay.log")"
+start_and_await replay replay_serves "$logs/replay.log" "$serving_before"
 start_and_await monitor test -e "$run_dir/monitor.csv"
 for name in "${names[@]}"; do
   [[ "$name" == replay || "$name" == monitor ]] || start "$name"

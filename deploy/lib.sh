@@ -92,3 +92,18 @@ process_command() {
     *) process_argv+=(--run-dir "$run_dir") ;;
   esac
 }
+
+# How many "serving on DDS domain" lines replay log $1 holds (0 when it is missing): a replay
+# that recovered its log and serves writes one per start. Usage:
+#   before="$(serving_lines "$log")"
+serving_lines() {
+  local n
+  n="$(grep -c "serving on DDS domain" "$1" 2>/dev/null)" || true
+  printf '%s\n' "${n:-0}"
+}
+
+# True once replay log $1 holds more "serving on DDS domain" lines than $2 (the count before this
+# start: an earlier start on the same run directory wrote some).
+replay_serves() {
+  [[ "$(serving_lines "$1")" -gt "$2" ]]
+}

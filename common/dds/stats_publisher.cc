@@ -11,6 +11,7 @@
 
 #include "common/dds/dds_error.h"
 #include "common/dds/qos.h"
+#include "common/dds/sequence.h"
 #include "common/names.h"
 
 namespace socnav::common::dds {
@@ -59,9 +60,7 @@ void StatsPublisher::Publish(const std::vector<StatEntry>& values) const {
   stats.process = const_cast<char*>(process_.c_str());
   stats.role = const_cast<char*>(role_.c_str());
   stats.timestamp_ns = WallClockNs();
-  stats.values._buffer = wire_values.data();
-  stats.values._length = stats.values._maximum = static_cast<uint32_t>(wire_values.size());
-  stats.values._release = false;
+  BorrowSequence(&stats.values, wire_values);
   try {
     writer_.Write(stats);
   } catch (const DdsError& e) {

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "common/dds/qos.h"
+#include "common/dds/sequence.h"
 
 namespace socnav::common::weights {
 namespace {
@@ -102,9 +103,8 @@ std::size_t WeightsPublisher::Publish(const nn::PolicyActor& actor, uint64_t ver
   sample.version = version;
   sample.architecture_id = architecture_id_.data();
   sample.architecture_hash = architecture_hash_;
-  sample.bundle._buffer = reinterpret_cast<uint8_t*>(bytes.data());
-  sample.bundle._length = sample.bundle._maximum = static_cast<uint32_t>(bytes.size());
-  sample.bundle._release = false;
+  common::dds::BorrowSequence(&sample.bundle, reinterpret_cast<uint8_t*>(bytes.data()),
+                              bytes.size());
   sample.checksum = Crc32(sample.bundle._buffer, bytes.size());
   PublishRaw(sample);
   return bytes.size();

@@ -134,8 +134,8 @@ await() {
 }
 
 # True once the replay started last serves: its log has a new "serving on DDS domain" line.
-replay_serves() {
-  [[ "$(grep -c "serving on DDS domain" "$log")" -gt "${lines_before:-0}" ]]
+replay_started_serves() {
+  replay_serves "$log" "$lines_before"
 }
 
 # True once the monitor has opened its CSVs.
@@ -185,14 +185,14 @@ while :; do
     fi
   fi
   [[ "$stopping" == 0 ]] || exit 0
-  lines_before=$(grep -c "serving on DDS domain" "$log" 2>/dev/null || true)
+  lines_before=$(serving_lines "$log")
   echo "=== $(date -u +%Y-%m-%dT%H:%M:%SZ) $node ${argv[*]}" >>"$log"
   SOCNAV_RESTARTS=$restarts "${argv[@]}" >>"$log" 2>&1 &  # in its stats: the monitor's RESTARTS
   child=$!
   echo "$name $node $child" >>"$run_dir/pids"
   say "started (pid $child): ${argv[*]}"
   case "$kind" in
-    replay) mark_ready_when "$child" replay_serves ;;
+    replay) mark_ready_when "$child" replay_started_serves ;;
     monitor) mark_ready_when "$child" monitor_writes ;;
   esac
   if [[ "$end_ms" -gt 0 ]]; then
