@@ -13,7 +13,7 @@
 
 #include "common/nn/sparse_conv3d.h"
 
-namespace socnav::common {
+namespace socnav::common::nn {
 namespace {
 
 constexpr int64_t kBatch = 32;
@@ -102,4 +102,4 @@ BENCHMARK_CAPTURE(BM_FirstLayerSparse, ForwardBackward, true)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace socnav::common
+}  // namespace socnav::common::nn
