@@ -1,6 +1,7 @@
 // socnav-replay: recovers the segment log, then serves actors' batches, imagined batches,
 // watermarks, sample requests and stats over DDS until SIGINT/SIGTERM or --duration-s. Steps and
-// imagined items with a policy version above the newest PolicyWeights seen are dropped.
+// imagined items with a policy version above the newest PolicyWeights seen are dropped. Free heap
+// pages go back to the kernel once a minute.
 // Exit codes: 0 clean stop, 1 unusable log or runtime failure, 2 bad config or arguments,
 // 3 no DDS domain.
 
@@ -15,6 +16,7 @@
 #include <thread>
 
 #include "common/dds/participant.h"
+#include "common/process/malloc_tuning.h"
 #include "common/process/process_main.h"
 #include "replay/dds_replay_server.h"
 #include "replay/policy_version_watch.h"
@@ -65,7 +67,12 @@ int main(int argc, char** argv) {
     spdlog::info("{}", malloc_tuning);
     spdlog::info("serving on DDS domain {}", domain->id());
 
-    while (!stop()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // Its tables turn over for ever: without trims its resident set creeps up (bench/soak.sh).
+    process::HeapTrimTimer heap_trim(std::chrono::minutes(1));
+    while (!stop()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      heap_trim.Tick();
+    }
     server.Stop();
     const replay::ServiceCounters c = service.Counters();
     spdlog::info("stopped: {} batches stored, {} duplicates, {} env items", c.batches,

@@ -3,6 +3,7 @@
 #include <malloc.h>
 
 #include <cstring>
+#include <stdexcept>
 
 namespace socnav::common::process {
 
@@ -25,6 +26,23 @@ std::string DescribeMallocTuning(MallocTuning tuning) {
       return "malloc: the allocator does not take glibc's mallopt; its defaults are used";
   }
   return "malloc: unknown tuning";
+}
+
+bool ReleaseFreeHeap() { return malloc_trim(0) == 1; }
+
+HeapTrimTimer::HeapTrimTimer(Clock::duration interval, Clock::time_point start)
+    : interval_(interval), next_(start + interval) {
+  if (interval <= Clock::duration::zero()) {
+    throw std::invalid_argument("HeapTrimTimer: the interval must be positive");
+  }
+}
+
+bool HeapTrimTimer::Tick(Clock::time_point now) {
+  if (now < next_) return false;
+  ReleaseFreeHeap();
+  ++trims_;
+  next_ = now + interval_;
+  return true;
 }
 
 }  // namespace socnav::common::process

@@ -7,9 +7,12 @@
 // samples/s at 2 threads), and, for the 118 MB activations of the seed's world model (above the
 // largest mmap threshold glibc takes, 32 MiB, so mmap is turned off instead), 87 % of a training
 // step (1.96 -> 12.6 samples/s, with trimming off too: a 256 MiB trim threshold still gave 5.5).
-// The price is resident memory: a process keeps its peak heap until it exits.
+// The price is resident memory: a process keeps its peak heap until it exits, and the free
+// chunks between live ones at its peak, unless it trims now and then (HeapTrimTimer).
 
+#include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <string>
 
@@ -29,5 +32,30 @@ MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv(
 
 // One line for a process log saying what `tuning` means.
 std::string DescribeMallocTuning(MallocTuning tuning);
+
+// Gives the whole free pages of every malloc arena back to the kernel (glibc's malloc_trim(0));
+// true when some were given back. The settings above never do it by themselves.
+bool ReleaseFreeHeap();
+
+// Calls ReleaseFreeHeap at most once per interval, from a loop that ticks it often. A process
+// whose tables turn over (the replay) otherwise keeps, page by page, the high-water mark of its
+// heap's fragmentation; once a minute costs a few milliseconds and the page faults of reusing
+// what was given back, which the tuning above saves on every allocation.
+class HeapTrimTimer {
+ public:
+  using Clock = std::chrono::steady_clock;
+  // The first trim comes one `interval` (positive) after `start`; throws std::invalid_argument
+  // on a non-positive interval.
+  explicit HeapTrimTimer(Clock::duration interval, Clock::time_point start = Clock::now());
+  // Trims when an interval has passed since the last trim (or the start); true when it trimmed.
+  bool Tick(Clock::time_point now = Clock::now());
+  // Trims done.
+  uint64_t trims() const { return trims_; }
+
+ private:
+  Clock::duration interval_;
+  Clock::time_point next_;
+  uint64_t trims_ = 0;
+};
 
 }  // namespace socnav::common::process

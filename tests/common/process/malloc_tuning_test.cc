@@ -1,13 +1,16 @@
 // The malloc settings: the user's GLIBC_TUNABLES win, and under glibc's allocator a 64 MiB block
 // comes from the heap and stays there after free (no mmap, no trim); under a sanitizer's
-// allocator, which does not take mallopt, the refusal is reported.
+// allocator, which does not take mallopt, the refusal is reported. Free heap pages go back to the
+// kernel on a trim, and the trim timer trims once per interval.
 #include "common/process/malloc_tuning.h"
 
 #include <gtest/gtest.h>
 #include <malloc.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 
 namespace socnav::common::process {
 namespace {
@@ -25,6 +28,23 @@ TEST(MallocTuning, EveryOutcomeIsDescribed) {
             std::string::npos);
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kNotGlibcMalloc).find("defaults"),
             std::string::npos);
+}
+
+TEST(HeapTrimTimer, TrimsOncePerIntervalAndNotBefore) {
+  using std::chrono::seconds;
+  const HeapTrimTimer::Clock::time_point start{};
+  HeapTrimTimer timer(seconds(60), start);
+  EXPECT_FALSE(timer.Tick(start));
+  EXPECT_FALSE(timer.Tick(start + seconds(59)));
+  EXPECT_TRUE(timer.Tick(start + seconds(61)));
+  EXPECT_FALSE(timer.Tick(start + seconds(100)));  // the next one is due 60 s after the last
+  EXPECT_TRUE(timer.Tick(start + seconds(121)));
+  EXPECT_EQ(timer.trims(), 2u);
+}
+
+TEST(HeapTrimTimer, RefusesAnIntervalThatIsNotPositive) {
+  EXPECT_THROW(HeapTrimTimer(std::chrono::seconds(0)), std::invalid_argument);
+  EXPECT_THROW(HeapTrimTimer(std::chrono::seconds(-1)), std::invalid_argument);
 }
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -46,6 +66,16 @@ TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
   std::free(block);
   const struct mallinfo2 after = mallinfo2();
   EXPECT_GE(after.arena, before.arena + kBlock);  // not trimmed: the next 64 MiB needs no faults
+}
+
+TEST(MallocTuning, ATrimGivesTheFreeHeapBack) {
+  ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kApplied);
+  constexpr std::size_t kBlock = std::size_t{16} << 20;
+  auto* volatile block = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(block, nullptr);
+  std::memset(block, 1, kBlock);
+  std::free(block);
+  EXPECT_TRUE(ReleaseFreeHeap());  // 16 MiB of free, touched pages: some go back
 }
 #endif
 
