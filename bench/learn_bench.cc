@@ -1,8 +1,11 @@
 // Policy inference and TD3 update at the seed architecture (DESIGN §5, §9), plus per-block
 // breakdowns of the 3D-CNN trunk and of the twin critics' fused trunks. Run with
 // OPENBLAS_NUM_THREADS=1 (DESIGN §7); SOCNAV_THREADS sets the intra-op thread count (default 1).
+// SOCNAV_DEVICE (default "cpu", or "cuda[:N]") puts BM_PolicyInference and BM_TD3Update, networks
+// and batches, on that device (bench/gpu_check.sh); the block breakdowns stay on the CPU.
 #include <benchmark/benchmark.h>
 
+#include <optional>
 #include <vector>
 
 #include "bench/bench_threads.h"
@@ -64,28 +67,39 @@ double Td3UpdateFlopsPerSample(const config::Config& cfg) {
 }
 
 void BM_PolicyInference(benchmark::State& state) {
-  bench::ApplyBenchThreads();
+  const std::optional<torch::Device> device = bench::BenchDeviceOrSkip(state);
+  if (!device) return;
   torch::manual_seed(1);
   const config::Config cfg;
   common::nn::PolicyActor actor(cfg);
-  const PolicyInput in = RandomState(cfg, state.range(0));
+  actor.to(*device);
+  const PolicyInput in = RandomState(cfg, state.range(0)).To(*device);
   torch::NoGradGuard no_grad;
-  for (auto _ : state) benchmark::DoNotOptimize(actor.forward(in));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(actor.forward(in));
+    bench::SyncDevice(*device);
+  }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_PolicyInference)->Arg(1)->Arg(4)->Arg(32)->Unit(benchmark::kMicrosecond);
 
 void BM_TD3Update(benchmark::State& state) {
-  bench::ApplyBenchThreads();
+  const std::optional<torch::Device> device = bench::BenchDeviceOrSkip(state);
+  if (!device) return;
   torch::manual_seed(2);
   const config::Config cfg;
   const int64_t b = state.range(0);
   learner::Td3 td3(
       cfg.td3(), [&] { return std::make_shared<common::nn::PolicyActor>(cfg); },
-      [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, torch::kCPU);
-  const learner::Td3Batch batch{RandomState(cfg, b), torch::rand({b, 2}) * 2 - 1,
-                                torch::rand({b, 1}), torch::zeros({b, 1}), RandomState(cfg, b)};
-  for (auto _ : state) benchmark::DoNotOptimize(td3.Update(batch));
+      [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, *device);
+  const learner::Td3Batch batch{RandomState(cfg, b).To(*device),
+                                (torch::rand({b, 2}) * 2 - 1).to(*device),
+                                torch::rand({b, 1}).to(*device), torch::zeros({b, 1}).to(*device),
+                                RandomState(cfg, b).To(*device)};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(td3.Update(batch));
+    bench::SyncDevice(*device);
+  }
   state.SetItemsProcessed(state.iterations() * b);
   const double flops = Td3UpdateFlopsPerSample(cfg) * b;
   state.counters["GFLOP_per_update"] = flops / 1e9;

@@ -3,10 +3,14 @@
 // architecture (LEAN, WorldModelOptions::FromConfig of a default config: 80 x 160 maps, 10
 // frames); BM_SeedWorldModelTrain/16 and BM_SeedWorldModelRollout/256 the same at the seed's
 // architecture (SEED), the figures to set against the seed's own. SOCNAV_THREADS sets the
-// intra-op thread count (default 1), OPENBLAS_NUM_THREADS=1.
+// intra-op thread count (default 1), OPENBLAS_NUM_THREADS=1. SOCNAV_DEVICE (default "cpu", or
+// "cuda[:N]") puts the model on that device (bench/gpu_check.sh): the training benchmarks' batch
+// too, while the rollouts start from CPU states and get CPU transitions back, as the model
+// server's do.
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include <optional>
 #include <random>
 
 #include "bench/bench_threads.h"
@@ -44,19 +48,24 @@ config::Config BenchConfig(int64_t batch, config::WorldModelArchitecture archite
 }
 
 void TrainBench(benchmark::State& state, config::WorldModelArchitecture architecture) {
-  bench::ApplyBenchThreads();
+  const std::optional<torch::Device> device = bench::BenchDeviceOrSkip(state);
+  if (!device) return;
   torch::manual_seed(1);
   const int64_t batch = state.range(0);
   const config::Config cfg = BenchConfig(batch, architecture);
-  Ensemble ensemble(cfg, 1);
+  Ensemble ensemble(cfg, 1, *device);
   WorldModelImpl& model = *ensemble.member(0);
   torch::optim::Adam adam(model.parameters(), torch::optim::AdamOptions(cfg.world_model().lr()));
   const TransitionDataset data = Dataset(batch, cfg);
-  const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
+  const WorldModelInput in{data.stack.to(*device), data.velocity.to(*device), data.goal.to(*device),
+                           data.action.to(*device)};
+  const torch::Tensor next_map = data.next_map.to(*device);
+  const torch::Tensor reward = data.reward.to(*device);
   const auto step = [&] {
     adam.zero_grad();
-    model.Loss(model.forward(in), data.next_map, data.reward).total.backward();
+    model.Loss(model.forward(in), next_map, reward).total.backward();
     adam.step();
+    bench::SyncDevice(*device);
   };
   step();  // first-call allocations and oneDNN primitive creation outside the timing
   for (auto _ : state) step();
@@ -73,11 +82,12 @@ BENCHMARK(BM_SeedWorldModelTrain)
     ->MinTime(4.0);
 
 void RolloutBench(benchmark::State& state, config::WorldModelArchitecture architecture) {
-  bench::ApplyBenchThreads();
+  const std::optional<torch::Device> device = bench::BenchDeviceOrSkip(state);
+  if (!device) return;
   torch::manual_seed(2);
   const int64_t batch = state.range(0);
   const config::Config cfg = BenchConfig(batch, architecture);
-  const Ensemble ensemble(cfg, 1);
+  const Ensemble ensemble(cfg, 1, *device);
   const Rollout rollout(ensemble, cfg);
   StartStates start{SparseStacks(batch, cfg.map()), torch::rand({batch, 2}),
                     torch::full({batch, 2}, 0.9f)};  // goals ~9 m away: no arrivals

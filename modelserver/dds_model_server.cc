@@ -58,7 +58,7 @@ DdsModelServer::DdsModelServer(const config::Config& cfg, const dds::Participant
       options_(std::move(options)),
       device_(common::nn::ApplyComputeConfig(cfg.compute())),
       builder_(cfg),
-      core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed),
+      core_(cfg, WorldModelOptions::FromConfig(cfg), options_.seed, device_),
       train_client_(cfg, participant, options_.process + "-train", UnpacedClient(false)),
       rollout_client_(cfg, participant, options_.process + "-rollout", UnpacedClient(true)),
       last_time_(std::chrono::steady_clock::now()),

@@ -20,6 +20,11 @@ void CheckPairs(const char* name, const torch::Tensor& t, int64_t batch) {
 
 }  // namespace
 
+EgoBatch EgoBatch::To(const torch::Device& device) const {
+  return {theta.to(device),     delta.to(device),         next_velocity.to(device),
+          next_goal.to(device), goal_distance.to(device), progress.to(device)};
+}
+
 EgoMotion::EgoMotion(const config::SimConfig& sim, const config::MapConfig& map)
     : limits_(sim::LimitsFromConfig(sim)),
       step_s_(sim.step_s()),

@@ -22,7 +22,8 @@
 
 namespace socnav::modelserver {
 
-// What the kinematics say about one batch of steps, all [B, ...] float tensors on the CPU.
+// What the kinematics say about one batch of steps, all [B, ...] float tensors (on the CPU as
+// EgoMotion::Compute makes them).
 struct EgoBatch {
   torch::Tensor theta;          // [B, 2, 3] affine_grid matrices, next frame → current frame
   torch::Tensor delta;          // [B, 3] next robot pose (x, y, yaw) in the current frame
@@ -30,6 +31,9 @@ struct EgoBatch {
   torch::Tensor next_goal;      // [B, 2] normalized goal in the next robot frame
   torch::Tensor goal_distance;  // [B] metres to the goal after the move
   torch::Tensor progress;       // [B] metres the goal came closer (R_g's term before w1)
+
+  // Every tensor moved to `device` (the same tensors when they are there already).
+  EgoBatch To(const torch::Device& device) const;
 };
 
 class EgoMotion {

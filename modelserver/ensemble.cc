@@ -25,9 +25,17 @@ EgoBatch SelectEgo(const EgoBatch& ego, const torch::Tensor& idx) {
           ego.goal_distance.index_select(0, idx), ego.progress.index_select(0, idx)};
 }
 
-WorldModelInput SelectInput(const WorldModelInput& in, const torch::Tensor& idx) {
-  return {in.stack.index_select(0, idx), in.velocity.index_select(0, idx),
-          in.goal.index_select(0, idx), in.action.index_select(0, idx)};
+// The rows `idx` of `in`, on `device`.
+WorldModelInput SelectInput(const WorldModelInput& in, const torch::Tensor& idx,
+                            const torch::Device& device) {
+  return {in.stack.index_select(0, idx).to(device), in.velocity.index_select(0, idx).to(device),
+          in.goal.index_select(0, idx).to(device), in.action.index_select(0, idx).to(device)};
+}
+
+// `d` on `device` (the same tensors when it is there already).
+TransitionDataset OnDevice(const TransitionDataset& d, const torch::Device& device) {
+  return {d.stack.to(device),  d.velocity.to(device), d.goal.to(device),
+          d.action.to(device), d.reward.to(device),   d.next_map.to(device)};
 }
 
 }  // namespace
@@ -38,11 +46,13 @@ TransitionDataset TransitionDataset::Select(const torch::Tensor& indices) const 
           reward.index_select(0, indices), next_map.index_select(0, indices)};
 }
 
-Ensemble::Ensemble(const config::Config& cfg, uint64_t seed)
-    : Ensemble(cfg, WorldModelOptions::FromConfig(cfg), seed) {}
+Ensemble::Ensemble(const config::Config& cfg, uint64_t seed, torch::Device device)
+    : Ensemble(cfg, WorldModelOptions::FromConfig(cfg), seed, device) {}
 
-Ensemble::Ensemble(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed)
-    : batch_size_(cfg.world_model().batch_size()),
+Ensemble::Ensemble(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed,
+                   torch::Device device)
+    : device_(device),
+      batch_size_(cfg.world_model().batch_size()),
       holdout_fraction_(cfg.world_model().holdout_fraction()),
       num_elites_(std::min(cfg.world_model().elites(), cfg.world_model().ensemble_size())) {
   std::seed_seq split_seq{seed, uint64_t{0}};
@@ -52,6 +62,7 @@ Ensemble::Ensemble(const config::Config& cfg, const WorldModelOptions& options, 
     std::seed_seq seq{seed, uint64_t{m + 1}};
     member_rngs_.emplace_back(seq);
     members_.emplace_back(options, cfg);
+    members_.back()->to(device_);
     optimizers_.push_back(std::make_unique<torch::optim::Adam>(
         members_.back()->parameters(), torch::optim::AdamOptions(cfg.world_model().lr())));
   }
@@ -173,8 +184,9 @@ bool Ensemble::TrainEpoch(std::size_t m, const TransitionDataset& data,
        start += batch_size_) {
     if (stop && stop()) return false;
     const std::size_t end = std::min(order.size(), start + static_cast<std::size_t>(batch_size_));
-    const TransitionDataset batch = data.Select(
-        ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end)));
+    const torch::Tensor idx =
+        ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end));
+    const TransitionDataset batch = OnDevice(data.Select(idx), device_);
     optimizer.zero_grad();
     const WorldModelOutput out = model.forward(InputOf(batch));
     model.Loss(out, batch.next_map, batch.reward).total.backward();
@@ -192,7 +204,8 @@ double Ensemble::Evaluate(std::size_t m, const TransitionDataset& data) const {
   const int64_t chunk = model.PredictChunk();
   for (int64_t start = 0; start < n; start += chunk) {
     const int64_t len = std::min(chunk, n - start);
-    const TransitionDataset batch = data.Select(torch::arange(start, start + len, torch::kLong));
+    const TransitionDataset batch =
+        OnDevice(data.Select(torch::arange(start, start + len, torch::kLong)), device_);
     const WorldModelOutput out = model.forward(InputOf(batch));
     total += model.Loss(out, batch.next_map, batch.reward).total.item<double>() * len;
   }
@@ -215,15 +228,16 @@ WorldModelOutput Ensemble::Predict(const WorldModelInput& in, const EgoBatch& eg
       const std::size_t end = std::min(rows[e].size(), start + chunk);
       const torch::Tensor idx =
           ToIndexTensor(std::vector<int64_t>(rows[e].begin() + start, rows[e].begin() + end));
-      const WorldModelOutput part = model.Predict(SelectInput(in, idx), SelectEgo(ego, idx));
+      const WorldModelOutput part =
+          model.Predict(SelectInput(in, idx, device_), SelectEgo(ego, idx).To(device_));
       if (!out.next_map.defined()) {
         out.next_map = torch::empty({batch, 1, part.next_map.size(2), part.next_map.size(3)});
         out.current_map = torch::empty_like(out.next_map);
         out.reward = torch::empty({batch});
       }
-      out.next_map.index_copy_(0, idx, part.next_map);
-      out.current_map.index_copy_(0, idx, part.current_map);
-      out.reward.index_copy_(0, idx, part.reward);
+      out.next_map.index_copy_(0, idx, part.next_map.to(torch::kCPU));
+      out.current_map.index_copy_(0, idx, part.current_map.to(torch::kCPU));
+      out.reward.index_copy_(0, idx, part.reward.to(torch::kCPU));
     }
   }
   return out;

@@ -1,7 +1,8 @@
 #pragma once
 // A bootstrapped ensemble of world models (the paper's uncertainty handling; MBPO's elites):
 // every member trains on its own resample (with replacement) of the training split, a held-out
-// split ranks the members, and predictions use a random elite for each sample.
+// split ranks the members, and predictions use a random elite for each sample. The members and
+// their optimizer state live on one device (compute.device); data goes in and out on the CPU.
 
 #include <torch/torch.h>
 
@@ -60,28 +61,34 @@ struct TrainReport {
 
 class Ensemble {
  public:
-  // ensemble_size members of WorldModelOptions::FromConfig(cfg); `seed` drives the splits and
-  // resamples (weights come from LibTorch's global generator: seed it for reproducible runs).
-  Ensemble(const config::Config& cfg, uint64_t seed);
+  // ensemble_size members of WorldModelOptions::FromConfig(cfg) on `device`; `seed` drives the
+  // splits and resamples (weights come from LibTorch's global generator, drawn on the CPU: seed
+  // it for reproducible runs).
+  Ensemble(const config::Config& cfg, uint64_t seed, torch::Device device = torch::kCPU);
   // The same with explicit model sizes (tests and benchmarks use small ones).
-  Ensemble(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed);
+  Ensemble(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed,
+           torch::Device device = torch::kCPU);
 
   // Splits `data` into train and held-out (holdout_fraction, at least one held-out sample when
   // N >= 2 and the fraction is positive), draws each member a fresh bootstrap resample of the
   // training split, trains every member within `limits`, then ranks the members by held-out
   // loss (training loss when nothing is held out; the same split scores limits.patience) and
   // keeps the best `elites` of them; returns early with report.stopped once `stop` returns true.
+  // Mini-batches are drawn from `data` (CPU) and moved to the device one at a time.
   TrainReport Train(const TransitionDataset& data, const TrainLimits& limits,
                     const StopFn& stop = {});
 
-  // Mean weighted loss of member m over `data` (no gradients).
+  // Mean weighted loss of member m over `data` (CPU; no gradients).
   double Evaluate(std::size_t m, const TransitionDataset& data) const;
 
-  // Predicts a batch with an elite drawn uniformly from `rng` for every sample.
+  // Predicts a batch (`in` and `ego` on the CPU) with an elite drawn uniformly from `rng` for
+  // every sample; computes on the device and returns CPU tensors.
   WorldModelOutput Predict(const WorldModelInput& in, const EgoBatch& ego,
                            std::mt19937_64& rng) const;
 
   std::size_t size() const { return members_.size(); }
+  // Where the members, their optimizer state and their computations are.
+  torch::Device device() const { return device_; }
   WorldModel& member(std::size_t m) { return members_[m]; }
   const WorldModel& member(std::size_t m) const { return members_[m]; }
   // Member m's optimizer (checkpoints save and restore its state).
@@ -109,6 +116,7 @@ class Ensemble {
   bool TrainEpoch(std::size_t m, const TransitionDataset& data, const std::vector<int64_t>& order,
                   const TrainLimits& limits, const StopFn& stop, int64_t* steps);
 
+  torch::Device device_;
   int64_t batch_size_;
   double holdout_fraction_;
   std::size_t num_elites_;

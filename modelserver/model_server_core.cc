@@ -24,13 +24,13 @@ TrainLimits FirstTrainingLimits(const config::ModelServerConfig& cfg, const Trai
 }  // namespace
 
 ModelServerCore::ModelServerCore(const config::Config& cfg, const WorldModelOptions& options,
-                                 uint64_t seed)
+                                 uint64_t seed, torch::Device device)
     : mbpo_(cfg.mbpo()),
       limits_{cfg.modelserver().train_max_epochs(), cfg.modelserver().train_max_steps(),
               cfg.modelserver().holdout_patience()},
       first_limits_(FirstTrainingLimits(cfg.modelserver(), limits_)),
       shape_(StackShapeOf(cfg)),
-      ensemble_(cfg, options, seed),
+      ensemble_(cfg, options, seed, device),
       rollout_(ensemble_, cfg),
       rng_(seed ^ 0x6d6f64656c736576ULL),
       // Under STRICT trainings follow env steps alone: the time share is a FREE_RUNNING knob.

@@ -35,9 +35,10 @@ struct Imagined {
 
 class ModelServerCore {
  public:
-  // An ensemble of `options` for cfg (world_model, mbpo, modelserver, map); `seed` drives the
-  // splits, resamples and elite draws.
-  ModelServerCore(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed);
+  // An ensemble of `options` for cfg (world_model, mbpo, modelserver, map) on `device`; `seed`
+  // drives the splits, resamples and elite draws. Data in and out stays on the CPU.
+  ModelServerCore(const config::Config& cfg, const WorldModelOptions& options, uint64_t seed,
+                  torch::Device device = torch::kCPU);
 
   // Whether a training is due with the replay at `env_inserts` after `rollout_s` seconds in
   // which rollouts could run since the last training ended (infinity: none can run): at least

@@ -57,7 +57,10 @@ WorldModelImpl::WorldModelImpl(const WorldModelOptions& options, const config::C
 }
 
 WorldModelOutput WorldModelImpl::forward(const WorldModelInput& in) {
-  return Predict(in, ego_.Compute(in.velocity, in.goal, in.action));
+  // The kinematics run element by element on the CPU; their result joins the stack's device.
+  const EgoBatch ego =
+      ego_.Compute(in.velocity.to(torch::kCPU), in.goal.to(torch::kCPU), in.action.to(torch::kCPU));
+  return Predict(in, ego.To(in.stack.device()));
 }
 
 WorldModelOutput WorldModelImpl::Predict(const WorldModelInput& in, const EgoBatch& ego) {

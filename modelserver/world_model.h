@@ -26,9 +26,11 @@ class WorldModelImpl : public torch::nn::Module {
   // Throws std::invalid_argument for sizes the chosen network cannot take.
   WorldModelImpl(const WorldModelOptions& options, const config::Config& cfg);
 
-  // Predicts with the ego motion computed here from the input.
+  // Predicts with the ego motion computed here from the input (on the CPU, then moved to the
+  // device of in.stack, where the model and the rest of `in` must be).
   WorldModelOutput forward(const WorldModelInput& in);
-  // Predicts with `ego` = ego_motion().Compute(in.velocity, in.goal, in.action) given.
+  // Predicts with `ego` = ego_motion().Compute(in.velocity, in.goal, in.action) given, on the
+  // device of the model and `in`.
   WorldModelOutput Predict(const WorldModelInput& in, const EgoBatch& ego);
 
   // The weighted training loss against next maps [B, rows, cols] (0/1, next frame) and

@@ -175,7 +175,9 @@ TEST(WorldModelEnsemble, EarlyStopKeepsEveryMembersBestWeightsNeverWorseThanBefo
         EXPECT_LE(after[m], before[m] * (1 + 1e-6)) << "member " << m << " kept its best weights";
       }
     }
-    if (patience == 0) EXPECT_GT(worse, 0) << "lr 5 must hurt someone, or this test shows nothing";
+    if (patience == 0) {
+      EXPECT_GT(worse, 0) << "lr 5 must hurt someone, or this test shows nothing";
+    }
   }
 }
 
@@ -199,6 +201,57 @@ TEST(WorldModelEnsemble, PredictionUsesARandomEliteForEverySample) {
   EXPECT_TRUE((from1 | from3).all().item<bool>());
   EXPECT_GT(from1.sum().item<int64_t>(), 10);
   EXPECT_GT(from3.sum().item<int64_t>(), 10);
+}
+
+TEST(WorldModelEnsemble, AnExplicitCpuDeviceTrainsAndPredictsAsTheDefault) {
+  torch::set_num_threads(1);
+  const config::Config cfg = Tiny();
+  torch::manual_seed(7);
+  const TransitionDataset data = Synthetic(40);
+  torch::manual_seed(8);
+  Ensemble plain(cfg, TinyOptions(cfg), 21);
+  torch::manual_seed(8);
+  Ensemble on_cpu(cfg, TinyOptions(cfg), 21, torch::Device(torch::kCPU));
+  EXPECT_EQ(plain.device(), torch::Device(torch::kCPU));
+  EXPECT_EQ(on_cpu.device(), torch::Device(torch::kCPU));
+  for (std::size_t m = 0; m < on_cpu.size(); ++m) {
+    for (const torch::Tensor& p : on_cpu.member(m)->parameters()) EXPECT_TRUE(p.device().is_cpu());
+  }
+
+  const TrainReport a = plain.Train(data, {2, 3});
+  const TrainReport b = on_cpu.Train(data, {2, 3});
+  EXPECT_EQ(a.holdout_loss, b.holdout_loss);
+  EXPECT_EQ(a.elites, b.elites);
+  const WorldModelInput in{data.stack, data.velocity, data.goal, data.action};
+  const EgoBatch ego = plain.ego_motion().Compute(data.velocity, data.goal, data.action);
+  std::mt19937_64 rng_a(4);
+  std::mt19937_64 rng_b(4);
+  const WorldModelOutput pa = plain.Predict(in, ego, rng_a);
+  const WorldModelOutput pb = on_cpu.Predict(in, ego, rng_b);
+  EXPECT_TRUE(pb.next_map.device().is_cpu());
+  EXPECT_TRUE(torch::equal(pa.next_map, pb.next_map));
+  EXPECT_TRUE(torch::equal(pa.current_map, pb.current_map));
+  EXPECT_TRUE(torch::equal(pa.reward, pb.reward));
+}
+
+TEST(WorldModelEnsemble, ForwardIsPredictWithTheComputedEgoMotion) {
+  torch::set_num_threads(1);
+  torch::manual_seed(9);
+  const config::Config cfg = Tiny();
+  Ensemble ensemble(cfg, TinyOptions(cfg), 22, torch::Device(torch::kCPU));
+  const TransitionDataset d = Synthetic(6);
+  const WorldModelInput in{d.stack, d.velocity, d.goal, d.action};
+  const EgoBatch ego = ensemble.ego_motion().Compute(d.velocity, d.goal, d.action);
+  const EgoBatch moved = ego.To(torch::kCPU);
+  EXPECT_TRUE(moved.theta.is_same(ego.theta)) << "no copy onto the device the tensors are on";
+  EXPECT_TRUE(moved.progress.is_same(ego.progress));
+  torch::NoGradGuard no_grad;
+  WorldModelImpl& model = *ensemble.member(0);
+  const WorldModelOutput forward = model.forward(in);
+  const WorldModelOutput predicted = model.Predict(in, ego);
+  EXPECT_TRUE(torch::equal(forward.next_map, predicted.next_map));
+  EXPECT_TRUE(torch::equal(forward.current_map, predicted.current_map));
+  EXPECT_TRUE(torch::equal(forward.reward, predicted.reward));
 }
 
 TEST(WorldModelRolloutLength, LinearBetweenStartAndEndClampedToMinMax) {
