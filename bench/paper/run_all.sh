@@ -46,6 +46,12 @@ if [[ "$max_env_steps" == 0 ]]; then
 fi
 mkdir -p "$out"
 started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+# The tree the binaries were built from may change while a long call runs: both ends are kept.
+commit_now() {
+  echo "$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD \
+    2> /dev/null || echo ' (with uncommitted changes)')"
+}
+commit_at_start=$(commit_now)
 trained=()  # what this call trained, for provenance.md
 
 # The newest learner checkpoint of run folder $1 (the update count in its name is zero-padded).
@@ -116,8 +122,12 @@ fi
   echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
     "ACTORS=$actors bench/paper/run_all.sh $build\`"
   echo
-  echo "- commit: $(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet \
-    2> /dev/null || echo ' (with uncommitted changes)')"
+  commit_at_end=$(commit_now)
+  if [[ "$commit_at_end" == "$commit_at_start" ]]; then
+    echo "- commit: $commit_at_start"
+  else
+    echo "- commit: $commit_at_start at the start, $commit_at_end at the end"
+  fi
   echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
     head -1)"
   echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
