@@ -76,14 +76,18 @@ TEST_P(Method, TrainsEndToEndAndItsCheckpointLoadsInSocnavEval) {
       cluster.Launch(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()});
   const auto logs = [&] { return cluster.Logs(); };
 
+  // A model-based learner can reach version 4 before the first rollouts reach it (the model
+  // server trains first): wait for both, within the same deadline.
   ASSERT_TRUE(watcher.WaitFor(
-      [](const ClusterStats& s) {
+      [&c](const ClusterStats& s) {
         return MaxOf(s, "learner", "policy_version") >= 4 &&
-               MaxOf(s, "actor", "policy_version") >= 3;
+               MaxOf(s, "actor", "policy_version") >= 3 &&
+               (!c.model_based || MaxOf(s, "learner", "imagined_items") > 0.0);
       },
       seconds(150)))
       << "learner version " << MaxOf(watcher.Poll(), "learner", "policy_version")
-      << ", actor version " << MaxOf(watcher.Poll(), "actor", "policy_version") << "\n"
+      << ", actor version " << MaxOf(watcher.Poll(), "actor", "policy_version")
+      << ", imagined items " << MaxOf(watcher.Poll(), "learner", "imagined_items") << "\n"
       << logs();
   if (c.model_based) {
     EXPECT_GT(MaxOf(watcher.Poll(), "learner", "imagined_items"), 0.0) << logs();
