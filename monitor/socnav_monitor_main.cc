@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cstddef>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -29,7 +30,9 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   using dds::WallClockNs;
   const std::string name = "socnav-monitor";
-  const std::string malloc_tuning = process::TuneMalloc();
+  // DDS's 1 MiB receive buffers fill slowly at a monitor's few samples per second; mmapped, each
+  // one's pages go when it is freed instead of staying in the heap while the next one fills.
+  const std::string malloc_tuning = process::TuneMalloc(std::size_t{256} << 10);
 
   CLI::App app{"socnav monitor: live table of every process's stats, CSV logs"};
   process::CommonOptions options;

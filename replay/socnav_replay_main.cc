@@ -27,7 +27,9 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   namespace replay = socnav::replay;
   const std::string name = "socnav-replay";
-  const std::string malloc_tuning = process::TuneMalloc();
+  // Its tables keep many small blocks for long while DDS passes blocks of 256 KiB to 1 MiB
+  // through (sample replies, receive buffers): those get their own pages (bench/soak.sh).
+  const std::string malloc_tuning = process::TuneMalloc(std::size_t{256} << 10);
 
   CLI::App app{"socnav replay: durable transition store and sampling service over DDS"};
   process::CommonOptions options;

@@ -4,21 +4,31 @@
 
 #include <cstring>
 #include <stdexcept>
+#include <string>
 
 namespace socnav::common::process {
 
-MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables) {
+MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables, std::size_t mmap_from_bytes) {
   if (glibc_tunables != nullptr && std::strstr(glibc_tunables, "glibc.malloc.") != nullptr) {
     return MallocTuning::kLeftToGlibcTunables;
   }
-  const bool mmap_set = mallopt(M_MMAP_MAX, 0) == 1;
+  // A fixed threshold also stops glibc raising it on every free of an mmapped block; 65536 is
+  // glibc's own M_MMAP_MAX (an earlier call may have set 0).
+  const bool mmap_set = mmap_from_bytes > 0
+                            ? mallopt(M_MMAP_MAX, 65536) == 1 &&
+                                  mallopt(M_MMAP_THRESHOLD, static_cast<int>(mmap_from_bytes)) == 1
+                            : mallopt(M_MMAP_MAX, 0) == 1;
   const bool trim_set = mallopt(M_TRIM_THRESHOLD, -1) == 1;  // -1: never trim (mallopt(3))
   return mmap_set && trim_set ? MallocTuning::kApplied : MallocTuning::kNotGlibcMalloc;
 }
 
-std::string DescribeMallocTuning(MallocTuning tuning) {
+std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_bytes) {
   switch (tuning) {
     case MallocTuning::kApplied:
+      if (mmap_from_bytes > 0) {
+        return "malloc: blocks of " + std::to_string(mmap_from_bytes) +
+               " bytes and more mmapped, the rest from the heap, free heap kept (no trim)";
+      }
       return "malloc: every block from the heap and free heap kept (no mmap, no trim)";
     case MallocTuning::kLeftToGlibcTunables:
       return "malloc: GLIBC_TUNABLES sets glibc.malloc.*; its settings are used";

@@ -27,11 +27,17 @@ enum class MallocTuning {
 
 // Turns glibc's mmap of large blocks off (every block from the heap) and its trimming of free
 // heap off (none given back), unless `glibc_tunables` (the GLIBC_TUNABLES environment value, may
-// be null) already tunes glibc.malloc; call it first in main, before large allocations.
-MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"));
+// be null) already tunes glibc.malloc; call it first in main, before large allocations. With
+// `mmap_from_bytes` > 0, blocks of at least that size are mmapped after all (their own pages,
+// gone on free): a process that keeps many small blocks for long (the replay's tables) while it
+// passes large ones through would otherwise carve its heap around the large ones' holes and
+// grow it without end.
+MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"),
+                                       std::size_t mmap_from_bytes = 0);
 
-// One line for a process log saying what `tuning` means.
-std::string DescribeMallocTuning(MallocTuning tuning);
+// One line for a process log saying what `tuning` means (with the `mmap_from_bytes` it was
+// applied with).
+std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_bytes = 0);
 
 // Gives the whole free pages of every malloc arena back to the kernel (glibc's malloc_trim(0));
 // true when some were given back. The settings above never do it by themselves.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <stdexcept>
@@ -86,7 +87,10 @@ std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
   }
 }
 
-std::string TuneMalloc() { return DescribeMallocTuning(TuneMallocForLargeBuffers()); }
+std::string TuneMalloc(std::size_t mmap_from_bytes) {
+  return DescribeMallocTuning(
+      TuneMallocForLargeBuffers(std::getenv("GLIBC_TUNABLES"), mmap_from_bytes), mmap_from_bytes);
+}
 
 const std::atomic<bool>& InstallStopSignals() {
   std::signal(SIGINT, OnStopSignal);

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -55,8 +56,8 @@ std::unique_ptr<dds::Domain> OpenProcessDomain(const std::string& process,
 
 // Applies common/process/malloc_tuning.h's settings and returns the line saying what was done
 // (for the process log once it runs; a bad config must still print one line only); call it first
-// in main.
-std::string TuneMalloc();
+// in main. `mmap_from_bytes` as TuneMallocForLargeBuffers takes it.
+std::string TuneMalloc(std::size_t mmap_from_bytes = 0);
 
 // Makes SIGINT and SIGTERM raise the returned flag (one flag per process).
 const std::atomic<bool>& InstallStopSignals();

@@ -24,6 +24,8 @@ TEST(MallocTuning, GlibcMallocTunablesAreLeftAlone) {
 
 TEST(MallocTuning, EveryOutcomeIsDescribed) {
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kApplied).find("no mmap"), std::string::npos);
+  EXPECT_NE(DescribeMallocTuning(MallocTuning::kApplied, 262144).find("262144 bytes and more"),
+            std::string::npos);
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kLeftToGlibcTunables).find("GLIBC_TUNABLES"),
             std::string::npos);
   EXPECT_NE(DescribeMallocTuning(MallocTuning::kNotGlibcMalloc).find("defaults"),
@@ -62,10 +64,27 @@ TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
   std::memset(block, 1, 4096);
   const struct mallinfo2 held = mallinfo2();
   EXPECT_EQ(held.hblks, before.hblks);  // not mmapped
-  EXPECT_GE(held.arena, before.arena + kBlock);
+  EXPECT_GE(held.arena, kBlock);        // on the heap (free heap left by others may hold part)
   std::free(block);
   const struct mallinfo2 after = mallinfo2();
-  EXPECT_GE(after.arena, before.arena + kBlock);  // not trimmed: the next 64 MiB needs no faults
+  EXPECT_GE(after.arena, held.arena);  // not trimmed: the next 64 MiB needs no faults
+}
+
+TEST(MallocTuning, BlocksFromTheGivenSizeAreMmappedTheOthersComeFromTheHeap) {
+  ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2", std::size_t{1} << 20),
+            MallocTuning::kApplied);
+  const struct mallinfo2 before = mallinfo2();
+  // Larger than all the free heap: a block that fits a free chunk comes from there, mmap or not.
+  const std::size_t large_bytes = before.fordblks + (std::size_t{4} << 20);
+  auto* volatile large = static_cast<char*>(std::malloc(large_bytes));
+  auto* volatile small = static_cast<char*>(std::malloc(std::size_t{64} << 10));
+  ASSERT_NE(large, nullptr);
+  ASSERT_NE(small, nullptr);
+  EXPECT_EQ(mallinfo2().hblks, before.hblks + 1);  // the large one only
+  std::free(large);
+  std::free(small);
+  EXPECT_EQ(mallinfo2().hblks, before.hblks);  // its pages went with it
+  ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kApplied);  // no mmap
 }
 
 TEST(MallocTuning, ATrimGivesTheFreeHeapBack) {
