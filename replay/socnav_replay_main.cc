@@ -27,9 +27,7 @@ int main(int argc, char** argv) {
   namespace process = socnav::common::process;
   namespace replay = socnav::replay;
   const std::string name = "socnav-replay";
-  // Its tables keep many small blocks for long while DDS passes blocks of 256 KiB to 1 MiB
-  // through (sample replies, receive buffers): those get their own pages (bench/soak.sh).
-  const std::string malloc_tuning = process::TuneMalloc(std::size_t{256} << 10);
+  const std::string malloc_tuning = process::TuneMalloc();
 
   CLI::App app{"socnav replay: durable transition store and sampling service over DDS"};
   process::CommonOptions options;
@@ -69,7 +67,8 @@ int main(int argc, char** argv) {
     spdlog::info("{}", malloc_tuning);
     spdlog::info("serving on DDS domain {}", domain->id());
 
-    // Its tables turn over for ever: without trims its resident set creeps up (bench/soak.sh).
+    // Trims give back the free pages between its tables' items (2.6 MB once a soak's tables were
+    // full); they do not stop its heap's slow growth around them (bench/soak.sh).
     process::HeapTrimTimer heap_trim(std::chrono::minutes(1));
     while (!stop()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -28,10 +28,10 @@ enum class MallocTuning {
 // Turns glibc's mmap of large blocks off (every block from the heap) and its trimming of free
 // heap off (none given back), unless `glibc_tunables` (the GLIBC_TUNABLES environment value, may
 // be null) already tunes glibc.malloc; call it first in main, before large allocations. With
-// `mmap_from_bytes` > 0, blocks of at least that size are mmapped after all (their own pages,
-// gone on free): a process that keeps many small blocks for long (the replay's tables) while it
-// passes large ones through would otherwise carve its heap around the large ones' holes and
-// grow it without end.
+// `mmap_from_bytes` > 0, blocks of at least that size that no free heap chunk fits are mmapped
+// after all (their own pages, gone on free): for a process whose large blocks are few and live
+// long enough to be touched slowly (the monitor's DDS receive buffers), whose pages the heap
+// would otherwise keep after each is freed.
 MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"),
                                        std::size_t mmap_from_bytes = 0);
 
