@@ -38,6 +38,15 @@ TransitionDataset OnDevice(const TransitionDataset& d, const torch::Device& devi
           d.action.to(device), d.reward.to(device),   d.next_map.to(device)};
 }
 
+// `model`'s output for the rows `cpu`, moved to the device as `on_device`: the ego motion comes
+// from the CPU rows, so nothing is read back from the device on the way (WorldModel::forward
+// would).
+WorldModelOutput ForwardOnDevice(WorldModelImpl& model, const TransitionDataset& cpu,
+                                 const TransitionDataset& on_device) {
+  const EgoBatch ego = model.ego_motion().Compute(cpu.velocity, cpu.goal, cpu.action);
+  return model.Predict(InputOf(on_device), ego.To(on_device.stack.device()));
+}
+
 }  // namespace
 
 TransitionDataset TransitionDataset::Select(const torch::Tensor& indices) const {
@@ -184,11 +193,11 @@ bool Ensemble::TrainEpoch(std::size_t m, const TransitionDataset& data,
        start += batch_size_) {
     if (stop && stop()) return false;
     const std::size_t end = std::min(order.size(), start + static_cast<std::size_t>(batch_size_));
-    const torch::Tensor idx =
-        ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end));
-    const TransitionDataset batch = OnDevice(data.Select(idx), device_);
+    const TransitionDataset cpu_batch = data.Select(
+        ToIndexTensor(std::vector<int64_t>(order.begin() + start, order.begin() + end)));
+    const TransitionDataset batch = OnDevice(cpu_batch, device_);
     optimizer.zero_grad();
-    const WorldModelOutput out = model.forward(InputOf(batch));
+    const WorldModelOutput out = ForwardOnDevice(model, cpu_batch, batch);
     model.Loss(out, batch.next_map, batch.reward).total.backward();
     optimizer.step();
     ++*steps;
@@ -204,9 +213,10 @@ double Ensemble::Evaluate(std::size_t m, const TransitionDataset& data) const {
   const int64_t chunk = model.PredictChunk();
   for (int64_t start = 0; start < n; start += chunk) {
     const int64_t len = std::min(chunk, n - start);
-    const TransitionDataset batch =
-        OnDevice(data.Select(torch::arange(start, start + len, torch::kLong)), device_);
-    const WorldModelOutput out = model.forward(InputOf(batch));
+    const TransitionDataset cpu_batch =
+        data.Select(torch::arange(start, start + len, torch::kLong));
+    const TransitionDataset batch = OnDevice(cpu_batch, device_);
+    const WorldModelOutput out = ForwardOnDevice(model, cpu_batch, batch);
     total += model.Loss(out, batch.next_map, batch.reward).total.item<double>() * len;
   }
   return n > 0 ? total / n : 0.0;
