@@ -1,7 +1,8 @@
 // Replay service: ingest of actor batches through the segment log (BM_ReplayInsert, one item =
 // one agent-step; BM_ReplayInsertGroup, several batches per fsync) and sampling with both
 // obstacle-map stacks rebuilt (BM_ReplaySampleRebuild, one item = one transition), at the reference
-// settings: 360 beams, 10 x 80 x 160 stacks.
+// settings: 360 beams, 10 x 80 x 160 stacks; and the "model" table turning over when full
+// (BM_ReplayImaginedTurnover, one item = one imagined transition inserted, and one sampled).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -190,6 +191,31 @@ void BM_ReplaySampleRebuild(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_ReplaySampleRebuild)->Arg(32)->Unit(benchmark::kMillisecond);
+
+// A full "model" table (the default 100 000 items) taking batches of `batch` imagined transitions
+// of 845 bytes (a quickstart one) and handing out as many: the table's steady state.
+void BM_ReplayImaginedTurnover(benchmark::State& state) {
+  constexpr std::size_t kItemBytes = 845;
+  const auto batch = static_cast<std::size_t>(state.range(0));
+  const std::string dir = BenchDir("imagined");
+  const config::Config cfg = BenchConfig(false);
+  {
+    ReplayService service(cfg);
+    service.Recover(dir);
+    const std::vector<ImaginedItem> items(batch, ImaginedItem{std::string(kItemBytes, 'x'), 1, 1});
+    for (uint64_t stored = 0; stored < cfg.replay().model_max_items(); stored += batch) {
+      service.InsertImagined(items);
+    }
+    std::mt19937_64 rng(1);
+    for (auto _ : state) {
+      service.InsertImagined(items);
+      benchmark::DoNotOptimize(service.Sample(kModelTable, batch, rng));
+    }
+    state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * batch));
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ReplayImaginedTurnover)->Arg(256)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace socnav::replay

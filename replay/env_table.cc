@@ -6,8 +6,13 @@
 
 namespace socnav::replay {
 
-EnvTable::EnvTable(const TableOptions& options, uint32_t beams, uint32_t frames)
-    : Table(options), store_(beams), frames_(frames) {}
+EnvTable::EnvTable(const TableOptions& options, uint32_t beams, uint32_t frames,
+                   std::pmr::memory_resource* upstream)
+    : Table(options),
+      pool_(ItemPoolOptions(), upstream),
+      store_(beams, EpisodeStore::kDefaultMaxHeadless, &pool_),
+      frames_(frames),
+      items_(&pool_) {}
 
 std::size_t EnvTable::Insert(const std::vector<common::StepRecord>& records, uint64_t origin) {
   std::size_t added = 0;
@@ -43,7 +48,7 @@ TransitionSample EnvTable::Get(uint64_t key) const {
   for (uint32_t i = first; i <= k; ++i) {
     const StoredStep& step = e.step(i);
     SampleFrame& f = s.frames[i - first];
-    f.scan_mm.assign(step.scan_mm.get(), step.scan_mm.get() + beams);
+    f.scan_mm.assign(step.scan_mm, step.scan_mm + beams);
     f.pose = step.pose;
   }
   const StoredStep& prev = e.step(k - 1);

@@ -13,9 +13,25 @@ std::size_t EpisodeKeyHash::operator()(const EpisodeKey& k) const {
   return static_cast<std::size_t>(h);
 }
 
-EpisodeStore::EpisodeStore(uint32_t beams, std::size_t max_headless)
-    : beams_(beams), max_headless_(max_headless) {
+EpisodeStore::EpisodeStore(uint32_t beams, std::size_t max_headless,
+                           std::pmr::memory_resource* memory)
+    : memory_(memory),
+      max_headless_(max_headless),
+      headless_(memory),
+      beams_(beams),
+      episodes_(memory),
+      origins_(memory) {
   if (max_headless == 0) throw std::invalid_argument("EpisodeStore: max_headless must be >= 1");
+}
+
+EpisodeStore::~EpisodeStore() {
+  for (auto& [key, episode] : episodes_) FreeScans(episode);
+}
+
+void EpisodeStore::FreeScans(Episode& episode) {
+  for (StoredStep& step : episode.steps_) {
+    memory_->deallocate(step.scan_mm, beams_ * sizeof(uint16_t), alignof(uint16_t));
+  }
 }
 
 uint64_t EpisodeStore::Bytes(const Episode& e) const {
@@ -40,13 +56,13 @@ AppendResult EpisodeStore::Append(const common::StepRecord& r, uint64_t origin) 
       Reject(true);
       return {};
     }
-    auto episode = std::make_unique<Episode>();
-    episode->key_ = key;
-    episode->origin_ = origin;
-    counters_.bytes += Bytes(*episode);
-    episode->headless_since_ = ++headless_created_;
-    headless_.emplace(episode->headless_since_, episode.get());
-    it = episodes_.emplace(key, std::move(episode)).first;
+    it = episodes_.try_emplace(key, memory_).first;
+    Episode& episode = it->second;
+    episode.key_ = key;
+    episode.origin_ = origin;
+    counters_.bytes += Bytes(episode);
+    episode.headless_since_ = ++headless_created_;
+    headless_.emplace(episode.headless_since_, &episode);
     ++origins_[origin];
     ++counters_.episodes;
     if (headless_.size() > max_headless_) {
@@ -54,7 +70,7 @@ AppendResult EpisodeStore::Append(const common::StepRecord& r, uint64_t origin) 
       Free(headless_.begin()->second);
     }
   }
-  Episode& e = *it->second;
+  Episode& e = it->second;
   if (r.step < e.size()) {
     ++counters_.duplicates;
     return {AppendStatus::kDuplicate, nullptr};
@@ -70,8 +86,9 @@ AppendResult EpisodeStore::Append(const common::StepRecord& r, uint64_t origin) 
   }
   const uint64_t before = Bytes(e);
   StoredStep s;
-  s.scan_mm = std::make_unique<uint16_t[]>(beams_);
-  std::copy(r.scan_mm.begin(), r.scan_mm.end(), s.scan_mm.get());
+  s.scan_mm =
+      static_cast<uint16_t*>(memory_->allocate(beams_ * sizeof(uint16_t), alignof(uint16_t)));
+  std::copy(r.scan_mm.begin(), r.scan_mm.end(), s.scan_mm);
   s.pose = r.pose;
   s.velocity = r.velocity;
   s.goal_local = r.goal_local;
@@ -80,7 +97,7 @@ AppendResult EpisodeStore::Append(const common::StepRecord& r, uint64_t origin) 
   s.policy_version = r.policy_version;
   s.terminal = r.terminal;
   s.truncated = r.truncated;
-  e.steps_.push_back(std::move(s));
+  e.steps_.push_back(s);
   if (r.step >= 1) {
     ++e.live_transitions_;
     if (e.headless_since_ != 0) {
@@ -105,6 +122,7 @@ void EpisodeStore::Free(Episode* episode) {
   --counters_.episodes;
   const auto origin = origins_.find(episode->origin_);
   if (--origin->second == 0) origins_.erase(origin);
+  FreeScans(*episode);
   const EpisodeKey key = episode->key_;
   episodes_.erase(key);
 }
@@ -116,7 +134,7 @@ std::optional<uint64_t> EpisodeStore::MinLiveOrigin() const {
 
 const Episode* EpisodeStore::Find(const EpisodeKey& key) const {
   const auto it = episodes_.find(key);
-  return it == episodes_.end() ? nullptr : it->second.get();
+  return it == episodes_.end() ? nullptr : &it->second;
 }
 
 }  // namespace socnav::replay

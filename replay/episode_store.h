@@ -5,13 +5,15 @@
 // completes transition k; the store counts each episode's live transitions and frees the whole
 // episode when its last one is released. Episodes that have no transition (only record 0, from a
 // sender that stopped there or a broken one) are kept up to a bound and then freed oldest first,
-// so they can neither grow memory nor pin their log segment for ever.
+// so they can neither grow memory nor pin their log segment for ever. Everything an episode holds
+// (the episode, its steps, their scans) and the store's indexes come from one memory resource,
+// the owning table's item pool.
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <map>
-#include <memory>
+#include <memory_resource>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -34,9 +36,10 @@ struct EpisodeKeyHash {
   std::size_t operator()(const EpisodeKey& k) const;
 };
 
-// One stored record: its fixed fields, and the scan in its own exactly sized allocation.
+// One stored record: its fixed fields, and its scan of beams() readings in a block of the store's
+// memory resource, which the store frees with the episode.
 struct StoredStep {
-  std::unique_ptr<uint16_t[]> scan_mm;
+  uint16_t* scan_mm = nullptr;
   std::array<float, 3> pose{};
   std::array<float, 2> velocity{};
   std::array<float, 2> goal_local{};
@@ -49,6 +52,9 @@ struct StoredStep {
 
 class Episode {
  public:
+  // An empty episode whose steps come from `memory`.
+  explicit Episode(std::pmr::memory_resource* memory) : steps_(memory) {}
+
   const EpisodeKey& key() const { return key_; }
   // Records stored, steps 0 .. size() - 1.
   std::size_t size() const { return steps_.size(); }
@@ -62,7 +68,7 @@ class Episode {
   friend class EpisodeStore;
   EpisodeKey key_;
   uint64_t origin_ = 0;  // caller's tag for where record 0 came from (the log segment)
-  std::vector<StoredStep> steps_;
+  std::pmr::vector<StoredStep> steps_;
   uint64_t live_transitions_ = 0;
   uint64_t headless_since_ = 0;  // creation order while it has no transition yet; 0 after
   bool cut_ = false;
@@ -93,8 +99,13 @@ class EpisodeStore {
  public:
   // Scans must hold exactly `beams` readings; at most `max_headless` (>= 1) episodes without a
   // transition are held, the oldest freed past it (a legitimate one is one in progress per
-  // agent, whose next record comes a step later). Throws std::invalid_argument on 0.
-  explicit EpisodeStore(uint32_t beams, std::size_t max_headless = kDefaultMaxHeadless);
+  // agent, whose next record comes a step later). Everything is allocated from `memory`, which
+  // must outlive the store. Throws std::invalid_argument on 0.
+  explicit EpisodeStore(uint32_t beams, std::size_t max_headless = kDefaultMaxHeadless,
+                        std::pmr::memory_resource* memory = std::pmr::get_default_resource());
+  ~EpisodeStore();
+  EpisodeStore(const EpisodeStore&) = delete;
+  EpisodeStore& operator=(const EpisodeStore&) = delete;
 
   static constexpr std::size_t kDefaultMaxHeadless = 4096;
 
@@ -118,14 +129,17 @@ class EpisodeStore {
   void Reject(bool gap);
   // Removes `episode` from the store (its records, origin tag and counters).
   void Free(Episode* episode);
+  // Gives the scans of `episode` back to memory_.
+  void FreeScans(Episode& episode);
 
+  std::pmr::memory_resource* memory_;
   std::size_t max_headless_;
   uint64_t headless_created_ = 0;
-  std::map<uint64_t, Episode*> headless_;  // headless_since_ -> episode, oldest first
+  std::pmr::map<uint64_t, Episode*> headless_;  // headless_since_ -> episode, oldest first
 
   uint32_t beams_;
-  std::unordered_map<EpisodeKey, std::unique_ptr<Episode>, EpisodeKeyHash> episodes_;
-  std::map<uint64_t, uint64_t> origins_;  // origin -> held episodes tagged with it
+  std::pmr::unordered_map<EpisodeKey, Episode, EpisodeKeyHash> episodes_;
+  std::pmr::map<uint64_t, uint64_t> origins_;  // origin -> held episodes tagged with it
   EpisodeStoreCounters counters_;
 };
 

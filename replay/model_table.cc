@@ -2,23 +2,25 @@
 
 #include <stdexcept>
 #include <string>
-#include <utility>
 
 namespace socnav::replay {
 
-ModelTable::ModelTable(const TableOptions& options) : Table(options) {}
+ModelTable::ModelTable(const TableOptions& options, std::pmr::memory_resource* upstream)
+    : Table(options), pool_(ItemPoolOptions(), upstream), items_(&pool_) {}
 
-uint64_t ModelTable::Insert(ImaginedItem item) {
+uint64_t ModelTable::Insert(const ImaginedItem& item) {
   bytes_ += item.data.size();
-  items_.push_back(std::move(item));
+  items_.push_back(
+      StoredItem{std::pmr::string(item.data, &pool_), item.model_version, item.policy_version});
   return AddItem();
 }
 
-const ImaginedItem& ModelTable::Get(uint64_t key) const {
+ImaginedItem ModelTable::Get(uint64_t key) const {
   if (key < first_key() || key - first_key() >= items_.size()) {
     throw std::out_of_range("ModelTable: no live item under key " + std::to_string(key));
   }
-  return items_[key - first_key()];
+  const StoredItem& item = items_[key - first_key()];
+  return ImaginedItem{std::string(item.data), item.model_version, item.policy_version};
 }
 
 void ModelTable::ReleaseOldest() {

@@ -1,9 +1,11 @@
 #pragma once
 // The "model" table: imagined transitions as opaque byte blobs (the world model's encoding, in
-// map space) with the model and policy versions that made them. Held in memory only.
+// map space) with the model and policy versions that made them. Held in memory only, in the
+// table's own pool (ItemPoolOptions).
 
 #include <cstdint>
 #include <deque>
+#include <memory_resource>
 #include <string>
 
 #include "replay/table.h"
@@ -18,20 +20,29 @@ struct ImaginedItem {
 
 class ModelTable : public Table {
  public:
-  explicit ModelTable(const TableOptions& options);
+  // The item pool takes its chunks from `upstream`.
+  explicit ModelTable(const TableOptions& options,
+                      std::pmr::memory_resource* upstream = std::pmr::new_delete_resource());
 
-  // Stores one item; its data bytes count against max_bytes. Returns its key.
-  uint64_t Insert(ImaginedItem item);
+  // Stores a copy of `item` in the pool; its data bytes count against max_bytes. Returns its key.
+  uint64_t Insert(const ImaginedItem& item);
 
-  // The item under a live key; throws std::out_of_range for any other key.
-  const ImaginedItem& Get(uint64_t key) const;
+  // A copy of the item under a live key; throws std::out_of_range for any other key.
+  ImaginedItem Get(uint64_t key) const;
 
   uint64_t bytes() const override { return bytes_; }
 
  private:
+  struct StoredItem {
+    std::pmr::string data;
+    uint64_t model_version = 0;
+    uint64_t policy_version = 0;
+  };
+
   void ReleaseOldest() override;
 
-  std::deque<ImaginedItem> items_;  // items_[key - first_key()]
+  std::pmr::unsynchronized_pool_resource pool_;  // first: it outlives what it holds
+  std::pmr::deque<StoredItem> items_;            // items_[key - first_key()]
   uint64_t bytes_ = 0;
 };
 

@@ -202,7 +202,7 @@ WaitStatus ReplayService::InsertImagined(std::vector<ImaginedItem> items,
   if (items.empty()) return WaitStatus::kOk;
   const WaitStatus wait = model_.limiter().AwaitCanInsert(lock.native(), 1, timeout);
   if (wait != WaitStatus::kOk) return wait;
-  for (ImaginedItem& item : items) model_.Insert(std::move(item));
+  for (const ImaginedItem& item : items) model_.Insert(item);
   return WaitStatus::kOk;
 }
 

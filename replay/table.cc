@@ -2,6 +2,12 @@
 
 namespace socnav::replay {
 
+std::pmr::pool_options ItemPoolOptions() {
+  std::pmr::pool_options options;
+  options.largest_required_pool_block = std::size_t{128} << 10;
+  return options;
+}
+
 Table::Table(const TableOptions& options)
     : options_(options),
       selector_(selectors::MakeSelector(options.selector)),

@@ -3,11 +3,15 @@
 // evicted oldest first once the table holds more than max_items items or max_bytes bytes; a
 // sampler over the live keys; a rate limiter; counters. Two tables sit behind this interface,
 // each owning its payload: EnvTable (real transitions over an episode store) and ModelTable
-// (imagined transitions as versioned byte blobs). Not thread-safe: the owner locks.
+// (imagined transitions as versioned byte blobs). Each table allocates its items from a pool of
+// its own (ItemPoolOptions), not from the process heap: the items live long and leave oldest
+// first, and in the heap they would sit between the DDS layer's short-lived buffers and fragment
+// it, so the heap would grow while the bytes in use stay flat. Not thread-safe: the owner locks.
 
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <memory_resource>
 #include <random>
 #include <string>
 #include <vector>
@@ -34,6 +38,11 @@ struct TableCounters {
   uint64_t dropped_duplicates = 0;  // inputs dropped as already stored, ever
   uint64_t rejected = 0;            // inputs refused, ever
 };
+
+// The pool options of a table's item pool: blocks up to 128 KiB (an episode's step vector) come
+// from the pool's own chunks; freed blocks are reused for the next items, so a full table's pool
+// stops growing.
+std::pmr::pool_options ItemPoolOptions();
 
 class Table {
  public:

@@ -23,7 +23,7 @@ TEST(ReplayEpisodeStore, StoresContiguousStepsOnce) {
   ASSERT_NE(e, nullptr);
   ASSERT_EQ(e->size(), 5u);
   const common::StepRecord want = MakeRecord(1, 7, 3, kBeams);
-  EXPECT_TRUE(std::equal(want.scan_mm.begin(), want.scan_mm.end(), e->step(3).scan_mm.get()));
+  EXPECT_TRUE(std::equal(want.scan_mm.begin(), want.scan_mm.end(), e->step(3).scan_mm));
   EXPECT_EQ(e->step(3).pose, want.pose);
   EXPECT_EQ(e->step(3).policy_version, want.policy_version);
   EXPECT_EQ(store.counters().records, 5u);

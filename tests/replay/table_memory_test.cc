@@ -1,0 +1,101 @@
+// The replay tables keep their items in pools of their own: what the pools take from the process
+// heap covers the items, stops growing once a table is full and turns over, and goes back when
+// the table goes.
+
+#include <gtest/gtest.h>
+
+#include <cstddef>
+#include <memory_resource>
+#include <string>
+
+#include "replay/env_table.h"
+#include "replay/model_table.h"
+#include "test_records.h"
+
+namespace socnav::replay {
+namespace {
+
+using testing_records::MakeEpisode;
+
+// A memory resource over new/delete that counts the bytes it has handed out and not got back.
+class CountingResource : public std::pmr::memory_resource {
+ public:
+  std::size_t held() const { return held_; }
+
+ private:
+  void* do_allocate(std::size_t bytes, std::size_t alignment) override {
+    held_ += bytes;
+    return std::pmr::new_delete_resource()->allocate(bytes, alignment);
+  }
+  void do_deallocate(void* p, std::size_t bytes, std::size_t alignment) override {
+    held_ -= bytes;
+    std::pmr::new_delete_resource()->deallocate(p, bytes, alignment);
+  }
+  bool do_is_equal(const std::pmr::memory_resource& other) const noexcept override {
+    return this == &other;
+  }
+
+  std::size_t held_ = 0;
+};
+
+TableOptions Options(const std::string& name, uint64_t max_items) {
+  TableOptions o;
+  o.name = name;
+  o.max_items = max_items;
+  return o;
+}
+
+TEST(ReplayTableMemory, ModelItemsLiveInThePoolWhichStopsGrowingOnceTheTableTurnsOver) {
+  constexpr uint64_t kCapacity = 1000;
+  constexpr std::size_t kItemBytes = 845;  // one quickstart imagined transition
+  CountingResource upstream;
+  std::size_t warm = 0;
+  {
+    ModelTable table(Options("model", kCapacity), &upstream);
+    auto item = [&](uint64_t n) {
+      return ImaginedItem{std::string(kItemBytes, static_cast<char>('a' + n % 26)), n, 7};
+    };
+    uint64_t key = 0;
+    auto insert = [&](uint64_t n) {
+      for (uint64_t i = 0; i < n; ++i) key = table.Insert(item(table.counters().inserts));
+    };
+    insert(2 * kCapacity);
+    warm = upstream.held();
+    EXPECT_GE(warm, kCapacity * kItemBytes);
+    insert(20 * kCapacity);
+    EXPECT_EQ(upstream.held(), warm) << "the pool grew while the full table turned over";
+    EXPECT_EQ(table.size(), kCapacity);
+    const ImaginedItem newest = table.Get(key);
+    EXPECT_EQ(newest.data, item(key).data);
+    EXPECT_EQ(newest.model_version, key);
+  }
+  EXPECT_EQ(upstream.held(), 0u);
+}
+
+TEST(ReplayTableMemory, EpisodesLiveInThePoolWhichStopsGrowingOnceTheTableTurnsOver) {
+  constexpr uint64_t kCapacity = 1000;
+  constexpr uint32_t kBeams = 90;
+  constexpr uint32_t kSteps = 51;  // 50 transitions per episode
+  CountingResource upstream;
+  {
+    EnvTable table(Options("env", kCapacity), kBeams, 3, &upstream);
+    uint64_t episode = 0;
+    auto insert = [&](uint64_t episodes) {
+      for (uint64_t i = 0; i < episodes; ++i, ++episode) {
+        ASSERT_EQ(table.Insert(MakeEpisode(episode % 4, episode, kSteps, kBeams), episode),
+                  kSteps - 1);
+      }
+    };
+    insert(2 * kCapacity / (kSteps - 1));
+    const std::size_t warm = upstream.held();
+    EXPECT_GE(warm, kCapacity * kBeams * sizeof(uint16_t));
+    insert(30 * kCapacity / (kSteps - 1));
+    EXPECT_EQ(upstream.held(), warm) << "the pool grew while the full table turned over";
+    EXPECT_EQ(table.size(), kCapacity);
+    EXPECT_EQ(table.store().counters().episodes, kCapacity / (kSteps - 1));
+  }
+  EXPECT_EQ(upstream.held(), 0u);
+}
+
+}  // namespace
+}  // namespace socnav::replay
