@@ -250,9 +250,12 @@ endif()
 
 # --- slurm ---
 # The smoke cluster as one Slurm job (deploy/slurm/socnav.sbatch) under a munged, slurmctld and
-# slurmd the test starts on loopback (domain 90). Needs Debian's slurm-wlm and munge, which
-# deploy/setup.sh installs; without them the test is left out, saying so. Exit 77 (not root:
-# slurmd runs jobs as their user) shows as skipped.
+# slurmd the test starts on loopback (domain 90); and as one job over two slurmd, each in its own
+# network-namespace host on 10.207.0.0/24 (tests/support/netns_hosts.sh), domain 207: the
+# services and actor-0 on one node, actor-1 on the other. Both use tests/slurm/slurm_lib.sh.
+# Needs Debian's slurm-wlm and munge, which deploy/setup.sh installs; without them the tests are
+# left out, saying so. Exit 77 (not root: slurmd runs jobs as their user; no namespaces) shows
+# as skipped.
 if(Torch_FOUND)
 find_program(SLURMCTLD slurmctld PATHS /usr/sbin)
 find_program(SLURMD slurmd PATHS /usr/sbin)
@@ -263,9 +266,14 @@ if(SLURMCTLD AND SLURMD AND MUNGED AND SBATCH)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_job_test.sh ${CMAKE_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(Slurm.SmokeClusterRunsAsOneJob PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  add_test(NAME Slurm.SmokeClusterSpansTwoNodes
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_two_nodes_test.sh
+                   ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Slurm.SmokeClusterSpansTwoNodes PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 else()
-  message(STATUS "Slurm.SmokeClusterRunsAsOneJob left out: no slurmctld, slurmd, munged or "
-                 "sbatch (apt-get install slurm-wlm munge, as deploy/setup.sh does)")
+  message(STATUS "Slurm.SmokeClusterRunsAsOneJob and Slurm.SmokeClusterSpansTwoNodes left out: "
+                 "no slurmctld, slurmd, munged or sbatch (apt-get install slurm-wlm munge, as "
+                 "deploy/setup.sh does)")
 endif()
 endif()
 # --- end slurm ---
