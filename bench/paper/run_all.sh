@@ -54,6 +54,34 @@ commit_now() {
 commit_at_start=$(commit_now)
 trained=()  # what this call trained, for provenance.md
 
+# provenance.md gets one section per call, so a set run in pieces keeps every piece's record:
+# written on every exit from here on, so a call stopped part-way keeps the runs it finished.
+record_call() {
+  local status=$? line commit_at_end
+  [[ -s "$out/provenance.md" ]] || printf '# Provenance\n' > "$out/provenance.md"
+  {
+    echo
+    echo "## $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+    echo
+    echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
+      "ACTORS=$actors bench/paper/run_all.sh $build\`"
+    echo
+    commit_at_end=$(commit_now)
+    if [[ "$commit_at_end" == "$commit_at_start" ]]; then
+      echo "- commit: $commit_at_start"
+    else
+      echo "- commit: $commit_at_start at the start, $commit_at_end at the end"
+    fi
+    echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
+      head -1)"
+    echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
+    for line in "${trained[@]}"; do echo "- trained $line"; done
+    [[ "$status" == 0 ]] ||
+      echo "- stopped with exit status $status before the set was complete: run it again to go on"
+  } >> "$out/provenance.md"
+}
+trap record_call EXIT
+
 # The newest learner checkpoint of run folder $1 (the update count in its name is zero-padded).
 newest_checkpoint() { find "$1/checkpoints" -name 'ckpt-*.bundle' 2> /dev/null | sort | tail -1; }
 
@@ -113,25 +141,5 @@ if [[ " $methods " == *" ours "* && ! -s "$out/table1.md" ]]; then
 fi
 
 "$build/learner/socnav-paper-report" --root "$out" --out "$out"
-# provenance.md gets one section per call, so a set run in pieces keeps every piece's record.
-[[ -s "$out/provenance.md" ]] || printf '# Provenance\n' > "$out/provenance.md"
-{
-  echo
-  echo "## $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo
-  echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
-    "ACTORS=$actors bench/paper/run_all.sh $build\`"
-  echo
-  commit_at_end=$(commit_now)
-  if [[ "$commit_at_end" == "$commit_at_start" ]]; then
-    echo "- commit: $commit_at_start"
-  else
-    echo "- commit: $commit_at_start at the start, $commit_at_end at the end"
-  fi
-  echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
-    head -1)"
-  echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
-  for line in "${trained[@]}"; do echo "- trained $line"; done
-} >> "$out/provenance.md"
 echo "run_all: wrote $out/table2.md, $out/fig6.csv, $out/fig6.png, $out/table1.md and" \
   "$out/provenance.md"

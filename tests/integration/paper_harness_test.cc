@@ -3,7 +3,8 @@
 // trains until its learner finishes (launch.sh then stops the cluster), its final checkpoint is
 // evaluated, socnav-predict writes Table I from the "ours" replay log and socnav-paper-report
 // Table II, Fig. 6 (CSV and PNG) and the provenance. A second call skips the finished run and
-// adds a seed, which the report averages.
+// adds a seed, which the report averages; a third, stopped by a method that cannot launch, still
+// records itself in the provenance.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -112,6 +113,14 @@ TEST(PaperHarness, EveryMethodTrainsToItsBudgetAndTheTablesAndFiguresAreWritten)
   EXPECT_NE(ReadFile((out / "table2.md").string()).find("| Ours (this repo) | 2 |"),
             std::string::npos)
       << ReadFile((out / "table2.md").string());
+
+  ASSERT_EQ(RunHarness(dir, config, "no-such-method", "1", seconds(60)), 1)
+      << ReadFile((dir / "harness.out").string());
+  const std::string provenance = ReadFile((out / "provenance.md").string());
+  EXPECT_NE(provenance.find("METHODS=\"no-such-method\""), std::string::npos) << provenance;
+  EXPECT_NE(provenance.find("- stopped with exit status 1 before the set was complete"),
+            std::string::npos)
+      << provenance;
 }
 
 }  // namespace
