@@ -3,8 +3,8 @@
 # CRC-32 comes from zlib (zlib1g-dev, already in deploy/setup.sh).
 find_package(ZLIB REQUIRED)
 add_library(socnav_replay STATIC
-  env_table.cc episode_store.cc imagined_codec.cc ingest_queue.cc model_table.cc rate_limiter.cc
-  reorder_buffer.cc replay_service.cc sample.cc sample_batch.cc segment_log.cc
+  env_table.cc episode_store.cc fifo_bytes.cc imagined_codec.cc ingest_queue.cc model_table.cc
+  rate_limiter.cc reorder_buffer.cc replay_service.cc sample.cc sample_batch.cc segment_log.cc
   log_codec.cc table.cc selectors/selector.cc selectors/fifo_selector.cc
   selectors/uniform_selector.cc)
 target_include_directories(socnav_replay PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,12 +6,14 @@
 namespace socnav::replay {
 
 ModelTable::ModelTable(const TableOptions& options, std::pmr::memory_resource* upstream)
-    : Table(options), pool_(ItemPoolOptions(), upstream), items_(&pool_) {}
+    : Table(options),
+      data_(std::size_t{1} << 20, upstream),
+      pool_(ItemPoolOptions(), upstream),
+      items_(&pool_) {}
 
 uint64_t ModelTable::Insert(const ImaginedItem& item) {
   bytes_ += item.data.size();
-  items_.push_back(
-      StoredItem{std::pmr::string(item.data, &pool_), item.model_version, item.policy_version});
+  items_.push_back(StoredItem{data_.PushBack(item.data), item.model_version, item.policy_version});
   return AddItem();
 }
 
@@ -26,6 +28,7 @@ ImaginedItem ModelTable::Get(uint64_t key) const {
 void ModelTable::ReleaseOldest() {
   bytes_ -= items_.front().data.size();
   items_.pop_front();
+  data_.PopFront();
 }
 
 }  // namespace socnav::replay

@@ -1,13 +1,16 @@
 #pragma once
 // The "model" table: imagined transitions as opaque byte blobs (the world model's encoding, in
-// map space) with the model and policy versions that made them. Held in memory only, in the
-// table's own pool (ItemPoolOptions).
+// map space) with the model and policy versions that made them. Held in memory only: their
+// bytes end to end in a FifoBytes (the table evicts oldest first), their index in the table's
+// own pool (ItemPoolOptions).
 
 #include <cstdint>
 #include <deque>
 #include <memory_resource>
 #include <string>
+#include <string_view>
 
+#include "replay/fifo_bytes.h"
 #include "replay/table.h"
 
 namespace socnav::replay {
@@ -20,7 +23,7 @@ struct ImaginedItem {
 
 class ModelTable : public Table {
  public:
-  // The item pool takes its chunks from `upstream`.
+  // The item bytes' blocks and the index pool's chunks come from `upstream`.
   explicit ModelTable(const TableOptions& options,
                       std::pmr::memory_resource* upstream = std::pmr::new_delete_resource());
 
@@ -34,14 +37,15 @@ class ModelTable : public Table {
 
  private:
   struct StoredItem {
-    std::pmr::string data;
+    std::string_view data;  // in data_
     uint64_t model_version = 0;
     uint64_t policy_version = 0;
   };
 
   void ReleaseOldest() override;
 
-  std::pmr::unsynchronized_pool_resource pool_;  // first: it outlives what it holds
+  FifoBytes data_;
+  std::pmr::unsynchronized_pool_resource pool_;  // before items_: it outlives them
   std::pmr::deque<StoredItem> items_;            // items_[key - first_key()]
   uint64_t bytes_ = 0;
 };

@@ -75,6 +75,7 @@ socnav_add_test(socnav_test_replay replay/episode_store_test.cc replay/rate_limi
                 replay/sample_batch_test.cc
                 replay/selectors/selector_test.cc replay/segment_log_test.cc
                 replay/log_codec_test.cc replay/table_test.cc replay/table_memory_test.cc
+                replay/fifo_bytes_test.cc
                 LIBS socnav_replay socnav_sim)
 # --- end replay library ---
 

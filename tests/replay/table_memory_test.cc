@@ -1,6 +1,6 @@
-// The replay tables keep their items in pools of their own: what the pools take from the process
-// heap covers the items, stops growing once a table is full and turns over, and goes back when
-// the table goes.
+// The replay tables keep their items in stores of their own: what those take from the process
+// heap covers the items (the model table's with little over their bytes), stops growing once a
+// table is full and turns over, and goes back when the table goes.
 
 #include <gtest/gtest.h>
 
@@ -8,6 +8,7 @@
 #include <memory_resource>
 #include <string>
 
+#include "counting_resource.h"
 #include "replay/env_table.h"
 #include "replay/model_table.h"
 #include "test_records.h"
@@ -15,28 +16,8 @@
 namespace socnav::replay {
 namespace {
 
+using testing_memory::CountingResource;
 using testing_records::MakeEpisode;
-
-// A memory resource over new/delete that counts the bytes it has handed out and not got back.
-class CountingResource : public std::pmr::memory_resource {
- public:
-  std::size_t held() const { return held_; }
-
- private:
-  void* do_allocate(std::size_t bytes, std::size_t alignment) override {
-    held_ += bytes;
-    return std::pmr::new_delete_resource()->allocate(bytes, alignment);
-  }
-  void do_deallocate(void* p, std::size_t bytes, std::size_t alignment) override {
-    held_ -= bytes;
-    std::pmr::new_delete_resource()->deallocate(p, bytes, alignment);
-  }
-  bool do_is_equal(const std::pmr::memory_resource& other) const noexcept override {
-    return this == &other;
-  }
-
-  std::size_t held_ = 0;
-};
 
 TableOptions Options(const std::string& name, uint64_t max_items) {
   TableOptions o;
@@ -45,8 +26,8 @@ TableOptions Options(const std::string& name, uint64_t max_items) {
   return o;
 }
 
-TEST(ReplayTableMemory, ModelItemsLiveInThePoolWhichStopsGrowingOnceTheTableTurnsOver) {
-  constexpr uint64_t kCapacity = 1000;
+TEST(ReplayTableMemory, ModelItemsLiveEndToEndInStorageThatStopsGrowingOnceTheTableTurnsOver) {
+  constexpr uint64_t kCapacity = 10000;
   constexpr std::size_t kItemBytes = 845;  // one quickstart imagined transition
   CountingResource upstream;
   std::size_t warm = 0;
@@ -62,6 +43,8 @@ TEST(ReplayTableMemory, ModelItemsLiveInThePoolWhichStopsGrowingOnceTheTableTurn
     insert(2 * kCapacity);
     warm = upstream.held();
     EXPECT_GE(warm, kCapacity * kItemBytes);
+    // The bytes end to end in 1 MiB blocks (one more being filled, one spare), the index on top.
+    EXPECT_LE(warm, kCapacity * kItemBytes + (std::size_t{3} << 20) + kCapacity * 64);
     insert(20 * kCapacity);
     EXPECT_EQ(upstream.held(), warm) << "the pool grew while the full table turned over";
     EXPECT_EQ(table.size(), kCapacity);
