@@ -28,10 +28,6 @@ int main(int argc, char** argv) {
   namespace replay = socnav::replay;
   const std::string name = "socnav-replay";
   const std::string malloc_tuning = process::TuneMalloc();
-  // One arena: the replay's threads free each other's blocks, and per-thread arenas each kept
-  // their own high-water mark (its resident set grew ~1 MB/min in bench/soak.sh with its tables
-  // flat).
-  const bool one_arena = process::LimitMallocArenas(1);
 
   CLI::App app{"socnav replay: durable transition store and sampling service over DDS"};
   process::CommonOptions options;
@@ -68,9 +64,7 @@ int main(int argc, char** argv) {
     server_options.seed = cfg->run().seed();
     server_options.known_policy_version = versions.Predicate();
     replay::DdsReplayServer server(*cfg, &service, participant, server_options);
-    spdlog::info(
-        "{}; {}", malloc_tuning,
-        one_arena ? "one malloc arena for every thread" : "malloc arenas left as they are");
+    spdlog::info("{}", malloc_tuning);
     spdlog::info("serving on DDS domain {}", domain->id());
 
     // Trims give back the free pages between its tables' items (2.6 MB once a soak's tables were

@@ -22,14 +22,6 @@ MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables, std::size_t m
   return mmap_set && trim_set ? MallocTuning::kApplied : MallocTuning::kNotGlibcMalloc;
 }
 
-bool LimitMallocArenas(int arenas, const char* glibc_tunables) {
-  if (arenas < 1) return false;
-  if (glibc_tunables != nullptr && std::strstr(glibc_tunables, "glibc.malloc.") != nullptr) {
-    return false;
-  }
-  return mallopt(M_ARENA_MAX, arenas) == 1;
-}
-
 std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_bytes) {
   switch (tuning) {
     case MallocTuning::kApplied:

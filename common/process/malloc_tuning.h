@@ -35,13 +35,6 @@ enum class MallocTuning {
 MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"),
                                        std::size_t mmap_from_bytes = 0);
 
-// Caps the malloc arenas glibc gives threads at `arenas` (>= 1; one is the main heap), unless
-// `glibc_tunables` already tunes glibc.malloc; true when it took. Call it first in main, before
-// any thread starts. For a process whose threads allocate blocks that outlive their turn and are
-// freed by others (the replay: DDS listener threads and its ingest and reply threads): each arena
-// keeps its own high-water mark, and its free chunks serve only the threads bound to it.
-bool LimitMallocArenas(int arenas, const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"));
-
 // One line for a process log saying what `tuning` means (with the `mmap_from_bytes` it was
 // applied with).
 std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_bytes = 0);

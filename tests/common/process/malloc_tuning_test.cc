@@ -1,23 +1,16 @@
 // The malloc settings: the user's GLIBC_TUNABLES win, and under glibc's allocator a 64 MiB block
 // comes from the heap and stays there after free (no mmap, no trim); under a sanitizer's
 // allocator, which does not take mallopt, the refusal is reported. Free heap pages go back to the
-// kernel on a trim, and the trim timer trims once per interval. With the arenas capped at one,
-// threads allocate from the main heap only.
+// kernel on a trim, and the trim timer trims once per interval.
 #include "common/process/malloc_tuning.h"
 
 #include <gtest/gtest.h>
 #include <malloc.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
-#include <string>
-#include <thread>
-#include <vector>
 
 namespace socnav::common::process {
 namespace {
@@ -27,11 +20,6 @@ TEST(MallocTuning, GlibcMallocTunablesAreLeftAlone) {
             MallocTuning::kLeftToGlibcTunables);
   EXPECT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2:glibc.malloc.arena_max=1"),
             MallocTuning::kLeftToGlibcTunables);
-}
-
-TEST(MallocTuning, AnArenaCapIsRefusedBelowOneAndLeftToGlibcTunables) {
-  EXPECT_FALSE(LimitMallocArenas(0, nullptr));
-  EXPECT_FALSE(LimitMallocArenas(1, "glibc.malloc.arena_max=4"));
 }
 
 TEST(MallocTuning, EveryOutcomeIsDescribed) {
@@ -64,7 +52,6 @@ TEST(HeapTrimTimer, RefusesAnIntervalThatIsNotPositive) {
 #if defined(__SANITIZE_ADDRESS__)
 TEST(MallocTuning, SanitizerAllocatorRefusalIsReported) {
   EXPECT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kNotGlibcMalloc);
-  EXPECT_FALSE(LimitMallocArenas(1, nullptr));
 }
 #else
 TEST(MallocTuning, LargeBlocksComeFromTheHeapAndStayAfterFree) {
@@ -98,46 +85,6 @@ TEST(MallocTuning, BlocksFromTheGivenSizeAreMmappedTheOthersComeFromTheHeap) {
   std::free(small);
   EXPECT_EQ(mallinfo2().hblks, before.hblks);  // its pages went with it
   ASSERT_EQ(TuneMallocForLargeBuffers("glibc.rtld.nns=2"), MallocTuning::kApplied);  // no mmap
-}
-
-// The arenas malloc_info reports (one <heap nr=...> each), after `threads` threads have each
-// allocated and held a block at the same time.
-int ArenasAfterThreadsAllocate(int threads) {
-  std::vector<std::thread> pool;
-  std::vector<void*> blocks(threads);
-  for (int i = 0; i < threads; ++i) {
-    pool.emplace_back([&blocks, i] { blocks[i] = std::malloc(4096); });
-  }
-  for (std::thread& t : pool) t.join();
-  char* text = nullptr;
-  std::size_t size = 0;
-  FILE* out = open_memstream(&text, &size);
-  malloc_info(0, out);
-  std::fclose(out);
-  int arenas = 0;
-  for (const char* p = text; (p = std::strstr(p, "<heap nr=")) != nullptr; ++p) ++arenas;
-  std::free(text);
-  for (void* b : blocks) std::free(b);
-  return arenas;
-}
-
-// In a child process (the cap holds for arenas made after it, and threads reuse arenas that
-// exist): the arenas after 4 threads allocated, with the arenas capped at one when `capped`; 100
-// when the cap was refused.
-int ArenasInAChild(bool capped) {
-  const pid_t child = fork();
-  if (child == 0) {
-    if (capped && !LimitMallocArenas(1, nullptr)) _exit(100);
-    _exit(ArenasAfterThreadsAllocate(4));
-  }
-  int status = 0;
-  if (child < 0 || waitpid(child, &status, 0) != child || !WIFEXITED(status)) return -1;
-  return WEXITSTATUS(status);
-}
-
-TEST(MallocTuning, CappedAtOneArenaEveryThreadAllocatesFromTheMainHeap) {
-  EXPECT_EQ(ArenasInAChild(true), 1);
-  EXPECT_GT(ArenasInAChild(false), 1) << "uncapped, threads get arenas of their own";
 }
 
 TEST(MallocTuning, ATrimGivesTheFreeHeapBack) {
