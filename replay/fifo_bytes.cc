@@ -40,14 +40,13 @@ void FifoBytes::Retire(Block block) {
 }
 
 std::string_view FifoBytes::PushBack(std::string_view bytes) {
-  if (!blocks_.empty() && blocks_.back().capacity - blocks_.back().used < bytes.size()) {
-    if (blocks_.back().strings == 0) {  // the only block, emptied, and too small for `bytes`
+  if (blocks_.empty() || blocks_.back().capacity - blocks_.back().used < bytes.size()) {
+    if (!blocks_.empty() && blocks_.back().strings == 0) {  // the only block, emptied
       Retire(blocks_.back());
       blocks_.pop_back();
     }
     blocks_.push_back(TakeBlock(bytes.size()));
   }
-  if (blocks_.empty()) blocks_.push_back(TakeBlock(bytes.size()));
   Block& b = blocks_.back();
   char* at = b.data + b.used;
   std::copy(bytes.begin(), bytes.end(), at);
