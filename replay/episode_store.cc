@@ -35,8 +35,7 @@ void EpisodeStore::FreeScans(Episode& episode) {
 }
 
 uint64_t EpisodeStore::Bytes(const Episode& e) const {
-  return sizeof(Episode) + e.steps_.capacity() * sizeof(StoredStep) +
-         e.steps_.size() * beams_ * sizeof(uint16_t);
+  return sizeof(Episode) + e.steps_.size() * (sizeof(StoredStep) + beams_ * sizeof(uint16_t));
 }
 
 void EpisodeStore::Reject(bool gap) {

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory_resource>
 #include <optional>
@@ -68,7 +69,7 @@ class Episode {
   friend class EpisodeStore;
   EpisodeKey key_;
   uint64_t origin_ = 0;  // caller's tag for where record 0 came from (the log segment)
-  std::pmr::vector<StoredStep> steps_;
+  std::pmr::deque<StoredStep> steps_;
   uint64_t live_transitions_ = 0;
   uint64_t headless_since_ = 0;  // creation order while it has no transition yet; 0 after
   bool cut_ = false;
@@ -88,7 +89,7 @@ struct AppendResult {
 struct EpisodeStoreCounters {
   uint64_t records = 0;         // records held now
   uint64_t episodes = 0;        // episodes held now
-  uint64_t bytes = 0;           // held now: scans + StoredStep slots (vector capacity) + Episode
+  uint64_t bytes = 0;           // held now: scans + StoredSteps + Episode
   uint64_t duplicates = 0;      // records dropped as duplicates, ever
   uint64_t gaps = 0;            // records that skipped a step (each cut an episode, or found none)
   uint64_t rejected = 0;        // records refused, ever (gaps included)

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstddef>
+#include <initializer_list>
 #include <memory_resource>
 #include <string>
 
@@ -78,6 +80,36 @@ TEST(ReplayTableMemory, EpisodesLiveInThePoolWhichStopsGrowingOnceTheTableTurnsO
     EXPECT_EQ(table.store().counters().episodes, kCapacity / (kSteps - 1));
   }
   EXPECT_EQ(upstream.held(), 0u);
+}
+
+// What the env table's pool takes from upstream once episodes of each of `lengths` records, in
+// that order, have each turned a full table over twice.
+std::size_t PoolAfterEpisodesOf(std::initializer_list<uint32_t> lengths) {
+  constexpr uint64_t kCapacity = 4000;
+  constexpr uint32_t kBeams = 90;
+  CountingResource upstream;
+  EnvTable table(Options("env", kCapacity), kBeams, 3, &upstream);
+  uint64_t episode = 0;
+  for (const uint32_t steps : lengths) {
+    for (uint64_t stored = 0; stored < 2 * kCapacity; stored += steps - 1, ++episode) {
+      table.Insert(MakeEpisode(episode % 4, episode, steps, kBeams), episode);
+    }
+  }
+  EXPECT_EQ(table.size(), kCapacity);
+  return upstream.held();
+}
+
+TEST(ReplayTableMemory, EpisodesOfChangingLengthsTakeNoMoreThanTheMostDemandingLengthAlone) {
+  // A policy that learns changes how long its episodes run. Were an episode's steps one block
+  // that grows with it, every length would leave blocks of its own size in the pool after the
+  // table had moved on to other lengths (the replay grew so for as long as it ran); in blocks of
+  // one size, what the pool holds stays what the lengths seen so far need at most.
+  std::size_t most_demanding = 0;
+  for (const uint32_t steps : {3u, 9u, 33u, 129u, 513u}) {
+    most_demanding = std::max(most_demanding, PoolAfterEpisodesOf({steps}));
+  }
+  EXPECT_LE(PoolAfterEpisodesOf({3, 9, 33, 129, 513}), most_demanding * 11 / 10);
+  EXPECT_LE(PoolAfterEpisodesOf({513, 129, 33, 9, 3}), most_demanding * 11 / 10);
 }
 
 }  // namespace
