@@ -12,6 +12,7 @@ target_link_libraries(socnav-config PRIVATE socnav_common CLI11::CLI11)
 # The malloc settings every process and benchmark applies (DDS-free, so benchmarks link it alone).
 add_library(socnav_malloc STATIC process/malloc_tuning.cc)
 target_include_directories(socnav_malloc PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_malloc PUBLIC ${CMAKE_DL_LIBS})  # dlsym: is jemalloc the malloc
 
 # LibTorch pieces live in their own libraries so that sim and DDS code never pull in torch.
 if(Torch_FOUND)

@@ -13,7 +13,7 @@ PACKAGES=(
   protobuf-compiler libprotobuf-dev
   libtorch-dev libopenblas0-pthread
   libbenchmark-dev libgtest-dev libgmock-dev
-  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev zlib1g-dev
+  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev zlib1g-dev libjemalloc-dev
   procps iproute2 openssl libssl-dev
   slurm-wlm munge
   clang libclang-rt-14-dev python3

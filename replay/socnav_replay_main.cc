@@ -67,8 +67,8 @@ int main(int argc, char** argv) {
     spdlog::info("{}", malloc_tuning);
     spdlog::info("serving on DDS domain {}", domain->id());
 
-    // Trims give back the free pages between its tables' items (2.6 MB once a soak's tables were
-    // full); they do not stop its heap's slow growth around them (bench/soak.sh).
+    // Under jemalloc (the release build's malloc) a purge of its free pages; under glibc's
+    // (sanitizer builds, or no libjemalloc-dev) a trim, which does not stop the heap growing.
     process::HeapTrimTimer heap_trim(std::chrono::minutes(1));
     while (!stop()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -18,6 +18,18 @@ endfunction()
 socnav_add_test(socnav_test_config common/config_loader_test.cc common/config_field_test.cc
                 LIBS socnav_common)
 socnav_add_test(socnav_test_malloc common/process/malloc_tuning_test.cc LIBS socnav_malloc)
+# jemalloc, as the replay links it: compiled from malloc_tuning.cc itself and without the
+# sanitizers, whose allocator and jemalloc cannot both be the malloc (so also in debug-asan).
+if(JEMALLOC_LIBRARY)
+  add_executable(socnav_test_jemalloc common/process/jemalloc_test.cc
+                                      ${PROJECT_SOURCE_DIR}/common/process/malloc_tuning.cc)
+  target_include_directories(socnav_test_jemalloc PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(socnav_test_jemalloc PRIVATE -fno-sanitize=all)
+  target_link_options(socnav_test_jemalloc PRIVATE -fno-sanitize=all)
+  target_link_libraries(socnav_test_jemalloc PRIVATE ${JEMALLOC_LIBRARY} ${CMAKE_DL_LIBS}
+                                                     GTest::gtest_main)
+  gtest_discover_tests(socnav_test_jemalloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+endif()
 socnav_add_test(socnav_test_realtime common/process/realtime_test.cc LIBS socnav_realtime)
 socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_test.cc
                 LIBS socnav_sim_core)

@@ -1,5 +1,6 @@
 #include "common/process/malloc_tuning.h"
 
+#include <dlfcn.h>
 #include <malloc.h>
 
 #include <cstring>
@@ -7,8 +8,21 @@
 #include <string>
 
 namespace socnav::common::process {
+namespace {
+
+// jemalloc's control entry point (jemalloc(3)), looked up at run time so that only the processes
+// linked with jemalloc need it.
+using Mallctl = int (*)(const char* name, void* old_value, std::size_t* old_size, void* new_value,
+                        std::size_t new_size);
+
+Mallctl FindMallctl() { return reinterpret_cast<Mallctl>(dlsym(RTLD_DEFAULT, "mallctl")); }
+
+}  // namespace
+
+bool JemallocInUse() { return FindMallctl() != nullptr; }
 
 MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables, std::size_t mmap_from_bytes) {
+  if (JemallocInUse()) return MallocTuning::kJemalloc;
   if (glibc_tunables != nullptr && std::strstr(glibc_tunables, "glibc.malloc.") != nullptr) {
     return MallocTuning::kLeftToGlibcTunables;
   }
@@ -34,11 +48,20 @@ std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_byte
       return "malloc: GLIBC_TUNABLES sets glibc.malloc.*; its settings are used";
     case MallocTuning::kNotGlibcMalloc:
       return "malloc: the allocator does not take glibc's mallopt; its defaults are used";
+    case MallocTuning::kJemalloc:
+      return "malloc: jemalloc with its defaults (unused pages go back to the kernel after its "
+             "decay time); glibc's settings do not apply";
   }
   return "malloc: unknown tuning";
 }
 
-bool ReleaseFreeHeap() { return malloc_trim(0) == 1; }
+bool ReleaseFreeHeap() {
+  if (const Mallctl mallctl = FindMallctl()) {
+    // 4096 is MALLCTL_ARENAS_ALL of jemalloc 5 (<jemalloc/jemalloc.h>): every arena.
+    return mallctl("arena.4096.purge", nullptr, nullptr, nullptr, 0) == 0;
+  }
+  return malloc_trim(0) == 1;
+}
 
 HeapTrimTimer::HeapTrimTimer(Clock::duration interval, Clock::time_point start)
     : interval_(interval), next_(start + interval) {

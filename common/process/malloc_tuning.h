@@ -8,7 +8,8 @@
 // largest mmap threshold glibc takes, 32 MiB, so mmap is turned off instead), 87 % of a training
 // step (1.96 -> 12.6 samples/s, with trimming off too: a 256 MiB trim threshold still gave 5.5).
 // The price is resident memory: a process keeps its peak heap until it exits, and the free
-// chunks between live ones at its peak, unless it trims now and then (HeapTrimTimer).
+// chunks between live ones at its peak, unless it trims now and then (HeapTrimTimer). A process
+// linked with jemalloc (the replay, replay/CMakeLists.txt) keeps jemalloc's own defaults instead.
 
 #include <chrono>
 #include <cstddef>
@@ -23,15 +24,19 @@ enum class MallocTuning {
   kApplied,              // mmap and trimming off
   kLeftToGlibcTunables,  // GLIBC_TUNABLES sets glibc.malloc.*: the user's settings stay
   kNotGlibcMalloc,       // the allocator refused mallopt (a sanitizer's or another malloc)
+  kJemalloc,             // jemalloc is the process's malloc: glibc's settings do not apply
 };
 
+// Whether jemalloc is the process's malloc (linked in or preloaded: its mallctl is found).
+bool JemallocInUse();
+
 // Turns glibc's mmap of large blocks off (every block from the heap) and its trimming of free
-// heap off (none given back), unless `glibc_tunables` (the GLIBC_TUNABLES environment value, may
-// be null) already tunes glibc.malloc; call it first in main, before large allocations. With
-// `mmap_from_bytes` > 0, blocks of at least that size that no free heap chunk fits are mmapped
-// after all (their own pages, gone on free): for a process whose large blocks are few and live
-// long enough to be touched slowly (the monitor's DDS receive buffers), whose pages the heap
-// would otherwise keep after each is freed.
+// heap off (none given back), unless jemalloc is the malloc or `glibc_tunables` (the
+// GLIBC_TUNABLES environment value, may be null) already tunes glibc.malloc; call it first in
+// main, before large allocations. With `mmap_from_bytes` > 0, blocks of at least that size that
+// no free heap chunk fits are mmapped after all (their own pages, gone on free): for a process
+// whose large blocks are few and live long enough to be touched slowly (the monitor's DDS receive
+// buffers), whose pages the heap would otherwise keep after each is freed.
 MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv("GLIBC_TUNABLES"),
                                        std::size_t mmap_from_bytes = 0);
 
@@ -39,8 +44,9 @@ MallocTuning TuneMallocForLargeBuffers(const char* glibc_tunables = std::getenv(
 // applied with).
 std::string DescribeMallocTuning(MallocTuning tuning, std::size_t mmap_from_bytes = 0);
 
-// Gives the whole free pages of every malloc arena back to the kernel (glibc's malloc_trim(0));
-// true when some were given back. The settings above never do it by themselves.
+// Gives the whole free pages of every malloc arena back to the kernel: glibc's malloc_trim(0),
+// true when some were given back; under jemalloc a purge of all its arenas, true when it ran.
+// The glibc settings above never do it by themselves; jemalloc does it after its decay time.
 bool ReleaseFreeHeap();
 
 // Calls ReleaseFreeHeap at most once per interval, from a loop that ticks it often. A process
