@@ -40,8 +40,11 @@ benchmarks=(
   "$dds_bench|BM_TransitionThroughput/32/"
 )
 
-# Runs benchmark $2 of executable $1 with LD_PRELOAD=$3 (empty: none); prints its items/s.
+# Runs benchmark $2 of executable $1 with LD_PRELOAD=$3 (empty: none); prints its items/s. The
+# sync first: the insert benchmark writes a log of hundreds of MB, whose writeback would otherwise
+# slow whichever run comes next.
 rate() {
+  sync
   LD_PRELOAD=$3 "$1" --benchmark_filter="$2" --benchmark_format=csv 2> /dev/null |
     awk -F, '$1 ~ /^"BM_/ && $7 != "" { print $7 + 0; exit }'
 }
