@@ -21,9 +21,10 @@ add_library(socnav_replay_dds STATIC dds_replay_server.cc policy_version_watch.c
 target_link_libraries(socnav_replay_dds PUBLIC socnav_replay_wire socnav_dds spdlog::spdlog)
 add_executable(socnav-replay socnav_replay_main.cc)
 target_link_libraries(socnav-replay PRIVATE socnav_replay_dds socnav_process)
-# jemalloc is the replay's malloc: with glibc's, the heap that the DDS layer's short-lived
-# buffers cycle through grew around the tables for as long as the replay ran (bench/soak.sh,
-# docs/results/soak). Not in sanitizer builds, whose allocator must be the malloc.
+# jemalloc is the replay's malloc: with glibc's, its resident set grew faster than its bytes in
+# use, around the tables, as the DDS layer's short-lived buffers cycled through the heap; under
+# jemalloc it follows them (bench/soak.sh, docs/results/soak). Not in sanitizer builds, whose
+# allocator must be the malloc.
 if(JEMALLOC_LIBRARY AND NOT SOCNAV_SANITIZE)
   target_link_libraries(socnav-replay PRIVATE ${JEMALLOC_LIBRARY})
 endif()

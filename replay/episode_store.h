@@ -69,6 +69,8 @@ class Episode {
   friend class EpisodeStore;
   EpisodeKey key_;
   uint64_t origin_ = 0;  // caller's tag for where record 0 came from (the log segment)
+  // In blocks of one size whatever the length: a growing vector would leave blocks of every size
+  // it passed through in the pool.
   std::pmr::deque<StoredStep> steps_;
   uint64_t live_transitions_ = 0;
   uint64_t headless_since_ = 0;  // creation order while it has no transition yet; 0 after
