@@ -49,6 +49,9 @@ rate() {
     awk -F, '$1 ~ /^"BM_/ && $7 != "" { print $7 + 0; exit }'
 }
 
+# The median of the space-separated numbers in $1.
+median_of() { tr ' ' '\n' <<< "$1" | grep . | median; }
+
 declare -A ratios glibc_rates jemalloc_rates
 for ((round = 1; round <= rounds; round++)); do
   for entry in "${benchmarks[@]}"; do
@@ -68,9 +71,9 @@ echo "jemalloc: $jemalloc; $rounds rounds on $(nproc) cores"
 for entry in "${benchmarks[@]}"; do
   filter=${entry#*|}
   name=${filter%[/$]}
-  g=$(tr ' ' '\n' <<< "${glibc_rates[$filter]}" | grep . | median)
-  j=$(tr ' ' '\n' <<< "${jemalloc_rates[$filter]}" | grep . | median)
-  r=$(tr ' ' '\n' <<< "${ratios[$filter]}" | grep . | median)
+  g=$(median_of "${glibc_rates[$filter]}")
+  j=$(median_of "${jemalloc_rates[$filter]}")
+  r=$(median_of "${ratios[$filter]}")
   printf 'figure: %s jemalloc/glibc %s (medians: glibc %.4g /s, jemalloc %.4g /s)\n' \
     "$name" "$r" "$g" "$j"
 done

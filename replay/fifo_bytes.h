@@ -15,9 +15,11 @@ namespace socnav::replay {
 
 class FifoBytes {
  public:
+  static constexpr std::size_t kDefaultBlockBytes = std::size_t{1} << 20;
+
   // Blocks of `block_bytes` (> 0) from `upstream`, which must outlive the store; throws
   // std::invalid_argument on 0.
-  explicit FifoBytes(std::size_t block_bytes = std::size_t{1} << 20,
+  explicit FifoBytes(std::size_t block_bytes = kDefaultBlockBytes,
                      std::pmr::memory_resource* upstream = std::pmr::new_delete_resource());
   ~FifoBytes();
   FifoBytes(const FifoBytes&) = delete;

@@ -7,7 +7,7 @@ namespace socnav::replay {
 
 ModelTable::ModelTable(const TableOptions& options, std::pmr::memory_resource* upstream)
     : Table(options),
-      data_(std::size_t{1} << 20, upstream),
+      data_(FifoBytes::kDefaultBlockBytes, upstream),
       pool_(ItemPoolOptions(), upstream),
       items_(&pool_) {}
 
