@@ -2,7 +2,8 @@
 # sources with target_sources in its block. socnav_bench_main is their shared main: it applies the
 # processes' malloc settings (common/process/malloc_tuning.h) so benchmarks time what the processes run.
 add_library(socnav_bench_main STATIC bench_main.cc)
-target_link_libraries(socnav_bench_main PUBLIC benchmark::benchmark socnav_common socnav_malloc)
+target_link_libraries(socnav_bench_main PUBLIC benchmark::benchmark socnav_common socnav_malloc
+                                         PRIVATE socnav_build_info)
 
 add_executable(socnav_bench_sim sim_step_bench.cc)
 target_link_libraries(socnav_bench_sim PRIVATE socnav_bench_main)
@@ -41,7 +42,7 @@ endif()
 add_executable(socnav_bench_dds dds_bench.cc)
 target_link_libraries(socnav_bench_dds PRIVATE socnav_bench_main socnav_dds)
 add_executable(socnav_dds_perf dds_perf_main.cc)
-target_link_libraries(socnav_dds_perf PRIVATE socnav_dds socnav_malloc CLI11::CLI11)
+target_link_libraries(socnav_dds_perf PRIVATE socnav_dds socnav_malloc socnav_build_info CLI11::CLI11)
 # --- end dds ---
 
 # --- actor bench ---
@@ -62,7 +63,8 @@ target_link_libraries(socnav_bench_replay PRIVATE socnav_bench_main socnav_repla
 # runs it next to ddsperf's ping/pong at the same sample size.
 if(Torch_FOUND)
 add_executable(socnav_weights_perf weights_perf_main.cc)
-target_link_libraries(socnav_weights_perf PRIVATE socnav_robot socnav_malloc CLI11::CLI11)
+target_link_libraries(socnav_weights_perf PRIVATE socnav_robot socnav_malloc socnav_build_info
+                                                  CLI11::CLI11)
 endif()
 # --- end weights broadcast ---
 
@@ -70,5 +72,5 @@ endif()
 # socnav-soak-plot: bench/soak.sh's soak.png (resident memory and throughput per process against
 # time) from its soak.csv; no DDS, no LibTorch.
 add_executable(socnav-soak-plot soak_plot_main.cc)
-target_link_libraries(socnav-soak-plot PRIVATE socnav_plot fmt::fmt CLI11::CLI11)
+target_link_libraries(socnav-soak-plot PRIVATE socnav_plot socnav_build_info fmt::fmt CLI11::CLI11)
 # --- end soak plot ---

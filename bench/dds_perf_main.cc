@@ -16,6 +16,7 @@
 #include <optional>
 
 #include "bench/dds_bench_batch.h"
+#include "common/build_info.h"
 #include "common/dds/batching_reader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/participant.h"
@@ -106,6 +107,7 @@ int main(int argc, char** argv) {
   socnav::common::process::TuneMallocForLargeBuffers();
   namespace dds = socnav::common::dds;
   CLI::App app{"socnav_dds_perf: TransitionBatch throughput between processes"};
+  socnav::common::AddVersionFlag(&app, argv[0]);
   app.require_subcommand(1);
   dds::CycloneOptions options;
   socnav::config::DdsSecurityConfig security;

@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/build_info.h"
 #include "learner/plot.h"
 
 namespace {
@@ -171,6 +172,7 @@ void PlotSoak(const std::map<std::string, std::vector<Sample>>& processes, doubl
 
 int main(int argc, char** argv) {
   CLI::App app{"socnav-soak-plot: bench/soak.sh's resident memory and throughput over time"};
+  socnav::common::AddVersionFlag(&app, argv[0]);
   std::string csv, png;
   double warmup_s = 300.0;
   app.add_option("--csv", csv, "soak.csv written by bench/soak.sh")->required();

@@ -29,6 +29,7 @@
 
 #include "actors/robot_node.h"
 #include "actors/robot_sim_driver.h"
+#include "common/build_info.h"
 #include "common/config_loader.h"
 #include "common/dds/cyclone_config.h"
 #include "common/dds/open_domain.h"
@@ -110,6 +111,7 @@ int RunPublisher(const socnav::config::Config& cfg, uint64_t count, double perio
 int main(int argc, char** argv) {
   socnav::common::process::TuneMallocForLargeBuffers();
   CLI::App app{"socnav_weights_perf: PolicyWeights broadcast latency and robot deadlines"};
+  socnav::common::AddVersionFlag(&app, argv[0]);
   app.require_subcommand(1);
   std::string config_path;
   uint32_t domain_id = 0;

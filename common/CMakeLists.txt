@@ -7,7 +7,24 @@ target_include_directories(socnav_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_common PUBLIC socnav_idl_proto fmt::fmt)
 # Config fields for scripts (deploy/, bench/): socnav-config --config F --print-field PATH.
 add_executable(socnav-config socnav_config_main.cc)
-target_link_libraries(socnav-config PRIVATE socnav_common CLI11::CLI11)
+target_link_libraries(socnav-config PRIVATE socnav_common socnav_build_info CLI11::CLI11)
+
+# Provenance: the commit and build of each binary (--version, every process's first log line).
+# The values header is rewritten at every build (only when they change), not at configure time.
+get_filename_component(SOCNAV_BUILD_FOLDER "${CMAKE_BINARY_DIR}" NAME)
+add_custom_target(socnav_build_info_values
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/common/build_info_values.h
+          -DVERSION=${PROJECT_VERSION} "-DPRESET=${SOCNAV_BUILD_FOLDER} (${CMAKE_BUILD_TYPE})"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/common/build_info_values.h
+  COMMENT "build info: commit of ${PROJECT_SOURCE_DIR}"
+  VERBATIM)
+add_library(socnav_build_info STATIC build_info.cc)
+add_dependencies(socnav_build_info socnav_build_info_values)
+target_include_directories(socnav_build_info PUBLIC ${PROJECT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(socnav_build_info PUBLIC CLI11::CLI11 PRIVATE fmt::fmt)
 
 # The malloc settings every process and benchmark applies (DDS-free, so benchmarks link it alone).
 add_library(socnav_malloc STATIC process/malloc_tuning.cc)
@@ -78,7 +95,7 @@ endif()
 # --- process support ---
 # What every process main shares: options, config, domain, stop signals, exit codes.
 add_library(socnav_process STATIC process/process_main.cc)
-target_link_libraries(socnav_process PUBLIC socnav_dds socnav_malloc CLI11::CLI11)
+target_link_libraries(socnav_process PUBLIC socnav_dds socnav_malloc socnav_build_info CLI11::CLI11)
 # A control thread's real-time class and locked memory (DDS-free).
 add_library(socnav_realtime STATIC process/realtime.cc)
 target_include_directories(socnav_realtime PUBLIC ${PROJECT_SOURCE_DIR})

@@ -10,12 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "common/build_info.h"
 #include "common/config_field.h"
 #include "common/config_loader.h"
 
 int main(int argc, char** argv) {
   constexpr int kExitBadConfig = 2;
   CLI::App app{"socnav config: prints config fields (defaults included) for scripts"};
+  socnav::common::AddVersionFlag(&app, argv[0]);
   std::string config_path;
   std::vector<std::string> paths;
   app.add_option("--config", config_path, "config file (text format, overlays merged)")->required();
@@ -25,6 +27,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "socnav-config: %s\n", e.what());

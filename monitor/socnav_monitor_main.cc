@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "common/build_info.h"
 #include "common/dds/participant.h"
 #include "common/dds/qos.h"
 #include "common/dds/reader.h"
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
                                                       dds::qos::EpisodeResults());
     monitor::MonitorState state(window);
     monitor::CsvSink csv(options.run_dir);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     spdlog::info("{}", malloc_tuning);
     spdlog::info("monitoring DDS domain {}; CSV in {}", domain->id(), options.run_dir);
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "common/build_info.h"
 #include "common/dds/participant.h"
 #include "common/process/malloc_tuning.h"
 #include "common/process/process_main.h"
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
 
   return process::RunReportingFailure(name, [&] {
     dds::Participant participant(*domain);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     replay::ReplayService service(*cfg);
     replay::RecoveryReport report;
     try {

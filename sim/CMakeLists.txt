@@ -33,5 +33,5 @@ target_link_libraries(socnav_sim PUBLIC socnav_sim_world socnav_sim_encoders soc
                                         socnav_sim_render socnav_common)
 
 add_executable(socnav-sim socnav_sim_main.cc)
-target_link_libraries(socnav-sim PRIVATE socnav_sim CLI11::CLI11)
+target_link_libraries(socnav-sim PRIVATE socnav_sim socnav_build_info CLI11::CLI11)
 # --- end env and CLI ---

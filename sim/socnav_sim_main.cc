@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "common/build_info.h"
 #include "common/config_loader.h"
 #include "sim/episode_runner.h"
 #include "sim/scenario.h"
@@ -17,6 +18,7 @@ constexpr int kUsageError = 2;
 int main(int argc, char** argv) {
   using socnav::config::ScenarioKind;
   CLI::App app{"socnav-sim: run crowd-navigation episodes with a scripted or random policy"};
+  socnav::common::AddVersionFlag(&app, argv[0]);
   std::string config_path;
   std::string scenario = "config";
   std::string policy = "scripted";

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "common/build_info.h"
 #include "common/config_loader.h"
 #include "common/dds/open_domain.h"
 #include "common/process/malloc_tuning.h"
@@ -45,6 +46,7 @@ void AddCommonOptions(CLI::App* app, CommonOptions* options, const std::string& 
 }
 
 std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv) {
+  AddVersionFlag(app, argc > 0 ? argv[0] : nullptr);
   try {
     app->parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -34,8 +34,9 @@ struct CommonOptions {
 // --run-dir to `app`, all writing into `options`.
 void AddCommonOptions(CLI::App* app, CommonOptions* options, const std::string& run_dir_help);
 
-// Parses the command line; returns the exit code to leave with now (0 after --help, kExitBadConfig
-// after a usage error, CLI11's message printed) or nullopt to go on.
+// Adds --version (common/build_info.h), then parses the command line; returns the exit code to
+// leave with now (0 after --help or --version, kExitBadConfig after a usage error, CLI11's message
+// printed) or nullopt to go on.
 std::optional<int> ParseCommandLine(CLI::App* app, int argc, char** argv);
 
 // Loads --config, runs `check` on it (it may throw ConfigError or std::runtime_error), applies
