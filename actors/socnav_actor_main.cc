@@ -16,8 +16,10 @@
 #include <string>
 
 #include "actors/dds_actor.h"
+#include "common/build_info.h"
 #include "common/nn/compute.h"
 #include "common/process/process_main.h"
+#include "common/weights/weights_signature.h"
 
 namespace {
 
@@ -63,9 +65,11 @@ int main(int argc, char** argv) {
   app.add_option("--stack-digests", stack_digests,
                  "write the ids and stack CRC-32 of every published step the encoder sees here");
   if (const auto rc = process::ParseCommandLine(&app, argc, argv)) return *rc;
-  const std::optional<socnav::config::Config> cfg = process::LoadProcessConfig(
-      name, &common,
-      [](const socnav::config::Config& c) { socnav::common::nn::ApplyComputeConfig(c.compute()); });
+  const std::optional<socnav::config::Config> cfg =
+      process::LoadProcessConfig(name, &common, [](const socnav::config::Config& c) {
+        socnav::common::nn::ApplyComputeConfig(c.compute());
+        socnav::common::weights::RequireWeightsKeys(c);
+      });
   if (!cfg) return process::kExitBadConfig;
 
   socnav::actors::DdsActorOptions options;
@@ -98,6 +102,7 @@ int main(int argc, char** argv) {
   const process::StopCondition stop(common.duration_s);
   return process::RunReportingFailure(name + " " + std::to_string(actor_id), [&] {
     socnav::actors::DdsActor actor(*cfg, options, *domain);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     spdlog::info("{}", malloc_tuning);
     spdlog::info("actor-{}: {} worlds, domain {}, {} agents published", actor_id, worlds,
                  domain->id(), all_agents ? "all" : "main");

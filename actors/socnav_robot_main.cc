@@ -20,9 +20,11 @@
 #include "actors/robot_sim_driver.h"
 #include "actors/ros2_driver.h"
 #include "actors/ros2_driver_config.h"
+#include "common/build_info.h"
 #include "common/dds/open_domain.h"
 #include "common/nn/compute.h"
 #include "common/process/process_main.h"
+#include "common/weights/weights_signature.h"
 
 namespace {
 
@@ -68,6 +70,7 @@ int main(int argc, char** argv) {
   std::optional<socnav::config::Config> cfg =
       process::LoadProcessConfig(name, &options, [&](const socnav::config::Config& c) {
         socnav::common::nn::ApplyComputeConfig(c.compute());
+        socnav::common::weights::RequireWeightsKeys(c);
         actors::CheckRos2DriverConfig(c, driver_of(c), std::getenv("ROS_DOMAIN_ID"));
       });
   if (!cfg) return process::kExitBadConfig;
@@ -85,6 +88,7 @@ int main(int argc, char** argv) {
       return process::kExitNoDomain;
     }
     actors::RobotNode node(*cfg, std::move(driver), *domain);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     spdlog::info("{}", malloc_tuning);
     spdlog::info("robot: {} Hz on DDS domain {}; standing still until weights arrive",
                  cfg->robot().rate_hz(), domain->id());

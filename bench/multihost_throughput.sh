@@ -9,9 +9,11 @@
 # started with deploy/lib.sh's process_command. Each setup runs DURATION seconds from the actors'
 # start; the rate is the mean of the replay's once-a-second inserts_per_s stat (socnav-monitor's
 # monitor.csv, the monitor in the replay's host) over the second half of the time the actors
-# reported stats. Prints both rates, their ratio and `figure:` lines, and writes OUT/summary.md
-# (the exact command, commit, machine and table); the run directories (configs, logs,
-# monitor.csv) stay in runs/multihost-throughput-*.
+# reported stats. Prints both rates, their ratio and `figure:` lines, and writes, to commit,
+# OUT/summary.md (provenance from bench/provenance.sh and the table) and per setup
+# OUT/<multihost|onehost>/ with monitor-extract.csv (the monitor.csv rows the rate is computed
+# from), config.textproto and the first and last lines of each process's log; the run
+# directories (whole logs, monitor.csv) stay in runs/multihost-throughput-*.
 # usage: bench/multihost_throughput.sh [BUILD_DIR]   (default build/release)
 #   ACTORS=actor processes (2), DURATION=seconds per setup (60),
 #   CONFIG=config (deploy/configs/quickstart.textproto), OUT=folder (docs/results/multihost);
@@ -20,13 +22,15 @@
 set -euo pipefail
 export LC_NUMERIC=C
 command_line=""
-for var in ACTORS DURATION CONFIG OUT; do
+for var in OPENBLAS_NUM_THREADS ACTORS DURATION CONFIG OUT; do
   [[ -z "${!var:-}" ]] || command_line+="$var=${!var} "
 done
 command_line+="bench/multihost_throughput.sh${*:+ $*}"
 cd "$(dirname "$(readlink -f "$0")")/.."
 # shellcheck source=deploy/lib.sh
 source deploy/lib.sh
+# shellcheck source=bench/provenance.sh
+source bench/provenance.sh
 # shellcheck source=tests/support/netns_hosts.sh
 source tests/support/netns_hosts.sh
 trap netns_hosts_down EXIT
@@ -96,7 +100,10 @@ run_setup() {
     dds="dds { domain_id: $domain peers: [${peers%, }] interface: \"eth0\" }"
   with_overlay "$config" "bench/multihost_throughput.sh ($setup)" \
     "mbpo { schedule: FREE_RUNNING }
-$dds" >"$dir/config.textproto"
+$dds" >"$dir/unsigned.textproto"
+  # The actors take weights, so they need the run's keys (signed on every run, as in launch.sh).
+  signed_config "$dir/unsigned.textproto" "$dir/keys" "bench/multihost_throughput.sh" "$build" \
+    >"$dir/config.textproto"
   started=()
   start replay 0 "$dir"
   await replay "serving" grep -qs "serving on DDS domain $domain" "$dir/logs/replay.log"
@@ -112,6 +119,16 @@ $dds" >"$dir/config.textproto"
   netns_hosts_stop "${started[@]:2}"
   netns_hosts_stop "${started[0]}"
   netns_hosts_stop "${started[1]}"
+  # The rows the rate is computed from, to commit beside the summary: the replay's inserts_per_s,
+  # the actors' env_steps, and the actor rows at the earliest and latest time any actor reported
+  # (the window's ends), so the rate from this extract is the rate from the whole monitor.csv.
+  awk -F, '
+    NR == FNR { if (FNR > 1 && $3 == "actor") { t = $1 + 0; if (lo == "" || t < lo) lo = t; if (hi == "" || t > hi) hi = t }; next }
+    FNR == 1 { print; next }
+    ($2 == "replay" && $4 == "inserts_per_s") || ($3 == "actor" && $4 == "env_steps") { print; next }
+    $3 == "actor" && !first && $1 + 0 == lo { print; first = 1; next }
+    $3 == "actor" && !last && $1 + 0 == hi { print; last = 1 }' \
+    "$dir/monitor.csv" "$dir/monitor.csv" >"$dir/monitor-extract.csv"
   rate=$(awk -F, '
     NR > 1 && $3 == "actor" { t = $1 + 0; if (!a0 || t < a0) a0 = t; if (t > a1) a1 = t }
     NR > 1 && $2 == "replay" && $4 == "inserts_per_s" { n++; at[n] = $1 + 0; v[n] = $5 + 0 }
@@ -119,7 +136,23 @@ $dds" >"$dir/config.textproto"
       from = a0 + (a1 - a0) / 2
       for (i = 1; i <= n; i++) if (at[i] >= from && at[i] <= a1) { s += v[i]; k++ }
       printf "%.1f\n", k ? s / k : 0
-    }' "$dir/monitor.csv")
+    }' "$dir/monitor-extract.csv")
+}
+
+# Copies setup $1's results small enough to commit to $out/$1: monitor-extract.csv, the config
+# and, per process, the first and last lines of its log (its version line first; how it ended).
+keep_setup() {
+  local setup=$1 log name
+  mkdir -p "$out/$setup"
+  cp "$runs/$setup/monitor-extract.csv" "$runs/$setup/config.textproto" "$out/$setup/"
+  for log in "$runs/$setup"/logs/*.log; do
+    name=$(basename "$log" .log)
+    if (($(wc -l <"$log") > 20)); then
+      { head -n 10 "$log"; echo "[... $(($(wc -l <"$log") - 20)) lines ...]"; tail -n 10 "$log"; }
+    else
+      cat "$log"
+    fi >"$out/$setup/$name.log"
+  done
 }
 
 dir=""
@@ -151,26 +184,22 @@ echo "figure: onehost_${actors}_actors inserts_per_s=$one"
 echo "figure: multihost_vs_onehost_inserts $vs x"
 
 mkdir -p "$out"
-commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
-[[ -z "$(git status --porcelain 2>/dev/null)" ]] || commit="$commit (with uncommitted changes)"
-cpu=$(lscpu 2>/dev/null | sed -n 's/^Model name: *//p' | head -n 1)
+keep_setup multihost
+keep_setup onehost
 cat >"$out/summary.md" <<EOF
 # Transitions into the replay: multi-host DDS path vs one host
 
-Command, from the checkout's root:
-
-\`\`\`sh
-$command_line
-\`\`\`
+$(provenance "$build" "$command_line")
 
 Build \`$build\`, config \`$config\` + \`mbpo { schedule: FREE_RUNNING }\`, DDS domain $domain, no
-DDS Security; commit $commit, $(date -u +%Y-%m-%d), $(nproc) cores (${cpu:-unknown CPU}).
+DDS Security (weights signed with the run's keys).
 Multi-host: network namespaces as hosts (\`tests/support/netns_hosts.sh\`), the replay and the
 monitor on ${addresses[0]}, the actors on ${addresses[1]} and ${addresses[2]}
 (\`dds { peers: [...] interface: "eth0" }\`, veths joined by a bridge); one host: every process
 in one namespace with the loopback config. $duration s each; the rate is the mean of the
-replay's \`inserts_per_s\` over the second half of the actors' time. Runs (configs, logs,
-\`monitor.csv\`): \`$runs\`.
+replay's \`inserts_per_s\` over the second half of the actors' time, computed from
+\`<setup>/monitor-extract.csv\` here (the monitor.csv rows it reads); beside it each setup's
+config and the first and last lines of each process's log. The whole runs: \`$runs\`.
 
 $table
 EOF

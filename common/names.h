@@ -124,6 +124,7 @@ inline constexpr char kImaginedTotal[] = "imagined_total";
 inline constexpr char kImaginedPerS[] = "imagined_per_s";
 inline constexpr char kRolloutLength[] = "rollout_length";
 inline constexpr char kEnvInserts[] = "env_inserts";
+inline constexpr char kWeightsRejected[] = "weights_rejected";  // unsigned, foreign-signed or bad
 }  // namespace modelserver_stats
 
 }  // namespace socnav::common

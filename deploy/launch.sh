@@ -12,11 +12,14 @@
 # config.textproto is then the base text, a "# socnav-overlay" line and the method's text, which
 # common::LoadConfig merges (the method's fields override the base's). A model-free method (its
 # file says "# launch: no-modelserver") runs without socnav-modelserver, even with --all.
-# --secure runs every process with DDS Security by role (README "DDS Security"): with DIR, the
+# --secure runs every process with DDS Security by role (docs/security.md): with DIR, the
 # identities deploy/security/make-identities.sh made there; without, it makes them once in the
 # run directory's identities/ (kept for a relaunch). The run's config gets a
 # "dds { security { directory: ... } }" overlay. A config with dds.peers (several hosts) and no
 # dds.security.directory turns --secure on by itself; --insecure keeps it off.
+# Weights and checkpoints are signed on every run, secured or not: a config that names no
+# signing.key_directory (and no dds.security.directory) gets the run directory's keys/ (made by
+# deploy/security/make-weights-keys.sh, private keys 0600, kept for a relaunch) as an overlay.
 # --dry-run writes the run directory's config.textproto, prints what would start and exits 0.
 #
 # The run directory gets config.textproto (the config every process reads), logs/<process>.log,
@@ -217,6 +220,11 @@ if [[ "$secure" == 1 ]]; then
   secured="$(secure_config "$run_config" "$identities" "launch.sh --secure")"
   printf '%s\n' "$secured" >"$run_config"
 fi
+# Weights are signed on every run: with the run's own key pair in keys/ (kept for a relaunch)
+# unless the config names a key directory or DDS Security's identities (which hold theirs).
+config_field "$run_config" signing.key_directory >/dev/null  # says so when socnav-config is missing
+signed="$(signed_config "$run_config" "$run_dir/keys" "launch.sh" "$build_dir")"
+printf '%s\n' "$signed" >"$run_config"
 echo "launch $$" >"$run_dir/pids"
 # launch.sh's own messages go to fd 3 (the original stderr) and logs/launch.log; what bash itself
 # reports (such as a child "Killed" by a signal) goes to logs/launch.log only.

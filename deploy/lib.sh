@@ -34,7 +34,7 @@ success_table() {
 }
 
 # Prints config file $1, then a "# socnav-overlay: $2" line and the overlay text $3, which the
-# config loader merges over the file (README "Config"). Usage:
+# config loader merges over the file (docs/config.md). Usage:
 #   with_overlay base.textproto "the seed" "run { seed: 2 }" > run.textproto
 with_overlay() {
   cat "$1"
@@ -70,6 +70,25 @@ ensure_identities() {
 #   secure_config run.textproto "$dir" "launch.sh --secure" > secured.textproto
 secure_config() {
   with_overlay "$1" "DDS Security by role ($3)" "dds { security { directory: \"$2\" } }"
+}
+
+# Prints config $1 with the weights keys of the run in directory $2 as its signing.key_directory,
+# made there first (deploy/security/make-weights-keys.sh keeps a pair that exists) when config $1
+# names no key directory, no dds.security.directory and no signing.allow_unsigned; else prints $1
+# as it is. $3 says who added it; $4 is the build folder with common/socnav-config. Usage:
+#   signed_config run.textproto "$run_dir/keys" "launch.sh" "$build_dir" > signed.textproto
+signed_config() {
+  local named
+  named="$("$4/common/socnav-config" --config "$1" --print-field signing.key_directory)"
+  named+="$("$4/common/socnav-config" --config "$1" --print-field dds.security.directory)"
+  if [[ -n "$named" ||
+    "$("$4/common/socnav-config" --config "$1" --print-field signing.allow_unsigned)" == true ]]; then
+    cat "$1"
+    return 0
+  fi
+  bash "$(dirname "${BASH_SOURCE[0]}")/security/make-weights-keys.sh" "$2" >&2
+  with_overlay "$1" "weights signed with the run's keys ($3)" \
+    "signing { key_directory: \"$(readlink -m "$2")\" }"
 }
 
 # Sets the array process_argv to the command line every socnav process starts with (launch.sh and

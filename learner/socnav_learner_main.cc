@@ -12,9 +12,11 @@
 #include <optional>
 #include <string>
 
+#include "common/build_info.h"
 #include "common/dds/participant.h"
 #include "common/nn/compute.h"
 #include "common/process/process_main.h"
+#include "common/weights/weights_signature.h"
 #include "learner/dds_learner.h"
 
 int main(int argc, char** argv) {
@@ -38,6 +40,7 @@ int main(int argc, char** argv) {
   const std::optional<socnav::config::Config> cfg =
       process::LoadProcessConfig(name, &common, [&](const socnav::config::Config& c) {
         learner::CheckLearnerConfig(c);
+        socnav::common::weights::RequireWeightsKeys(c);
         device = socnav::common::nn::ApplyComputeConfig(c.compute());
       });
   if (!cfg) return process::kExitBadConfig;
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
     options.learner.resume = resume;
     options.client_id = client_id;
     learner::DdsLearner node(*cfg, participant, device, options);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     spdlog::info("{}", malloc_tuning);
     spdlog::info(
         "training on DDS domain {}: batches of {} with {} imagined, {} schedule, run dir {}",

@@ -257,7 +257,8 @@ std::vector<std::pair<std::string, double>> DdsModelServer::StatValues() {
           {names::kImaginedPerS, per_s},
           {names::kPolicyVersion, static_cast<double>(c.policy_version)},
           {names::kRolloutLength, static_cast<double>(c.rollout_length)},
-          {names::kEnvInserts, static_cast<double>(c.env_inserts)}};
+          {names::kEnvInserts, static_cast<double>(c.env_inserts)},
+          {names::kWeightsRejected, static_cast<double>(weights_->counters().rejected)}};
 }
 
 void DdsModelServer::StatsLoop() {

@@ -11,9 +11,11 @@
 #include <optional>
 #include <string>
 
+#include "common/build_info.h"
 #include "common/config_loader.h"
 #include "common/dds/participant.h"
 #include "common/process/process_main.h"
+#include "common/weights/weights_signature.h"
 #include "modelserver/dds_model_server.h"
 
 int main(int argc, char** argv) {
@@ -39,6 +41,7 @@ int main(int argc, char** argv) {
           throw socnav::common::ConfigError(common.config_path +
                                             ": encoder.kind: the world model needs OBSTACLE_MAP");
         }
+        socnav::common::weights::RequireWeightsKeys(c);
       });
   if (!cfg) return process::kExitBadConfig;
   const std::unique_ptr<dds::Domain> domain = process::OpenProcessDomain(name, *cfg);
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
     options.resume = resume;
     options.seed = cfg->run().seed();
     ms::DdsModelServer server(*cfg, participant, options);
+    spdlog::info("{}", socnav::common::BuildInfoLine(name));
     spdlog::info("{}", malloc_tuning);
     spdlog::info("modelserver on DDS domain {}, run dir {}", domain->id(), common.run_dir);
     server.Run([&] { return stop(); });

@@ -3,8 +3,9 @@
 // its version, architecture and CRC-32; actors, robots and the modelserver receive it, verify
 // it, restore it into a standby network off their own thread and take it between steps. A bad
 // blob is rejected with a log line naming what is wrong; the running policy is never touched.
-// Under DDS Security (dds.security.directory) the learner signs each blob and receivers accept
-// only blobs signed by the trusted key (common/weights/weights_signature.h).
+// With a key directory (signing.key_directory, or dds.security.directory's keys; every process
+// main requires one, RequireWeightsKeys) the learner signs each blob and receivers accept only
+// blobs signed by the trusted key (common/weights/weights_signature.h).
 
 #include <atomic>
 #include <chrono>
@@ -46,8 +47,8 @@ std::shared_ptr<nn::PolicyActor> RestorePolicyActor(const config::Config& cfg,
 class WeightsPublisher {
  public:
   // A writer on `participant` (which must outlive this) for networks of cfg's architecture,
-  // signing with the learner's key under dds.security (SignerFromConfig; throws BundleError when
-  // that key is missing).
+  // signing with the learner's key when the config names a key directory (SignerFromConfig;
+  // throws BundleError when that key is missing).
   WeightsPublisher(const config::Config& cfg, const dds::Participant& participant);
 
   // Publishes `actor`'s weights as `version` (increasing); returns the blob's size in bytes.
@@ -64,7 +65,7 @@ class WeightsPublisher {
   dds::Writer<wire::PolicyWeights> writer_;
   std::string architecture_id_;
   uint64_t architecture_hash_;
-  std::unique_ptr<WeightsSigner> signer_;  // null without dds.security
+  std::unique_ptr<WeightsSigner> signer_;  // null without a key directory
 };
 
 // A weights update that passed every check.
@@ -88,8 +89,8 @@ class WeightsReceiver {
  public:
   using Callback = std::function<void(ReceivedPolicy)>;
   // Reads on `participant` (which must outlive this) for cfg's architecture, accepting only
-  // signed blobs under dds.security (VerifierFromConfig; throws BundleError when the trusted key
-  // is missing); `process` names the log lines. Starts the loader thread.
+  // signed blobs when the config names a key directory (VerifierFromConfig; throws BundleError
+  // when the trusted key is missing); `process` names the log lines. Starts the loader thread.
   WeightsReceiver(const config::Config& cfg, const dds::Participant& participant,
                   std::string process, Callback on_policy);
   // Stops and joins the loader thread.
@@ -109,7 +110,7 @@ class WeightsReceiver {
   Callback on_policy_;
   std::string architecture_id_;
   uint64_t architecture_hash_;
-  std::unique_ptr<WeightsVerifier> verifier_;  // null without dds.security
+  std::unique_ptr<WeightsVerifier> verifier_;  // null without a key directory
   dds::Topic<wire::PolicyWeights> topic_;
   dds::Reader<wire::PolicyWeights> reader_;
   std::atomic<uint64_t> accepted_{0}, rejected_{0}, stale_{0}, newest_{0};

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <filesystem>
+#include <stdexcept>
 
 #include "common/weights/tensor_bundle.h"
 
@@ -71,6 +72,13 @@ struct MdCtxDeleter {
   void operator()(EVP_MD_CTX* c) const { EVP_MD_CTX_free(c); }
 };
 using MdCtx = std::unique_ptr<EVP_MD_CTX, MdCtxDeleter>;
+
+// <key directory>/<file> as an absolute path, or "" when the config names no key directory.
+std::string KeyFile(const config::Config& cfg, const char* file) {
+  const std::string dir = WeightsKeyDirectory(cfg);
+  if (dir.empty()) return "";
+  return std::filesystem::absolute(std::filesystem::path(dir) / file).string();
+}
 
 }  // namespace
 
@@ -162,35 +170,37 @@ bool WeightsVerifier::Verifies(std::string_view blob, const std::string& manifes
   return ok;
 }
 
+std::string WeightsKeyDirectory(const config::Config& cfg) {
+  const std::string& secured = cfg.dds().security().directory();
+  return secured.empty() ? cfg.signing().key_directory() : secured;
+}
+
+void RequireWeightsKeys(const config::Config& cfg) {
+  if (!WeightsKeyDirectory(cfg).empty() || cfg.signing().allow_unsigned()) return;
+  throw std::runtime_error(
+      "signing.key_directory: no weights key named; policy weights are signed on every run "
+      "(deploy/security/make-weights-keys.sh DIR makes a key pair; deploy/launch.sh makes one "
+      "per run), or set signing.allow_unsigned: true on a closed bench");
+}
+
 std::unique_ptr<WeightsSigner> SignerFromConfig(const config::Config& cfg) {
-  const std::string& dir = cfg.dds().security().directory();
-  if (dir.empty()) return nullptr;
-  return std::make_unique<WeightsSigner>(
-      std::filesystem::absolute(std::filesystem::path(dir) / "learner" / "weights-key.pem")
-          .string());
+  const std::string path = KeyFile(cfg, "learner/weights-key.pem");
+  return path.empty() ? nullptr : std::make_unique<WeightsSigner>(path);
 }
 
 std::unique_ptr<WeightsVerifier> VerifierFromConfig(const config::Config& cfg) {
-  const std::string& dir = cfg.dds().security().directory();
-  if (dir.empty()) return nullptr;
-  return std::make_unique<WeightsVerifier>(
-      std::filesystem::absolute(std::filesystem::path(dir) / "weights-pub.pem").string());
+  const std::string path = KeyFile(cfg, "weights-pub.pem");
+  return path.empty() ? nullptr : std::make_unique<WeightsVerifier>(path);
 }
 
 std::unique_ptr<WeightsSigner> CheckpointSignerFromConfig(const config::Config& cfg) {
-  const std::string& dir = cfg.dds().security().directory();
-  if (dir.empty()) return nullptr;
-  return std::make_unique<WeightsSigner>(
-      std::filesystem::absolute(std::filesystem::path(dir) / "modelserver" / "checkpoint-key.pem")
-          .string());
+  const std::string path = KeyFile(cfg, "modelserver/checkpoint-key.pem");
+  return path.empty() ? nullptr : std::make_unique<WeightsSigner>(path);
 }
 
 std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Config& cfg) {
-  const std::string& dir = cfg.dds().security().directory();
-  if (dir.empty()) return nullptr;
-  return std::make_unique<WeightsVerifier>(
-      std::filesystem::absolute(std::filesystem::path(dir) / "modelserver" / "checkpoint-pub.pem")
-          .string());
+  const std::string path = KeyFile(cfg, "modelserver/checkpoint-pub.pem");
+  return path.empty() ? nullptr : std::make_unique<WeightsVerifier>(path);
 }
 
 bundle::TensorBundle ReadSignedBundleFile(const std::string& path,

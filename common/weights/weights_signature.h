@@ -78,15 +78,23 @@ class WeightsVerifier {
   std::string path_;
 };
 
-// The learner's signer when cfg.dds().security() names a directory, else null; throws
-// BundleError when the key file is missing or unusable.
+// The directory of the run's keys: dds.security.directory when set, else
+// signing.key_directory; empty when the config names neither.
+std::string WeightsKeyDirectory(const config::Config& cfg);
+// What the learner, actors, model server and robot check at start: throws
+// std::runtime_error saying how to name a key when WeightsKeyDirectory
+// is empty and signing.allow_unsigned is false (weights are signed on every run).
+void RequireWeightsKeys(const config::Config& cfg);
+
+// The learner's signer (<key dir>/learner/weights-key.pem) when WeightsKeyDirectory is not
+// empty, else null; throws BundleError when the key file is missing or unusable.
 std::unique_ptr<WeightsSigner> SignerFromConfig(const config::Config& cfg);
-// A receiver's verifier when cfg.dds().security() names a directory, else null; throws
-// BundleError when the key file is missing or unusable.
+// A receiver's verifier (<key dir>/weights-pub.pem) when WeightsKeyDirectory is not empty, else
+// null; throws BundleError when the key file is missing or unusable.
 std::unique_ptr<WeightsVerifier> VerifierFromConfig(const config::Config& cfg);
 // The model server's checkpoint signer and verifier (its own key pair,
-// modelserver/checkpoint-{key,pub}.pem) when cfg.dds().security() names a directory, else null;
-// throw BundleError when a key file is missing or unusable.
+// <key dir>/modelserver/checkpoint-{key,pub}.pem) when WeightsKeyDirectory is not empty, else
+// null; throw BundleError when a key file is missing or unusable.
 std::unique_ptr<WeightsSigner> CheckpointSignerFromConfig(const config::Config& cfg);
 std::unique_ptr<WeightsVerifier> CheckpointVerifierFromConfig(const config::Config& cfg);
 

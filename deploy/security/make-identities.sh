@@ -224,18 +224,10 @@ EOF
   chmod 755 "$d"
 done
 
-# ---- the weights signing key (end to end: common/weights/weights_signature.h) -------------------------
-# Ed25519: the learner signs every weights blob with learner/weights-key.pem; every receiver
-# trusts weights-pub.pem.
-openssl genpkey -algorithm ed25519 -out "$tmp/learner/weights-key.pem" 2>/dev/null
-openssl pkey -in "$tmp/learner/weights-key.pem" -pubout -out "$tmp/weights-pub.pem" 2>/dev/null
-chmod 600 "$tmp/learner/weights-key.pem"
-chmod 644 "$tmp/weights-pub.pem"
-# The model server signs its checkpoints with a key of its own: it must not hold the learner's.
-openssl genpkey -algorithm ed25519 -out "$tmp/modelserver/checkpoint-key.pem" 2>/dev/null
-openssl pkey -in "$tmp/modelserver/checkpoint-key.pem" -pubout \
-  -out "$tmp/modelserver/checkpoint-pub.pem" 2>/dev/null
-chmod 600 "$tmp/modelserver/checkpoint-key.pem"
+# ---- the weights signing keys (end to end: common/weights/weights_signature.h) ----------------
+# Ed25519: the learner signs every weights blob with learner/weights-key.pem and every receiver
+# trusts weights-pub.pem; the model server signs its checkpoints with a pair of its own.
+bash "$(dirname "$(readlink -f "$0")")/make-weights-keys.sh" "$tmp" --force
 
 # ---- into OUTDIR --------------------------------------------------------------------------------
 for role in "${ROLES[@]}"; do

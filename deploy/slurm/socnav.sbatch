@@ -13,7 +13,8 @@
 # (default the config's dds.domain_id), SOCNAV_DURATION_S (default 0: until scancel or the time
 # limit), SOCNAV_MAX_RESTARTS (default 3 per process), SOCNAV_SECURITY (default on: DDS
 # Security by role with the identities of the config's dds.security.directory, or else ones made
-# once in <run-dir>/identities; off runs without). Relative paths are taken from the job's
+# once in <run-dir>/identities; off runs without; the weights are signed either way, with the
+# config's signing.key_directory or keys made once in <run-dir>/keys). Relative paths are taken from the job's
 # working directory (where sbatch ran, or its --chdir). SOCNAV_ROOT names the checkout should
 # Slurm not tell (the script finds itself through `scontrol show job`); SOCNAV_DDS_INTERFACE the
 # network interface of every node (default: each node's address on its route to the others).
@@ -144,6 +145,10 @@ if [[ "${SOCNAV_SECURITY:-on}" != off ]] && [[ -z "$("$build_dir/common/socnav-c
   echo "socnav.sbatch: DDS Security on, identities in $run_dir/identities (SOCNAV_SECURITY=off:" \
     "without)"
 fi
+# Weights are signed on every run: the run's keys/ unless the config names keys of its own (the
+# run directory is on a filesystem every node shares, as the checkpoints are).
+signed="$(signed_config "$run_dir/config.textproto" "$run_dir/keys" "socnav.sbatch" "$build_dir")"
+printf '%s\n' "$signed" >"$run_dir/config.textproto"
 echo "sbatch $(hostname -s) $$ job $SLURM_JOB_ID" >>"$run_dir/pids"
 
 mapfile -t nodes < <(scontrol show hostnames "$SLURM_JOB_NODELIST")

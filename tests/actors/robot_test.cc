@@ -39,6 +39,7 @@
 #include "sim/encoders.h"
 #include "sim/state_normalization.h"
 #include "tests/actors/actor_test_util.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
@@ -355,20 +356,35 @@ class RobotProcess {
   pid_t pid_ = -1;
 };
 
-std::string WriteConfig(const config::Config& cfg, const std::string& name) {
+// Makes the run's weights keys in a fresh directory socnav_robot_<name>/ (as deploy/launch.sh
+// does), names them in `cfg` (so a publisher made from it signs as the learner) and writes it
+// there; returns the config's path.
+std::string WriteConfig(config::Config* cfg, const std::string& name) {
   const std::string dir = test_support::FreshDir("robot", name);
+  cfg->mutable_signing()->set_key_directory(test_support::MakeWeightsKeys(dir));
   std::string text;
-  google::protobuf::TextFormat::PrintToString(cfg, &text);
+  google::protobuf::TextFormat::PrintToString(*cfg, &text);
   const std::string path = dir + "/config.textproto";
   std::ofstream(path) << text;
   return path;
+}
+
+// The newest value of each robot stat published on `stats` so far, merged into `values`.
+void TakeRobotStats(dds::Reader<wire::Stats>* stats, std::map<std::string, double>* values) {
+  const auto loan = stats->TakeLoan();
+  for (std::size_t i = 0; i < loan.size(); ++i) {
+    if (!loan.valid(i) || std::string(loan[i].role) != "robot") continue;
+    for (uint32_t k = 0; k < loan[i].values._length; ++k) {
+      (*values)[loan[i].values._buffer[k].name] = loan[i].values._buffer[k].value;
+    }
+  }
 }
 
 TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
   config::Config cfg = testing::SmallConfig();
   cfg.mutable_robot()->set_rate_hz(20.0);
   cfg.mutable_dds()->set_receive_buffer_mb(2);
-  const std::string path = WriteConfig(cfg, "process");
+  const std::string path = WriteConfig(&cfg, "process");
   RobotProcess robot({"--config", path, "--domain", "146"});
 
   dds::Domain domain(TestOptions(146));
@@ -406,6 +422,83 @@ TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
   const int status = robot.Stop(SIGTERM);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+// The default, non-secure cluster: weights are signed with the run's key all the same, so a stray
+// publisher on the domain (no key, or a key of its own) cannot drive the robot.
+TEST(SocnavRobotProcess, RejectsWeightsFromAStrayPublisherAndKeepsItsVersion) {
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_robot()->set_rate_hz(20.0);
+  cfg.mutable_dds()->set_receive_buffer_mb(2);
+  const std::string path = WriteConfig(&cfg, "stray");
+  RobotProcess robot({"--config", path, "--domain", "147"});
+
+  dds::Domain domain(TestOptions(147));
+  dds::Participant participant(domain);
+  dds::Topic<wire::Stats> stats_topic(participant);
+  dds::Reader<wire::Stats> stats(participant, stats_topic, dds::qos::Stats());
+  std::map<std::string, double> values;
+  {
+    common::weights::WeightsPublisher learner(cfg, participant);
+    torch::manual_seed(1);
+    learner.Publish(common::nn::PolicyActor(cfg), 7);
+    ASSERT_TRUE(WaitUntil(
+        [&] {
+          TakeRobotStats(&stats, &values);
+          return values["policy_version"] == 7;
+        },
+        seconds(60)))
+        << "the run's own learner drives the robot: policy_version " << values["policy_version"];
+  }
+
+  config::Config unsigned_cfg = cfg;
+  unsigned_cfg.mutable_signing()->clear_key_directory();
+  config::Config foreign_cfg = cfg;
+  foreign_cfg.mutable_signing()->set_key_directory(
+      test_support::MakeWeightsKeys(test_support::FreshDir("robot", "stray-foreign")));
+  common::weights::WeightsPublisher unsigned_stray(unsigned_cfg, participant);
+  common::weights::WeightsPublisher foreign_stray(foreign_cfg, participant);
+  torch::manual_seed(2);
+  const common::nn::PolicyActor stray_net(cfg);
+  unsigned_stray.Publish(stray_net, 8);
+  foreign_stray.Publish(stray_net, 9);
+  unsigned_stray.Publish(stray_net, 10);
+  const double ticks_before = values["ticks"];
+  const bool all_rejected = WaitUntil(
+      [&] {
+        TakeRobotStats(&stats, &values);
+        return values["weights_rejected"] >= 3 && values["ticks"] > ticks_before + 10;
+      },
+      seconds(60));
+  ASSERT_TRUE(all_rejected) << "weights_rejected " << values["weights_rejected"] << ", ticks "
+                            << values["ticks"];
+  EXPECT_EQ(values["weights_rejected"], 3);
+  EXPECT_EQ(values["policy_version"], 7) << "the stray versions must not be swapped in";
+  EXPECT_EQ(values["swaps"], 1);
+  EXPECT_EQ(values["missed_deadlines"], 0);
+  const int status = robot.Stop(SIGTERM);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+// Weights are signed on every run: without a key directory (and without allow_unsigned) the robot
+// refuses to start, saying how to name one.
+TEST(SocnavRobotProcess, ExitsTwoWithoutAWeightsKey) {
+  const std::string dir = test_support::FreshDir("robot", "nokey");
+  const std::string path = dir + "/nokey.textproto";
+  std::ofstream(path) << "robot { rate_hz: 10 }\n";
+  const std::string command = std::string(SOCNAV_ROBOT_BIN) + " --config " + path + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe)) out += buf;
+  const int status = pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(out.find("socnav-robot: bad config: signing.key_directory: no weights key named"),
+            std::string::npos)
+      << out;
 }
 
 TEST(SocnavRobotProcess, ABadConfigExitsTwoNamingIt) {

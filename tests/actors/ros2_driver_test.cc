@@ -43,6 +43,7 @@
 #include "sim/kinematics.h"
 #include "tests/actors/actor_test_util.h"
 #include "tests/support/child_process.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/test_cluster.h"
 #include "tests/support/wait_until.h"
@@ -383,10 +384,14 @@ TEST(Ros2RobotDriver, ReadsScanOdometryAndGoalAndSendsLimitedTwists) {
   EXPECT_TRUE(robot.twists().back().zero());
 }
 
-std::string WriteConfig(const config::Config& cfg, const std::string& name) {
+// Makes the run's weights keys in a fresh directory socnav_ros2_<name>/ (as deploy/launch.sh
+// does), names them in `cfg` (so a publisher made from it signs as the learner) and writes it
+// there; returns the config's path.
+std::string WriteConfig(config::Config* cfg, const std::string& name) {
   const std::string dir = test_support::FreshDir("ros2", name);
+  cfg->mutable_signing()->set_key_directory(test_support::MakeWeightsKeys(dir));
   std::string text;
-  google::protobuf::TextFormat::PrintToString(cfg, &text);
+  google::protobuf::TextFormat::PrintToString(*cfg, &text);
   const std::string path = dir + "/config.textproto";
   std::ofstream(path) << text;
   return path;
@@ -422,7 +427,7 @@ TEST(SocnavRobotOnRos2, DrivesAStandInRobotSwapsWeightsAndStopsWhenTheScansStop)
   cfg.mutable_robot()->mutable_ros2()->set_goal_y_m(0.0);
   const double period_s = 1.0 / cfg.robot().rate_hz();
   const double stale_s = cfg.robot().ros2().stale_after_s();
-  const std::string path = WriteConfig(cfg, "process");
+  const std::string path = WriteConfig(&cfg, "process");
 
   dds::Domain ros_domain(test_support::TestDomainOptions(197));
   StandInRobot robot(ros_domain, "", {});

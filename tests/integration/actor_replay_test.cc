@@ -30,6 +30,7 @@
 #include "replay/segment_log.h"
 #include "sim/encoders.h"
 #include "tests/integration/process_util.h"
+#include "tests/support/identities.h"
 #include "tests/support/stored_batches.h"
 
 namespace socnav::integration {
@@ -87,7 +88,8 @@ class ActorReplayTest : public ::testing::Test {
   void SetUp() override {
     dir_ = FreshDir("integration", "actor_replay");
     // Warm-up ends after 20 env steps (10 loop steps of 2 worlds): the policy acts after that.
-    config_ = WriteSmokeConfig(dir_, "mbpo { warmup_steps: 20 }\n");
+    config_ = WriteSmokeConfig(
+        dir_, "mbpo { warmup_steps: 20 }\n" + test_support::WeightsKeysOverlay(dir_));
     const std::string domain = std::to_string(kDomain);
     ChildProcess replay(
         {SOCNAV_REPLAY_BIN, "--config", config_, "--run-dir", dir_, "--domain", domain},

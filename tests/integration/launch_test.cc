@@ -45,7 +45,18 @@ TEST(Launch, TimedRunWritesTheRunDirectory) {
   const std::optional<int> status = launch.child().Wait();
   ASSERT_EQ(ExitCode(status), 0) << launch.output();
 
-  EXPECT_EQ(ReadFile(run_dir + "/config.textproto"), ReadFile(dir + "/smoke.textproto"));
+  // The config as given, plus the run's own weights keys: weights are signed on every run.
+  EXPECT_EQ(ReadFile(run_dir + "/config.textproto"),
+            ReadFile(dir + "/smoke.textproto") +
+                "\n# socnav-overlay: weights signed with the run's keys (launch.sh)\n"
+                "signing { key_directory: \"" +
+                run_dir + "/keys\" }\n");
+  namespace fs = std::filesystem;
+  EXPECT_EQ(fs::status(run_dir + "/keys/learner/weights-key.pem").permissions(),
+            fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(fs::status(run_dir + "/keys/modelserver/checkpoint-key.pem").permissions(),
+            fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_TRUE(fs::exists(run_dir + "/keys/weights-pub.pem"));
   const std::string config = " --config " + run_dir + "/config.textproto ";
   EXPECT_NE(ReadFile(run_dir + "/logs/replay.log").find("serving on DDS domain 60"),
             std::string::npos);
@@ -342,7 +353,11 @@ TEST(Launch, AConfigWithPeersRunsWithDdsSecurityUnlessToldInsecure) {
   EXPECT_NE(ReadFile(dir + "/secure.out").find("dds.peers names other hosts: DDS Security on"),
             std::string::npos)
       << ReadFile(dir + "/secure.out");
-  EXPECT_TRUE(dry_run("insecure", {"--insecure"}).dds().security().directory().empty());
+  EXPECT_TRUE(secured.signing().key_directory().empty())
+      << "DDS Security's identities hold the keys";
+  const config::Config insecure = dry_run("insecure", {"--insecure"});
+  EXPECT_TRUE(insecure.dds().security().directory().empty());
+  EXPECT_EQ(insecure.signing().key_directory(), dir + "/insecure/keys") << "signed all the same";
 }
 
 TEST(Launch, AnUnknownMethodIsAUsageError) {

@@ -27,6 +27,7 @@
 #include "tests/replay/test_records.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/stats_watcher.h"
 #include "tests/support/wait_until.h"
@@ -45,9 +46,11 @@ using test_support::ExitCode;
 constexpr uint32_t kDomain = 171;
 constexpr uint32_t kTrainingDomain = 172;
 
+// `text` plus the run's weights keys (made in dir/keys, as deploy/launch.sh does), written to
+// dir/config.textproto; returns its path.
 std::string WriteConfig(const std::string& dir, const std::string& text) {
   const std::string path = dir + "/config.textproto";
-  std::ofstream(path) << text;
+  std::ofstream(path) << text << test_support::WeightsKeysOverlay(dir);
   return path;
 }
 

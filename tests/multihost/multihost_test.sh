@@ -97,8 +97,11 @@ td3 { batch_size: 8 }
 learner { publish_every: 5 eval_every: 0 }
 replay { min_size_to_sample: 64 }
 mbpo { real_ratio: 1.0 }
-dds { domain_id: $domain receive_buffer_mb: 2 peers: [${peers%, }] interface: \"eth0\" }" \
+dds { domain_id: $domain receive_buffer_mb: 2 peers: [${peers%, }] interface: \"eth0\" }
+signing { key_directory: \"$tmp/keys\" }" \
   >"$config"
+# The weights are signed on every run, as launch.sh would sign them.
+bash "$source_dir/deploy/security/make-weights-keys.sh" "$tmp/keys"
 
 # Starts process $1 (replay, learner, monitor or actor-N) in host $2, its output in logs/$1.log.
 start() {

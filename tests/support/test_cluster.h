@@ -16,6 +16,7 @@
 
 #include "common/dds/cyclone_config.h"
 #include "tests/support/child_process.h"
+#include "tests/support/identities.h"
 #include "tests/support/stats_watcher.h"
 
 namespace socnav::test_support {
@@ -65,13 +66,13 @@ inline std::string Logs(const std::vector<ChildProcess*>& processes) {
 
 class TestCluster {
  public:
-  // A fresh run directory `dir` (removed first) with logs/ and config.textproto = `config_text`,
-  // for processes on `domain`.
+  // A fresh run directory `dir` (removed first) with logs/ and config.textproto = `config_text`
+  // plus the run's weights keys in dir/keys (as launch.sh makes them), for processes on `domain`.
   TestCluster(const std::string& dir, const std::string& config_text, uint32_t domain)
       : dir_(dir), config_(dir + "/config.textproto"), domain_(domain) {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir + "/logs");
-    std::ofstream(config_) << config_text;
+    std::ofstream(config_) << config_text << WeightsKeysOverlay(dir);
   }
 
   // Starts `binary` with --config, --domain and `extra`; its log is logs/<name>.log.
