@@ -4,14 +4,18 @@
 # once per seed in SEEDS, each run's last evaluation (no exploration noise, four scenarios, every
 # policy-sharing agent) next to a random and a standing-still policy (socnav-sim --policy random |
 # still, same config, same seed, same rounds). Prints success % per scenario as mean ± std over
-# the seeds, writes it as markdown to <out>/summary.md, and ends with `figure:` lines.
+# the seeds (n - 1), then collisions the same way, writes both as markdown with their provenance
+# (bench/provenance.sh) to <out>/summary.md, and ends with `figure:` lines.
 # usage: bench/learn_main_job.sh [BUILD_DIR]   (default build/release)
 #   CONFIG=preset (deploy/configs/quickstart.textproto), SEEDS="1 2 3", DURATION=seconds (900),
-#   ACTORS=actor processes (2)
+#   ACTORS=actor processes (2), OUT=folder to copy the summary and each seed's CSVs and config to
+#   (for docs/results/main_job/; the run directories stay under runs/)
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
 # shellcheck source=deploy/lib.sh
 source deploy/lib.sh
+# shellcheck source=bench/provenance.sh
+source bench/provenance.sh
 build=${1:-build/release}
 config=${CONFIG:-deploy/configs/quickstart.textproto}
 seeds=${SEEDS:-1 2 3}
@@ -20,12 +24,18 @@ actors=${ACTORS:-2}
 out="$(run_dir_name learn-main-job)"
 mkdir -p "$out"
 
+command_line="bench/learn_main_job.sh $*"
+[[ -z ${CONFIG:-}${SEEDS:-}${DURATION:-}${ACTORS:-} ]] ||
+  command_line="CONFIG=$config SEEDS=\"$seeds\" DURATION=$duration ACTORS=$actors $command_line"
+per_seed=""
 for seed in $seeds; do
   run="$out/seed-$seed"
   mkdir -p "$run"
   with_overlay "$config" "the seed" "run { seed: $seed }" > "$run/preset.textproto"
+  started=$SECONDS
   deploy/launch.sh --all --no-monitor --config "$run/preset.textproto" --actors "$actors" \
     --duration-s "$duration" --build-dir "$build" --run-dir "$run" --grace-s 60 > /dev/null
+  wall=$((SECONDS - started))
   learned=$(ls -1t "$run"/eval/eval-*.csv | head -1)
   cp "$learned" "$run/learned.csv"
   episodes=$(awk -F, 'NR == 2 { print $2; exit }' "$learned")
@@ -37,43 +47,89 @@ for seed in $seeds; do
       --out "$run/$policy" > /dev/null
     cp "$run/$policy/results.csv" "$run/$policy.csv"
   done
-  echo "seed $seed: learned $(mean_success "$run/learned.csv") %, random" \
-    "$(mean_success "$run/random.csv") %, standing still $(mean_success "$run/still.csv") % ($learned)"
+  read -r updates env_steps < <(awk -F, 'END { print $1, $8 }' "$run/eval/curve.csv")
+  line="seed $seed: learned $(mean_success "$run/learned.csv") %, random"
+  line+=" $(mean_success "$run/random.csv") %, standing still $(mean_success "$run/still.csv") %;"
+  line+=" final evaluation at $updates updates, $env_steps env steps; launch.sh took $wall s"
+  echo "$line"
+  per_seed+="- $line"$'\n'
 done
 
-# Mean ± std over the seeds of success % per scenario, for each policy, as one markdown table.
-awk -F, '
-  FNR == 1 {
-    np = split(FILENAME, parts, "/"); policy = parts[np]; sub(/\.csv$/, "", policy)
-    for (i = 1; i <= NF; i++) { if ($i == "scenario") sc = i; if ($i ~ /^success/) c = i }
-    next
-  }
-  { n[policy, $sc]++; s[policy, $sc] += $c; q[policy, $sc] += $c * $c; scen[$sc] = 1
-    m[policy, FILENAME] += $c; k[policy, FILENAME]++ }
-  END {
-    split("learned random still", pol, " ")
-    print "| scenario | learned success % | random success % | standing still success % |"
-    print "|---|---|---|---|"
-    for (x in scen) {
-      line = "| " x " |"
+# One markdown table of the rate in columns matching $1 (success, collision) per scenario, mean ±
+# std (n - 1) over the seeds, for each policy; its last row the mean of the four scenarios, and a
+# `figure:` line per policy on stderr.
+rate_table() {
+  awk -F, -v metric="$1" '
+    FNR == 1 {
+      np = split(FILENAME, parts, "/"); policy = parts[np]; sub(/\.csv$/, "", policy)
+      for (i = 1; i <= NF; i++) { if ($i == "scenario") sc = i; if ($i ~ "^" metric) c = i }
+      next
+    }
+    { n[policy, $sc]++; s[policy, $sc] += $c; q[policy, $sc] += $c * $c; scen[$sc] = 1
+      m[policy, FILENAME] += $c; k[policy, FILENAME]++ }
+    function sd(sum, sumsq, count,   mu, var) {
+      mu = sum / count; var = count > 1 ? (sumsq - count * mu * mu) / (count - 1) : 0
+      return var > 0 ? sqrt(var) : 0
+    }
+    END {
+      split("learned random still", pol, " ")
+      printf "| scenario | learned %s %% | random %s %% | standing still %s %% |\n", metric, metric, metric
+      print "|---|---|---|---|"
+      for (x in scen) {
+        line = "| " x " |"
+        for (p = 1; p <= 3; p++) {
+          line = line sprintf(" %.1f ± %.1f |", s[pol[p], x] / n[pol[p], x],
+                              sd(s[pol[p], x], q[pol[p], x], n[pol[p], x]))
+        }
+        print line
+      }
+      line = "| mean of the four |"
       for (p = 1; p <= 3; p++) {
-        mu = s[pol[p], x] / n[pol[p], x]; var = q[pol[p], x] / n[pol[p], x] - mu * mu
-        line = line sprintf(" %.1f ± %.1f |", mu, var > 0 ? sqrt(var) : 0)
+        ns = 0; s1 = 0; s2 = 0
+        for (key in m) {
+          split(key, kk, SUBSEP)
+          if (kk[1] == pol[p]) { v = m[key] / k[key]; ns++; s1 += v; s2 += v * v }
+        }
+        line = line sprintf(" %.1f ± %.1f |", s1 / ns, sd(s1, s2, ns))
+        printf "figure: main_job_%s_%s_pct %.1f ± %.1f\n", metric, pol[p], s1 / ns,
+               sd(s1, s2, ns) > "/dev/stderr"
       }
       print line
-    }
-    for (p = 1; p <= 3; p++) {
-      ns = 0; s1 = 0; s2 = 0
-      for (key in m) { split(key, kk, SUBSEP); if (kk[1] == pol[p]) { v = m[key] / k[key]; ns++; s1 += v; s2 += v * v } }
-      mu = s1 / ns; var = s2 / ns - mu * mu
-      mean[p] = mu; sd[p] = var > 0 ? sqrt(var) : 0
-    }
-    printf "| mean of the four | %.1f ± %.1f | %.1f ± %.1f | %.1f ± %.1f |\n", mean[1], sd[1], mean[2], sd[2], mean[3], sd[3]
-    printf "figure: main_job_success_learned_pct %.1f ± %.1f\n", mean[1], sd[1] > "/dev/stderr"
-    printf "figure: main_job_success_random_pct %.1f ± %.1f\n", mean[2], sd[2] > "/dev/stderr"
-    printf "figure: main_job_success_still_pct %.1f ± %.1f\n", mean[3], sd[3] > "/dev/stderr"
-  }' "$out"/seed-*/learned.csv "$out"/seed-*/random.csv "$out"/seed-*/still.csv \
-  > "$out/summary.md" 2> "$out/figures.txt"
+    }' "$out"/seed-*/learned.csv "$out"/seed-*/random.csv "$out"/seed-*/still.csv
+}
+
+{
+  echo "# The main job: learned vs random vs standing still ($(wc -w <<<"$seeds") seeds)"
+  echo
+  provenance "$build" "$command_line"
+  echo "- setup: $config with \`run { seed: S }\` as an overlay, seeds $seeds, $duration s each"
+  echo "  through \`deploy/launch.sh --all\` with $actors actors; learned = the learner's final"
+  echo "  evaluation (no exploration noise), random and standing still = \`socnav-sim --policy"
+  echo "  random|still\` on the same config, seed and rounds; std over seeds with n - 1"
+  echo
+  echo "Success, per scenario:"
+  echo
+  rate_table success
+  echo
+  echo "Collisions, per scenario:"
+  echo
+  rate_table collision
+  echo
+  echo "Per seed (mean over the four scenarios):"
+  echo
+  printf '%s' "$per_seed"
+} > "$out/summary.md" 2> "$out/figures.txt"
 cat "$out/summary.md"
 echo "seeds: $seeds; $duration s each with $actors actors; config $config; runs under $out"
 cat "$out/figures.txt"
+if [[ -n ${OUT:-} ]]; then
+  mkdir -p "$OUT"
+  cp "$out/summary.md" "$out/figures.txt" "$OUT/"
+  for seed in $seeds; do
+    mkdir -p "$OUT/seed-$seed"
+    cp "$out/seed-$seed"/{learned,random,still}.csv "$out/seed-$seed/config.textproto" \
+      "$OUT/seed-$seed/"
+    cp "$out/seed-$seed/eval/curve.csv" "$OUT/seed-$seed/" 2>/dev/null || true
+  done
+  echo "copied the summary and each seed's CSVs to $OUT"
+fi

@@ -1,6 +1,9 @@
 # Shared by the bench/ scripts (source it after `set -euo pipefail`): a temporary directory $tmp
 # removed at exit, with every PID in `pids` killed then; ddsperf's subscriber rate; medians and
-# ratios of numbers on stdin or in arguments.
+# ratios of numbers on stdin or in arguments; provenance (bench/provenance.sh).
+
+# shellcheck source=bench/provenance.sh
+source "$(dirname "${BASH_SOURCE[0]}")/provenance.sh"
 
 tmp=$(mktemp -d)
 pids=()

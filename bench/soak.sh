@@ -205,11 +205,9 @@ samples=$(awk -F, -v w="$warmup_s" 'NR > 1 && $1 + 0 >= w + 0 && !s[$1]++ { n++ 
 {
   echo "# Soak: the local cluster for $duration s"
   echo
-  echo "Command: \`$command_line\`"
-  echo "($(date -u +%Y-%m-%d), commit \`$(git describe --always --dirty 2> /dev/null ||
-    echo unknown)\`, $(nproc) cores: $(awk -F': ' '/^model name/ { print $2; exit }' \
-    /proc/cpuinfo)), which ran"
-  echo "\`${launch_command[*]}\`."
+  provenance "$build" "$command_line"
+  echo
+  echo "It ran \`${launch_command[*]}\`."
   echo "launch.sh ended with exit status $status."
   echo
   echo "Growth from the mean of the first 10 % of the $samples samples after the $warmup_s s"

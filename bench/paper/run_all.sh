@@ -72,6 +72,7 @@ record_call() {
     else
       echo "- commit: $commit_at_start at the start, $commit_at_end at the end"
     fi
+    echo "- binaries: \`$("$build/common/socnav-config" --version 2>/dev/null || echo unknown)\`"
     echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
       head -1)"
     echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
