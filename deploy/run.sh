@@ -5,7 +5,7 @@
 # Usage: deploy/run.sh [config.textproto] [duration_s]
 #   config: default deploy/configs/quickstart.textproto
 #   duration_s: default 900 (15 min) for the quickstart, 0 (until Ctrl-C) for any other config
-# Results land in runs/<config name>-<UTC time>/ (see README "Where results land").
+# Results land in runs/<config name>-<UTC time>/ (see docs/results-guide.md).
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/.."
 # shellcheck source=deploy/lib.sh
@@ -14,7 +14,9 @@ config="${1:-deploy/configs/quickstart.textproto}"
 name="$(basename "$config" .textproto)"
 if [[ $name == quickstart ]]; then default_duration=900; else default_duration=0; fi
 duration_s="${2:-$default_duration}"
+started=$SECONDS
 bash deploy/setup.sh --preset release
+echo "run.sh: install and build took $((SECONDS - started)) s"
 
 # Cyclone's socket receive buffer (dds.receive_buffer_mb, default 8) must be allowed by
 # net.core.rmem_max, or every process exits 3 (DESIGN.md §3); Debian's default is 208 KiB.
