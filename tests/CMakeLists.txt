@@ -117,6 +117,13 @@ socnav_add_test(socnav_test_replay_client replay/replay_client_test.cc
 
 # --- process support ---
 socnav_add_test(socnav_test_process common/process_main_test.cc LIBS socnav_process socnav_common)
+# Provenance: the commit and build every binary reports (--version of a tool, a process, the sim).
+socnav_add_test(socnav_test_build_info common/build_info_test.cc LIBS socnav_build_info)
+target_compile_definitions(socnav_test_build_info
+                           PRIVATE SOCNAV_CONFIG_BIN="$<TARGET_FILE:socnav-config>"
+                                   SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
+                                   SOCNAV_SIM_BIN="$<TARGET_FILE:socnav-sim>")
+add_dependencies(socnav_test_build_info socnav-config socnav-replay socnav-sim)
 # --- end process support ---
 
 # --- monitor ---
@@ -266,27 +273,35 @@ endif()
 # slurmd the test starts on loopback (domain 90); and as one job over two slurmd, each in its own
 # network-namespace host on 10.207.0.0/24 (tests/support/netns_hosts.sh), domain 207: the
 # services and actor-0 on one node, actor-1 on the other. Both use tests/slurm/slurm_lib.sh.
-# Needs Debian's slurm-wlm and munge, which deploy/setup.sh installs; without them the tests are
-# left out, saying so. Exit 77 (not root: slurmd runs jobs as their user; no namespaces) shows
-# as skipped.
+# Needs Debian's slurm-wlm and munge, which deploy/setup.sh installs. Both tests are always
+# registered: without those tools (looked for at configure time) each is a stand-in that says so
+# and exits 77, so the run lists them as skipped (deploy/test.sh counts skips; under SOCNAV_CI=1 a
+# skip fails CI) instead of leaving them out unseen. Exit 77 from the scripts (not root: slurmd
+# runs jobs as their user; no namespaces) shows as skipped too.
 if(Torch_FOUND)
 find_program(SLURMCTLD slurmctld PATHS /usr/sbin)
 find_program(SLURMD slurmd PATHS /usr/sbin)
 find_program(MUNGED munged PATHS /usr/sbin)
 find_program(SBATCH sbatch)
-if(SLURMCTLD AND SLURMD AND MUNGED AND SBATCH)
-  add_test(NAME Slurm.SmokeClusterRunsAsOneJob
-           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_job_test.sh ${CMAKE_BINARY_DIR}
-                   ${PROJECT_SOURCE_DIR})
-  set_tests_properties(Slurm.SmokeClusterRunsAsOneJob PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
-  add_test(NAME Slurm.SmokeClusterSpansTwoNodes
-           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_two_nodes_test.sh
-                   ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(Slurm.SmokeClusterSpansTwoNodes PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
-else()
-  message(STATUS "Slurm.SmokeClusterRunsAsOneJob and Slurm.SmokeClusterSpansTwoNodes left out: "
-                 "no slurmctld, slurmd, munged or sbatch (apt-get install slurm-wlm munge, as "
-                 "deploy/setup.sh does)")
+set(slurm_missing "no slurmctld, slurmd, munged or sbatch when this build was configured "
+                  "(apt-get install slurm-wlm munge, as deploy/setup.sh does)")
+string(CONCAT slurm_missing ${slurm_missing})
+# socnav_add_slurm_test(NAME SCRIPT): tests/slurm/SCRIPT BUILD_DIR SOURCE_DIR, or the stand-in.
+function(socnav_add_slurm_test name script)
+  if(SLURMCTLD AND SLURMD AND MUNGED AND SBATCH)
+    add_test(NAME ${name}
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/${script} ${CMAKE_BINARY_DIR}
+                     ${PROJECT_SOURCE_DIR})
+  else()
+    add_test(NAME ${name} COMMAND sh -c "echo '${name}: SKIPPED: ${slurm_missing}'; exit 77")
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endfunction()
+socnav_add_slurm_test(Slurm.SmokeClusterRunsAsOneJob slurm_job_test.sh)
+socnav_add_slurm_test(Slurm.SmokeClusterSpansTwoNodes slurm_two_nodes_test.sh)
+if(NOT (SLURMCTLD AND SLURMD AND MUNGED AND SBATCH))
+  message(STATUS "Slurm.SmokeClusterRunsAsOneJob and Slurm.SmokeClusterSpansTwoNodes skip "
+                 "(exit 77): ${slurm_missing}")
 endif()
 endif()
 # --- end slurm ---
@@ -321,3 +336,21 @@ add_test(NAME ThreadSafety.CheckerReportsAPlantedViolation
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(ThreadSafety.AnnotatedLocksAreHeld PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 set_tests_properties(ThreadSafety.CheckerReportsAPlantedViolation PROPERTIES SKIP_RETURN_CODE 77)
+
+# --- docs ---
+# The user's docs (tests/docs/, no build needed for the first two): every section README.md had
+# when its text moved into docs/ is still a heading of README.md or docs/*.md; every relative link
+# of those files resolves; and every shell block in them either runs here, on this build
+# (```sh runnable), or names the ctest tests that cover it (a not-run comment).
+add_test(NAME Docs.ReadmeHeadingsLiveOn
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_headings.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME Docs.RelativeLinksResolve
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.sh ${PROJECT_SOURCE_DIR})
+if(Torch_FOUND)
+  # The runnable blocks call socnav-config, socnav-sim, socnav-eval and deploy/launch.sh --dry-run.
+  add_test(NAME Docs.CommandsRun
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_doc_commands.sh ${CMAKE_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Docs.CommandsRun PROPERTIES TIMEOUT 180)
+endif()
+# --- end docs ---

@@ -1,27 +1,23 @@
 // libFuzzer target: the imagined-item decoder the replay and the learner run on every item. The
-// first two bytes pick a small stack shape; the rest is the item. Any input either decodes (and
-// then encodes back to the same bytes) or throws ImaginedCodecError.
-
-#include <fuzzer/FuzzedDataProvider.h>
+// input picks a small stack shape and then holds the item (imagined_input.h). Any input either
+// decodes (and then encodes back to the same bytes) or throws ImaginedCodecError.
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <string>
 
 #include "replay/imagined_codec.h"
+#include "tests/fuzz/fdp_io.h"
+#include "tests/fuzz/imagined_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
-  FuzzedDataProvider in(data, size);
-  socnav::replay::StackShape shape;
-  shape.frames = in.ConsumeIntegralInRange<uint32_t>(1, 4);
-  shape.rows = in.ConsumeIntegralInRange<uint32_t>(1, 16);
-  shape.cols = in.ConsumeIntegralInRange<uint32_t>(1, 16);
-  const std::string bytes = in.ConsumeRemainingBytesAsString();
+  socnav::fuzz::FdpReader in(data, size);
+  socnav::fuzz::ImaginedInput input;
+  socnav::fuzz::Visit(in, input);
   try {
     const socnav::replay::ImaginedTransitionData item =
-        socnav::replay::DecodeImagined(shape, bytes);
-    if (socnav::replay::EncodeImagined(shape, item) != bytes) std::abort();
+        socnav::replay::DecodeImagined(input.shape, input.bytes);
+    if (socnav::replay::EncodeImagined(input.shape, item) != input.bytes) std::abort();
   } catch (const socnav::replay::ImaginedCodecError&) {
   }
   return 0;
