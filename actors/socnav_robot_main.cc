@@ -70,8 +70,8 @@ int main(int argc, char** argv) {
   std::optional<socnav::config::Config> cfg =
       process::LoadProcessConfig(name, &options, [&](const socnav::config::Config& c) {
         socnav::common::nn::ApplyComputeConfig(c.compute());
-        socnav::common::weights::RequireWeightsKeys(c);
         actors::CheckRos2DriverConfig(c, driver_of(c), std::getenv("ROS_DOMAIN_ID"));
+        socnav::common::weights::RequireWeightsKeys(c);  // after the specific checks
       });
   if (!cfg) return process::kExitBadConfig;
   cfg->mutable_robot()->set_driver(driver_of(*cfg));

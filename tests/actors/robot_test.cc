@@ -22,6 +22,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "actors/robot_controller.h"
@@ -428,7 +429,7 @@ TEST(SocnavRobotProcess, ReportsSwapsAndTheNewVersionAndStopsCleanlyOnSigterm) {
 // publisher on the domain (no key, or a key of its own) cannot drive the robot.
 TEST(SocnavRobotProcess, RejectsWeightsFromAStrayPublisherAndKeepsItsVersion) {
   config::Config cfg = testing::SmallConfig();
-  cfg.mutable_robot()->set_rate_hz(20.0);
+  cfg.mutable_robot()->set_rate_hz(10.0);  // the deployed robot's rate: no tick may be missed
   cfg.mutable_dds()->set_receive_buffer_mb(2);
   const std::string path = WriteConfig(&cfg, "stray");
   RobotProcess robot({"--config", path, "--domain", "147"});
@@ -458,20 +459,35 @@ TEST(SocnavRobotProcess, RejectsWeightsFromAStrayPublisherAndKeepsItsVersion) {
       test_support::MakeWeightsKeys(test_support::FreshDir("robot", "stray-foreign")));
   common::weights::WeightsPublisher unsigned_stray(unsigned_cfg, participant);
   common::weights::WeightsPublisher foreign_stray(foreign_cfg, participant);
+  ASSERT_TRUE(unsigned_stray.WaitForReaders(1, seconds(30)));
+  ASSERT_TRUE(foreign_stray.WaitForReaders(1, seconds(30)));
   torch::manual_seed(2);
   const common::nn::PolicyActor stray_net(cfg);
-  unsigned_stray.Publish(stray_net, 8);
-  foreign_stray.Publish(stray_net, 9);
-  unsigned_stray.Publish(stray_net, 10);
+  // One at a time, each seen rejected before the next (the robot keeps only the newest sample).
+  const std::pair<common::weights::WeightsPublisher*, uint64_t> strays[] = {
+      {&unsigned_stray, 8}, {&foreign_stray, 9}, {&unsigned_stray, 10}};
+  double rejected = 0;
+  for (const auto& [stray, version] : strays) {
+    stray->Publish(stray_net, version);
+    const bool seen = WaitUntil(
+        [&] {
+          TakeRobotStats(&stats, &values);
+          return values["weights_rejected"] > rejected;
+        },
+        seconds(60));
+    ASSERT_TRUE(seen) << "version " << version << ": weights_rejected "
+                      << values["weights_rejected"] << ", policy_version "
+                      << values["policy_version"];
+    rejected = values["weights_rejected"];
+  }
   const double ticks_before = values["ticks"];
-  const bool all_rejected = WaitUntil(
+  ASSERT_TRUE(WaitUntil(
       [&] {
         TakeRobotStats(&stats, &values);
-        return values["weights_rejected"] >= 3 && values["ticks"] > ticks_before + 10;
+        return values["ticks"] > ticks_before + 10;
       },
-      seconds(60));
-  ASSERT_TRUE(all_rejected) << "weights_rejected " << values["weights_rejected"] << ", ticks "
-                            << values["ticks"];
+      seconds(60)))
+      << "the robot keeps driving: ticks " << values["ticks"];
   EXPECT_EQ(values["weights_rejected"], 3);
   EXPECT_EQ(values["policy_version"], 7) << "the stray versions must not be swapped in";
   EXPECT_EQ(values["swaps"], 1);

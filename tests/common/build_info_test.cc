@@ -31,7 +31,8 @@ TEST(BuildInfo, TheCommitIsTheCheckoutsHead) {
   ASSERT_EQ(status, 0) << "the tests run from a git checkout";
   const std::string commit(BuildCommit());
   EXPECT_TRUE(std::regex_match(commit, std::regex("[0-9a-f]{12}(-dirty)?"))) << commit;
-  EXPECT_EQ(commit.substr(0, 12), head.substr(0, 12));
+  EXPECT_EQ(commit.substr(0, 12), head.substr(0, 12))
+      << "the binaries were built from another commit than the checkout's: rebuild before ctest";
 }
 
 TEST(BuildInfo, TheLineNamesProgramVersionCommitAndBuild) {
