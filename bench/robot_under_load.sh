@@ -7,8 +7,11 @@
 # of each phase (max_tick_ms, max_sense_ms, max_policy_ms, max_actuate_ms; max_wake_late_ms: the
 # latest the control thread woke after a release) and whether its control thread ran SCHED_FIFO
 # (realtime) with its memory locked (memory_locked). Prints a table, `figure:
-# robot_missed_ticks_<R>hz M of T` and `figure: robot_max_<phase>_ms_<R>hz X` lines, and writes
-# the table with the command that made it to <OUT>/robot_under_load.md. Ends only what it
+# robot_missed_ticks_<R>hz M of T` and `figure: robot_max_<phase>_ms_<R>hz X` lines, and writes,
+# to commit, <OUT>/robot_under_load.md (provenance from bench/provenance.sh and the table),
+# <OUT>/results.csv (the table) and per rate <OUT>/<R>hz/ with robot-monitor.csv (the robot's
+# rows of monitor.csv for the stats above, which the table is read from), bench-config.textproto,
+# pids, launch.log and the first and last lines of robot.log. Ends only what it
 # started: launch.sh, by PID (SIGTERM; launch.sh stops its processes). Exits 1 when a run failed
 # or its robot reported nothing (the rest is measured and written all the same).
 # usage: bench/robot_under_load.sh [BUILD_DIR]   (default build/release)
@@ -29,17 +32,28 @@ rates=${RATES:-10 100}
 actors=${ACTORS:-2}
 config=${CONFIG:-deploy/configs/quickstart.textproto}
 domain=${DOMAIN:-191}
-command_line="OUT=$out DURATION=$duration RATES=\"$rates\" ACTORS=$actors CONFIG=$config \
-DOMAIN=$domain bench/robot_under_load.sh $build"
+# OPENBLAS_NUM_THREADS too when set: it changes what the cluster beside the robot takes.
+command_line="${OPENBLAS_NUM_THREADS:+OPENBLAS_NUM_THREADS=$OPENBLAS_NUM_THREADS }OUT=$out \
+DURATION=$duration RATES=\"$rates\" ACTORS=$actors CONFIG=$config DOMAIN=$domain \
+bench/robot_under_load.sh $build"
 # The robot's stats read here, in the table's order (common/names.h, robot_stats).
 stats="ticks missed_deadlines max_tick_ms max_sense_ms max_policy_ms max_actuate_ms \
 max_wake_late_ms realtime memory_locked"
 
 mkdir -p "$out"
 
+# The robot's rows of monitor.csv $1 for the names in $stats, with the header (an empty file when
+# $1 is missing: a launch that failed early).
+robot_rows() {
+  [[ -f $1 ]] || return 0
+  awk -F, -v names="$stats" '
+    BEGIN { n = split(names, name, " "); for (i = 1; i <= n; i++) want[name[i]] = 1 }
+    NR == 1 || ($3 == "robot" && ($4 in want))' "$1"
+}
+
 # The robot's last value of each name in $stats in monitor.csv $1, space-separated in that
-# order (milliseconds with two decimals, "n/a" for one it never reported), then its restarts (from pids file $2); either file
-# may be missing (a launch that failed early).
+# order (milliseconds with two decimals, "n/a" for one it never reported), then its restarts
+# (from pids file $2); either file may be missing (a launch that failed early).
 robot_values() {
   local csv=$1 started=$2
   [[ -f $csv ]] || csv=/dev/null
@@ -59,6 +73,8 @@ robot_values() {
 }
 
 failed=0
+echo "rate_hz,period_ms,ticks,missed,missed_pct,max_tick_ms,max_sense_ms,max_policy_ms,\
+max_actuate_ms,max_wake_late_ms,realtime,memory_locked,restarts" > "$out/results.csv"
 rows=""
 figures=""
 launch_lines=""
@@ -82,8 +98,9 @@ for rate in $rates; do
       "see $run/logs/launch.log" >&2
     failed=1
   fi
+  robot_rows "$run/monitor.csv" > "$run/robot-monitor.csv"
   read -r ticks missed tick sense policy actuate wake realtime locked restarts \
-    < <(robot_values "$run/monitor.csv" "$run/pids")
+    < <(robot_values "$run/robot-monitor.csv" "$run/pids")
   if [[ $ticks == n/a ]]; then
     echo "robot_under_load.sh: the robot reported nothing at $rate Hz; see $run/logs/robot.log" >&2
     failed=1
@@ -96,6 +113,23 @@ for rate in $rates; do
   period=$(awk -v r="$rate" 'BEGIN { printf "%g", 1000 / r }')
   rows+="| $rate | $period | $ticks | $missed | $percent | $tick | $sense | $policy | $actuate "
   rows+="| $wake | $realtime | $locked | $restarts |"$'\n'
+  echo "$rate,$period,$ticks,$missed,$percent,$tick,$sense,$policy,$actuate,$wake,$realtime,\
+$locked,$restarts" >> "$out/results.csv"
+  # What this rate's run leaves to commit (whichever of its files the launch got to write).
+  mkdir -p "$out/${rate}hz"
+  cp "$run/robot-monitor.csv" "$run/bench-config.textproto" "$out/${rate}hz/"
+  for file in pids logs/launch.log; do
+    [[ ! -f $run/$file ]] || cp "$run/$file" "$out/${rate}hz/"
+  done
+  if [[ -f $run/logs/robot.log ]]; then
+    lines=$(wc -l < "$run/logs/robot.log")
+    if ((lines > 20)); then
+      { head -n 10 "$run/logs/robot.log"; echo "[... $((lines - 20)) lines ...]"
+        tail -n 10 "$run/logs/robot.log"; } > "$out/${rate}hz/robot.log"
+    else
+      cp "$run/logs/robot.log" "$out/${rate}hz/robot.log"
+    fi
+  fi
   figures+="figure: robot_missed_ticks_${rate}hz $missed of $ticks"$'\n'
   figures+="figure: robot_max_tick_ms_${rate}hz $tick"$'\n'
   figures+="figure: robot_max_sense_ms_${rate}hz $sense"$'\n'
@@ -107,10 +141,9 @@ done
 {
   echo "# The robot under load"
   echo
-  echo "Command: \`$command_line\`"
-  echo "($(date -u +%Y-%m-%d), commit \`$(git describe --always --dirty 2> /dev/null ||
-    echo unknown)\`, $(nproc) cores: $(awk -F': ' '/^model name/ { print $2; exit }' \
-    /proc/cpuinfo)). Each rate's run:"
+  provenance "$build" "$command_line"
+  echo
+  echo "Each rate's run:"
   echo
   printf '%s' "$launch_lines"
   echo
@@ -119,7 +152,8 @@ done
   echo "after its deadline (release + period). The worst tick and the worst of each phase are"
   echo "maxima over the run in ms; wake-up is how late the control thread woke after a release."
   echo "realtime 1: the control thread ran SCHED_FIFO; memory locked 1: mlockall took. The values"
-  echo "are the robot's last stats in the run's monitor.csv (after a restart, of its last start)."
+  echo "are the robot's last stats in the run's monitor.csv (after a restart, of its last start),"
+  echo "read from \`<rate>hz/robot-monitor.csv\` here; the table is also in \`results.csv\`."
   echo
   echo "| rate Hz | period ms | ticks | missed | missed % | worst tick ms | worst sense ms | worst policy ms | worst actuate ms | worst wake-up ms | realtime | memory locked | restarts |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
