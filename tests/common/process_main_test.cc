@@ -8,10 +8,10 @@
 #include <chrono>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "common/config_loader.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::common::process {
 namespace {
@@ -95,12 +95,21 @@ TEST(ProcessMain, StopConditionEndsAfterItsDuration) {
   const StopCondition unlimited(0.0);
   EXPECT_FALSE(unlimited());
   EXPECT_EQ(unlimited.duration(), std::chrono::nanoseconds(0));
+  // Not before its duration: an hour is not over in this test, however slow the machine.
+  const StopCondition hour(3600.0);
+  EXPECT_EQ(hour.duration(), std::chrono::hours(1));
+  EXPECT_FALSE(hour());
+  // Once its duration is over: it comes true, and not before 50 ms have passed since it started
+  // (which is after `made`).
+  const auto made = std::chrono::steady_clock::now();
   const StopCondition short_run(0.05);
   EXPECT_EQ(short_run.duration(), std::chrono::milliseconds(50));
-  EXPECT_FALSE(short_run());
-  std::this_thread::sleep_for(std::chrono::milliseconds(80));
-  EXPECT_TRUE(short_run());
+  ASSERT_TRUE(test_support::WaitUntil([&] { return short_run(); }, std::chrono::seconds(60)))
+      << "a 50 ms stop condition did not end within a minute";
+  EXPECT_GE(std::chrono::steady_clock::now() - made, std::chrono::milliseconds(50))
+      << "it ended before its duration";
   EXPECT_FALSE(unlimited());
+  EXPECT_FALSE(hour());
 }
 
 }  // namespace

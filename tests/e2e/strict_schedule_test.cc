@@ -16,6 +16,7 @@
 #include "tests/support/cluster_config.h"
 #include "tests/support/stats_watcher.h"
 #include "tests/support/test_cluster.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav {
 namespace {
@@ -24,6 +25,7 @@ using std::chrono::seconds;
 using test_support::ChildProcess;
 using test_support::ClusterStats;
 using test_support::MaxOf;
+using test_support::WaitBudget;
 
 constexpr double kG = 2.0;
 constexpr double kWarmup = 40.0;        // replay.min_size_to_sample = mbpo.warmup_steps
@@ -57,11 +59,16 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
   common::dds::Participant participant(domain);
   test_support::StatsWatcher watcher(participant);
 
-  cluster.Launch(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()});
+  // Every wait below takes its time from this budget, so that a slow failure ends in an
+  // assertion with the logs before ctest's 300 s timeout ends the test without them.
+  const WaitBudget budget(seconds(270));
+  std::vector<ChildProcess*> servers;  // in start order
+  servers.push_back(cluster.Launch(SOCNAV_REPLAY_BIN, "replay", {"--run-dir", cluster.dir()}));
   if (c.model_based) {
-    cluster.Launch(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()});
+    servers.push_back(
+        cluster.Launch(SOCNAV_MODELSERVER_BIN, "modelserver", {"--run-dir", cluster.dir()}));
   }
-  cluster.Launch(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()});
+  servers.push_back(cluster.Launch(SOCNAV_LEARNER_BIN, "learner", {"--run-dir", cluster.dir()}));
   std::vector<ChildProcess*> actors;
   for (int i = 1; i <= c.actors; ++i) {
     actors.push_back(cluster.Launch(SOCNAV_ACTOR_BIN, "actor-" + std::to_string(i),
@@ -73,7 +80,7 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
       [](const ClusterStats& s) {
         return MaxOf(s, "learner", "env_inserts") >= kWarmup + kStoredAfter;
       },
-      seconds(240)))
+      budget.Left(seconds(240))))
       << "learner saw " << MaxOf(watcher.Poll(), "learner", "env_inserts") << " env inserts\n"
       << logs();
   // While running, the learner is never far ahead of or behind the schedule.
@@ -83,7 +90,7 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
   EXPECT_LT(running_ratio, 1.5 * kG) << logs();
 
   for (ChildProcess* actor : actors) {
-    EXPECT_EQ(test_support::ExitCode(actor->Stop(SIGTERM)), 0) << logs();
+    EXPECT_EQ(test_support::ExitCode(actor->Stop(SIGTERM, budget.Left(seconds(20)))), 0) << logs();
   }
   // The learner catches up with what was stored and then waits: its counts stop moving.
   double updates = -1.0, inserts = -1.0;
@@ -98,7 +105,7 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
         inserts = e;
         return now - last_change >= seconds(4);
       },
-      seconds(90));
+      budget.Left(seconds(90)));
   ASSERT_TRUE(settled) << "learner updates " << updates << ", env inserts " << inserts << "\n"
                        << logs();
   const double ratio = updates / (inserts - kWarmup);
@@ -106,6 +113,10 @@ TEST_P(StrictSchedule, UpdatesPerStoredStepEndWithinFivePercentOfG) {
                                     << " stored env steps (" << kWarmup << " of warm-up)\n"
                                     << logs();
 
+  // Newest first, as StopAll would, but each within the budget; StopAll then checks the statuses.
+  for (auto it = servers.rbegin(); it != servers.rend(); ++it) {
+    (*it)->Stop(SIGTERM, budget.Left(seconds(20)));
+  }
   EXPECT_EQ(cluster.StopAll(), "");
 }
 

@@ -18,6 +18,8 @@
 
 #include "tests/integration/process_util.h"
 #include "tests/support/cluster_config.h"
+#include "tests/support/read_file.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::integration {
 namespace {
@@ -44,7 +46,7 @@ void KillLeftovers(const fs::path& out) {
 
 // Runs the harness with METHODS and SEEDS; its exit code (-1 when it outlived `timeout`).
 int RunHarness(const fs::path& dir, const std::string& config, const std::string& methods,
-               const std::string& seeds, std::chrono::seconds timeout) {
+               const std::string& seeds, std::chrono::nanoseconds timeout) {
   ChildProcess harness(
       {"/usr/bin/env", "CONFIG=" + config, "METHODS=" + methods, "SEEDS=" + seeds, "EVAL_ROUNDS=1",
        "ACTORS=1", "PREDICT_ARGS=--max-epochs 2 --max-sequences 200",
@@ -53,7 +55,7 @@ int RunHarness(const fs::path& dir, const std::string& config, const std::string
       (dir / "harness.out").string());
   const std::optional<int> status = harness.Wait(timeout);
   if (!status) {
-    harness.Stop(SIGKILL);
+    harness.Stop(SIGKILL, seconds(5));
     KillLeftovers(dir / "out");
     return -1;
   }
@@ -72,8 +74,14 @@ TEST(PaperHarness, EveryMethodTrainsToItsBudgetAndTheTablesAndFiguresAreWritten)
                         << "learner { max_env_steps: 80 eval_every_env_steps: 20 }\n";
   std::string all;
   for (const char* m : kMethods) all += std::string(all.empty() ? "" : " ") + m;
-  ASSERT_EQ(RunHarness(dir, config, all, "1", seconds(420)), 0)
-      << ReadFile((dir / "harness.out").string());
+  // What a failing assertion prints: the harness's output and every process's log.
+  const auto logs = [&] {
+    return ReadFile((dir / "harness.out").string()) + test_support::LogTails(dir / "out");
+  };
+  // The three runs take their time from this budget, so that a slow failure ends in an assertion
+  // with the logs before ctest's 600 s timeout ends the test without them.
+  const test_support::WaitBudget budget(seconds(540));
+  ASSERT_EQ(RunHarness(dir, config, all, "1", budget.Left(seconds(420))), 0) << logs();
 
   const fs::path out = dir / "out";
   for (const char* method : kMethods) {
@@ -106,16 +114,14 @@ TEST(PaperHarness, EveryMethodTrainsToItsBudgetAndTheTablesAndFiguresAreWritten)
   EXPECT_NE(table1.find("angle range"), std::string::npos) << table1;
 
   // Resumed: seed 1 is not trained again, seed 2 is, and Table II averages the two.
-  ASSERT_EQ(RunHarness(dir, config, "ours", "1 2", seconds(120)), 0)
-      << ReadFile((dir / "harness.out").string());
+  ASSERT_EQ(RunHarness(dir, config, "ours", "1 2", budget.Left(seconds(120))), 0) << logs();
   EXPECT_NE(ReadFile((dir / "harness.out").string()).find("ours seed 1: done before (skipped"),
             std::string::npos);
   EXPECT_NE(ReadFile((out / "table2.md").string()).find("| Ours (this repo) | 2 |"),
             std::string::npos)
       << ReadFile((out / "table2.md").string());
 
-  ASSERT_EQ(RunHarness(dir, config, "no-such-method", "1", seconds(60)), 1)
-      << ReadFile((dir / "harness.out").string());
+  ASSERT_EQ(RunHarness(dir, config, "no-such-method", "1", budget.Left(seconds(60))), 1) << logs();
   const std::string provenance = ReadFile((out / "provenance.md").string());
   EXPECT_NE(provenance.find("METHODS=\"no-such-method\""), std::string::npos) << provenance;
   EXPECT_NE(provenance.find("- stopped with exit status 1 before the set was complete"),

@@ -19,12 +19,15 @@
 
 #include "tests/integration/launch_util.h"
 #include "tests/integration/process_util.h"
+#include "tests/support/read_file.h"
 #include "tests/support/stored_batches.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::integration {
 namespace {
 
 using std::chrono::seconds;
+using test_support::WaitBudget;
 
 constexpr uint32_t kDomain = 69;
 
@@ -104,15 +107,11 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
       "\n# socnav-overlay: the tests' cluster settings\n" +
           ReadFile(std::string(SOCNAV_SOURCE_DIR) + "/tests/support/smoke_cluster.textproto") +
           "\n# socnav-overlay: frequent checkpoints\nlearner { checkpoint_every: 8 }\n");
-  const auto logs = [&] {
-    std::string out = launch.output();
-    for (const char* p : {"launch", "replay", "learner", "modelserver", "robot", "actor-1"}) {
-      const std::string log = ReadFile(run_dir + "/logs/" + p + ".log");
-      out += std::string("\n--- ") + p + " (last 3000 bytes)\n" +
-             log.substr(log.size() > 3000 ? log.size() - 3000 : 0);
-    }
-    return out;
-  };
+  // What a failing assertion prints: launch.sh's output and every process's log.
+  const auto logs = [&] { return launch.output() + test_support::LogTails(run_dir + "/logs"); };
+  // Every wait below takes its time from this budget, so that a slow failure ends in an
+  // assertion with the logs above before ctest's 480 s timeout ends the test without them.
+  const WaitBudget budget(seconds(420));
 
   // Up: the learner has published and trained, the robot drives a policy, the model server has
   // a trained ensemble to reload.
@@ -125,7 +124,8 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
                MaxOf(rows, "modelserver", "model_version", 0) >= 1 &&
                MaxOf(rows, "actor-1", "acknowledged_sequence", 0) >= 1;
       },
-      seconds(240)))
+      budget.Left(seconds(240))))
+      << "the cluster did not come up\n"
       << logs();
   ASSERT_TRUE(launch.child().Running()) << logs();
 
@@ -138,7 +138,7 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
           return PidsOf(run_dir, victim).size() == 2 &&
                  MaxOf(ReadStats(run_dir), victim, "restarts", 1) == 1;
         },
-        seconds(120)))
+        budget.Left(seconds(120))))
         << victim << " did not come back\n"
         << logs();
   }
@@ -155,11 +155,14 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
         return MaxOf(rows, "learner", "policy_version", 1) > version_before &&
                MaxOf(rows, "robot", "policy_version", 1) > 0;
       },
-      seconds(120)))
+      budget.Left(seconds(120))))
+      << "the resumed learner's weights did not reach the robot\n"
       << logs();
 
   launch.child().Signal(SIGTERM);
-  ASSERT_EQ(ExitCode(launch.child().Wait()), 0) << logs();
+  ASSERT_EQ(ExitCode(launch.child().Wait(budget.Left(seconds(60)))), 0)
+      << "launch.sh did not stop cleanly on SIGTERM\n"
+      << logs();
   for (const std::string name :
        {"replay", "monitor", "learner", "modelserver", "robot", "actor-0", "actor-1"}) {
     EXPECT_EQ(PidsOf(run_dir, name).size(), name == "monitor" || name == "actor-0" ? 1u : 2u)

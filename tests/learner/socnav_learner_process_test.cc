@@ -14,6 +14,7 @@
 #include "learner/checkpoint.h"
 #include "tests/learner/learner_test_util.h"
 #include "tests/support/child_process.h"
+#include "tests/support/identities.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
@@ -26,9 +27,11 @@ using test_support::ExitCode;
 using test_support::FreshDir;
 using test_support::WaitUntil;
 
-// The tiny config on DDS domain `domain`, written into `dir`; returns its path.
+// The tiny config on DDS domain `domain` with the run's weights keys (made in dir/keys, as
+// deploy/launch.sh does), written into `dir`; returns its path.
 std::string WriteConfig(const fs::path& dir, uint32_t domain) {
   config::Config cfg = testing::TinyConfig();
+  cfg.mutable_signing()->set_key_directory(test_support::MakeWeightsKeys(dir.string()));
   cfg.mutable_dds()->set_domain_id(domain);
   cfg.mutable_learner()->set_eval_rounds(1);
   cfg.mutable_learner()->set_eval_every(100);
@@ -82,16 +85,21 @@ TEST(SocnavLearnerProcess, WaitsForTheReplayAndCheckpointsOnSigterm) {
                       (dir / "replay.txt").string());
   ChildProcess learner({SOCNAV_LEARNER_BIN, "--config", cfg, "--run-dir", run},
                        (dir / "learner.txt").string());
-  WaitUntil(
+  const auto logs = [&] { return learner.Log() + "\n--- replay\n" + replay.Log(); };
+  ASSERT_TRUE(WaitUntil(
       [&] {
         return learner.Log().find("training on DDS domain 160") != std::string::npos ||
                !learner.Running();
       },
-      std::chrono::seconds(120));
-  ASSERT_TRUE(learner.Running()) << learner.Log();
+      std::chrono::seconds(120)))
+      << "the learner did not start training within 120 s\n"
+      << logs();
+  ASSERT_TRUE(learner.Running()) << logs();
   const int status = learner.Stop(SIGTERM, std::chrono::seconds(120));
   replay.Stop(SIGTERM);
-  EXPECT_EQ(ExitCode(status), 0) << learner.Log();
+  EXPECT_EQ(ExitCode(status), 0) << logs();
+  // It waited: the replay had nothing to sample (min size 1000), so no update was made.
+  EXPECT_NE(learner.Log().find("stopped: 0 updates"), std::string::npos) << logs();
   const std::vector<std::string> files =
       CheckpointStore((dir / "run" / "checkpoints").string()).List();
   ASSERT_EQ(files.size(), 1u) << learner.Log();

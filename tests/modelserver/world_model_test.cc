@@ -423,7 +423,10 @@ TEST(WorldModel, OverfitsASmallRecordedDataset) {
   EXPECT_LT(trained, warped_copy);
 }
 
-// The seed's network has no copy path: it starts from grey maps and must learn the scene.
+// The seed's network has no copy path: it starts from grey maps and must learn the scene. A
+// network that learns only that most cells are free (the empty map, about 3 % of the cells
+// occupied here) must not pass: the trained maps must beat the empty map clearly and mark the
+// occupied cells where they are.
 TEST(WorldModel, SeedNetworkOverfitsASmallRecordedDataset) {
   torch::set_num_threads(1);
   torch::manual_seed(5);
@@ -436,10 +439,25 @@ TEST(WorldModel, SeedNetworkOverfitsASmallRecordedDataset) {
       torch::mse_loss(data.stack.select(1, cfg.map().frames() - 1).to(torch::kFloat).unsqueeze(1),
                       target)
           .item<double>();
-  std::printf("seed network 1-step map MSE: initial %.4f, trained %.4f, copy %.4f\n", initial,
-              trained, copy);
+  const double empty = torch::mse_loss(torch::zeros_like(target), target).item<double>();
+  torch::Tensor predicted;
+  {
+    torch::NoGradGuard no_grad;
+    predicted = model->forward({data.stack, data.velocity, data.goal, data.action}).next_map > 0.5;
+  }
+  const torch::Tensor occupied = target > 0.5;
+  const double overlap = (predicted & occupied).sum().item<double>();
+  const double either = (predicted | occupied).sum().item<double>();
+  const double iou = either > 0 ? overlap / either : 0.0;
+  std::printf(
+      "seed network 1-step map MSE: initial %.4f, trained %.4f, copy %.4f, empty map %.4f; "
+      "occupied cells: %.0f predicted, %.0f true, IoU %.3f\n",
+      initial, trained, copy, empty, predicted.sum().item<double>(), occupied.sum().item<double>(),
+      iou);
   EXPECT_LT(trained, 0.2 * initial);
   EXPECT_LT(trained, copy);
+  EXPECT_LT(trained, 0.5 * empty) << "no better than predicting every cell free";
+  EXPECT_GT(iou, 0.5) << "the predicted occupied cells are not where the occupied cells are";
 }
 
 }  // namespace

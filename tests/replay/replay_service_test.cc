@@ -2,13 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <string>
-#include <thread>
 
 #include "test_records.h"
 #include "tests/support/scratch_dir.h"
+#include "tests/support/wait_until.h"
 
 namespace socnav::replay {
 namespace {
@@ -19,6 +21,36 @@ using testing_records::MakeEpisode;
 using testing_records::MakeRecord;
 
 constexpr uint32_t kBeams = 16;
+
+// Cancels `service` on destruction, so that no sampler a failed test started stays blocked.
+class CancelOnExit {
+ public:
+  explicit CancelOnExit(ReplayService& service) : service_(service) {}
+  ~CancelOnExit() { service_.Cancel(); }
+  CancelOnExit(const CancelOnExit&) = delete;
+  CancelOnExit& operator=(const CancelOnExit&) = delete;
+
+ private:
+  ReplayService& service_;
+};
+
+// Whether, within 30 s, the Sample call behind `pending` is seen waiting in the rate limiter
+// `limiter` of the service's counters: that limiter counted `waits` calls that had to block while
+// the call has not returned.
+bool BlockedInSample(const ReplayService& service, const std::future<SampleResult>& pending,
+                     RateLimiterCounters ServiceCounters::*limiter, int64_t waits) {
+  const auto returned = [&] {
+    return pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+  };
+  bool blocked = false;
+  const bool settled = test_support::WaitUntil(
+      [&] {
+        blocked = (service.Counters().*limiter).sample_waits == waits && !returned();
+        return blocked || returned();
+      },
+      std::chrono::seconds(30));
+  return settled && blocked;
+}
 
 config::Config Cfg(uint64_t segment_bytes = 1 << 20) {
   config::Config cfg;
@@ -91,18 +123,33 @@ TEST(ReplayService, SamplingWaitsForMinSizeAndCancels) {
   std::mt19937_64 rng(1);
   service.InsertBatch(1, 1, Batch(1, 1));  // 2 transitions
   EXPECT_EQ(service.Sample(kEnvTable, 1, rng, milliseconds(20)).wait, WaitStatus::kTimeout);
-  std::thread inserter([&] {
-    std::this_thread::sleep_for(milliseconds(10));
-    service.InsertBatch(1, 2, Batch(1, 2));
+  EXPECT_EQ(service.Counters().env_limiter.sample_waits, 1);
+  // Whatever happens below, no sampler is left blocked when the test ends.
+  std::future<SampleResult> env_sample, model_sample;
+  const CancelOnExit cancel(service);
+
+  // Three samples wait (2 stored, min size 4) until a batch of 3 more is in.
+  std::mt19937_64 env_rng(2);
+  env_sample = std::async(std::launch::async, [&] {
+    return service.Sample(kEnvTable, 3, env_rng, std::chrono::seconds(60));
   });
-  EXPECT_EQ(service.Sample(kEnvTable, 3, rng, std::chrono::seconds(30)).items.size(), 3u);
-  inserter.join();
-  std::thread canceller([&] {
-    std::this_thread::sleep_for(milliseconds(10));
-    service.Cancel();
-  });
-  EXPECT_EQ(service.Sample(kModelTable, 1, rng).wait, WaitStatus::kCancelled);
-  canceller.join();
+  ASSERT_TRUE(BlockedInSample(service, env_sample, &ServiceCounters::env_limiter, 2));
+  ASSERT_TRUE(service.InsertBatch(1, 2, Batch(1, 2)).stored);
+  ASSERT_EQ(env_sample.wait_for(std::chrono::seconds(30)), std::future_status::ready)
+      << "the insert did not wake the sampler";
+  const SampleResult woken = env_sample.get();
+  EXPECT_EQ(woken.wait, WaitStatus::kOk);
+  EXPECT_EQ(woken.items.size(), 3u);
+
+  // A sample of the empty "model" table waits until Cancel.
+  model_sample =
+      std::async(std::launch::async, [&] { return service.Sample(kModelTable, 1, rng); });
+  ASSERT_TRUE(BlockedInSample(service, model_sample, &ServiceCounters::model_limiter, 1));
+  service.Cancel();
+  ASSERT_EQ(model_sample.wait_for(std::chrono::seconds(30)), std::future_status::ready)
+      << "Cancel did not wake the sampler";
+  EXPECT_EQ(model_sample.get().wait, WaitStatus::kCancelled);
+  EXPECT_EQ(service.Counters().env_limiter.sample_timeouts, 1);
 }
 
 TEST(ReplayService, StrictScheduleHoldsGUpdatesPerInsertAndUnpacedSamplesDoNotCount) {

@@ -1,6 +1,8 @@
 #pragma once
-// Polling with a deadline, for tests that wait on other threads or processes.
+// Polling with a deadline, for tests that wait on other threads or processes, and a time budget
+// shared by a test's waits so that their worst cases add up to less than its ctest timeout.
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 #include <thread>
@@ -17,5 +19,23 @@ inline bool WaitUntil(const std::function<bool()>& done,
   }
   return done();
 }
+
+// One budget for every wait of a test: each wait takes at most what is left of it, so however
+// slow the run, the waits together end within `total` of the budget's start.
+class WaitBudget {
+ public:
+  explicit WaitBudget(std::chrono::nanoseconds total)
+      : end_(std::chrono::steady_clock::now() + total) {}
+
+  // What is left of the budget, at most `cap` (zero once it is spent).
+  std::chrono::nanoseconds Left(
+      std::chrono::nanoseconds cap = std::chrono::nanoseconds::max()) const {
+    const auto left = end_ - std::chrono::steady_clock::now();
+    return std::clamp<std::chrono::nanoseconds>(left, std::chrono::nanoseconds::zero(), cap);
+  }
+
+ private:
+  std::chrono::steady_clock::time_point end_;
+};
 
 }  // namespace socnav::test_support

@@ -48,12 +48,20 @@ PolicyInput RandomInput(const config::Config& cfg, int64_t b) {
   return {laser, torch::rand({b, 2}), torch::rand({b, 2})};
 }
 
-void ExpectAllGradsNonZero(const torch::nn::Module& net, const std::string& what) {
+// Success when every parameter of `net` has a defined, non-zero gradient; else names each one
+// that has not.
+::testing::AssertionResult AllGradsNonZero(const torch::nn::Module& net) {
+  std::string missing;
   for (const auto& item : net.named_parameters()) {
     const torch::Tensor& grad = item.value().grad();
-    ASSERT_TRUE(grad.defined()) << what << " " << item.key();
-    EXPECT_GT(grad.norm().item<double>(), 0.0) << what << " " << item.key();
+    if (!grad.defined()) {
+      missing += " " + item.key() + " (no gradient)";
+    } else if (!(grad.norm().item<double>() > 0.0)) {
+      missing += " " + item.key() + " (zero gradient)";
+    }
   }
+  if (missing.empty()) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "parameters without a gradient:" << missing;
 }
 
 TEST(PolicyNetTest, ParameterCountsOfTheDefaultConfig) {
@@ -128,10 +136,10 @@ TEST_P(EveryEncoderTest, GradientsReachEveryParameter) {
   const PolicyInput in = RandomInput(cfg, 2);
   PolicyActor actor(cfg);
   actor.forward(in).sum().backward();
-  ExpectAllGradsNonZero(actor, "actor");
+  EXPECT_TRUE(AllGradsNonZero(actor)) << "actor";
   PolicyCritic critic(cfg);
   critic.forward(in, torch::rand({2, 2}) * 2 - 1).sum().backward();
-  ExpectAllGradsNonZero(critic, "critic");
+  EXPECT_TRUE(AllGradsNonZero(critic)) << "critic";
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, EveryEncoderTest,

@@ -19,7 +19,6 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -229,6 +228,14 @@ class Inbox {
     std::unique_lock<std::mutex> lock(mu_);
     return cv_.wait_for(lock, seconds(20), [&] { return got_.size() >= count; });
   }
+  // Waits until a policy of `version` arrived; false after 20 s.
+  bool WaitForVersion(uint64_t version) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, seconds(20), [&] {
+      return std::any_of(got_.begin(), got_.end(),
+                         [&](const ReceivedPolicy& p) { return p.version == version; });
+    });
+  }
   std::vector<ReceivedPolicy> got() {
     std::lock_guard<std::mutex> lock(mu_);
     return got_;
@@ -360,10 +367,19 @@ TEST(WeightsReceiver, ALateJoinerGetsTheNewestVersionAtOnce) {
   Inbox inbox;
   WeightsReceiver receiver(cfg, robot, "late", inbox.callback());
   ASSERT_TRUE(inbox.WaitFor(1));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // room for a wrong extra one
+  EXPECT_EQ(inbox.got()[0].version, 2u);
+  // No older one comes after it: the writer sends in order, so whatever it still had for the
+  // late joiner arrives before a version published now, and was accepted or counted stale.
+  publisher.Publish(*SeededActor(cfg, 3), 3);
+  ASSERT_TRUE(inbox.WaitForVersion(3));
   const std::vector<ReceivedPolicy> got = inbox.got();
-  ASSERT_EQ(got.size(), 1u);
+  ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0].version, 2u);
+  EXPECT_EQ(got[1].version, 3u);
+  const WeightsReceiverCounters c = receiver.counters();
+  EXPECT_EQ(c.accepted, 2u);
+  EXPECT_EQ(c.stale, 0u) << "version 1 reached the late joiner";
+  EXPECT_EQ(c.rejected, 0u);
   torch::NoGradGuard no_grad;
   const nn::PolicyInput input = RandomInput(cfg, 2);
   EXPECT_TRUE(torch::equal(got[0].actor->forward(input), newest->forward(input)));
