@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -41,6 +40,7 @@
 #include "sim/state_normalization.h"
 #include "tests/actors/actor_test_util.h"
 #include "tests/support/identities.h"
+#include "tests/support/run_command.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
@@ -503,13 +503,8 @@ TEST(SocnavRobotProcess, ExitsTwoWithoutAWeightsKey) {
   const std::string dir = test_support::FreshDir("robot", "nokey");
   const std::string path = dir + "/nokey.textproto";
   std::ofstream(path) << "robot { rate_hz: 10 }\n";
-  const std::string command = std::string(SOCNAV_ROBOT_BIN) + " --config " + path + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
+  const auto [out, status] =
+      test_support::RunCommand(std::string(SOCNAV_ROBOT_BIN) + " --config " + path);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_NE(out.find("socnav-robot: bad config: signing.key_directory: no weights key named"),
@@ -521,13 +516,8 @@ TEST(SocnavRobotProcess, ABadConfigExitsTwoNamingIt) {
   const std::string dir = test_support::FreshDir("robot", "bad");
   const std::string path = dir + "/bad.textproto";
   std::ofstream(path) << "robot { rate_hz: 0 }\n";
-  const std::string command = std::string(SOCNAV_ROBOT_BIN) + " --config " + path + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
+  const auto [out, status] =
+      test_support::RunCommand(std::string(SOCNAV_ROBOT_BIN) + " --config " + path);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_NE(out.find("socnav-robot: bad config:"), std::string::npos) << out;

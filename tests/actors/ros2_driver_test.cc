@@ -44,6 +44,7 @@
 #include "tests/actors/actor_test_util.h"
 #include "tests/support/child_process.h"
 #include "tests/support/identities.h"
+#include "tests/support/run_command.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/test_cluster.h"
 #include "tests/support/wait_until.h"
@@ -553,13 +554,8 @@ TEST(SocnavRobotOnRos2, DrivesAStandInRobotSwapsWeightsAndStopsWhenTheScansStop)
 
 // Runs socnav-robot with `env` and `args` until it exits; its exit code and output.
 std::pair<int, std::string> RunRobot(const std::string& env, const std::string& args) {
-  const std::string command = env + " " + SOCNAV_ROBOT_BIN + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  if (pipe == nullptr) return {-1, out};
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  return {test_support::ExitCode(pclose(pipe)), out};
+  const auto [out, status] = test_support::RunCommand(env + " " + SOCNAV_ROBOT_BIN + " " + args);
+  return {test_support::ExitCode(status), out};
 }
 
 TEST(SocnavRobotOnRos2, ABadRosDomainIdOrAHalfGoalExitsTwoNamingIt) {

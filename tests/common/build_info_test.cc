@@ -4,31 +4,23 @@
 #include "common/build_info.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <regex>
 #include <string>
-#include <utility>
+
+#include "tests/support/child_process.h"
+#include "tests/support/run_command.h"
 
 namespace socnav::common {
 namespace {
 
-// What `command` prints on stdout and its exit status.
-std::pair<std::string, int> RunCommand(const std::string& command) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {"", -1};
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  const int status = pclose(pipe);
-  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
-}
+using test_support::ExitCode;
+using test_support::RunCommand;
 
 TEST(BuildInfo, TheCommitIsTheCheckoutsHead) {
   const auto [head, status] =
       RunCommand(std::string("git -C ") + SOCNAV_SOURCE_DIR + " rev-parse --short=12 HEAD");
-  ASSERT_EQ(status, 0) << "the tests run from a git checkout";
+  ASSERT_EQ(ExitCode(status), 0) << "the tests run from a git checkout";
   const std::string commit(BuildCommit());
   EXPECT_TRUE(std::regex_match(commit, std::regex("[0-9a-f]{12}(-dirty)?"))) << commit;
   EXPECT_EQ(commit.substr(0, 12), head.substr(0, 12))
@@ -46,8 +38,8 @@ TEST(BuildInfo, EveryKindOfBinaryPrintsItWithVersionAndExitsZero) {
   for (const char* binary : {SOCNAV_CONFIG_BIN, SOCNAV_REPLAY_BIN, SOCNAV_SIM_BIN}) {
     const std::string path(binary);
     const std::string name = path.substr(path.rfind('/') + 1);
-    const auto [out, status] = RunCommand(path + " --version 2>&1");
-    EXPECT_EQ(status, 0) << out;
+    const auto [out, status] = RunCommand(path + " --version");
+    EXPECT_EQ(ExitCode(status), 0) << out;
     EXPECT_EQ(out, BuildInfoLine(name) + "\n");
   }
 }

@@ -145,4 +145,16 @@ class FdpWriter {
   bool closed_ = false;
 };
 
+// A float mostly in [-2, 2], sometimes anything (NaN, infinities): one flag, then the value.
+template <class IO>
+void VisitMostlyBoundedFloat(IO& io, float& v) {
+  bool bounded = v >= -2.0f && v <= 2.0f;
+  io.Bool(bounded);
+  if (bounded) {
+    io.Float(v, -2.0f, 2.0f);
+  } else {
+    io.AnyFloat(v);
+  }
+}
+
 }  // namespace socnav::fuzz

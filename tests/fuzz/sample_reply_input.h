@@ -20,6 +20,7 @@
 #include "idl/config.pb.h"
 #include "replay/imagined_codec.h"
 #include "replay/sample_batch.h"
+#include "tests/fuzz/fdp_io.h"
 
 namespace socnav::fuzz {
 
@@ -72,21 +73,9 @@ struct ReplyInput {
   uint64_t env_inserts = 0;
 };
 
-// A float mostly in [-2, 2], sometimes anything (NaN, infinities).
-template <class IO>
-void VisitValue(IO& io, float& v) {
-  bool bounded = v >= -2.0f && v <= 2.0f;
-  io.Bool(bounded);
-  if (bounded) {
-    io.Float(v, -2.0f, 2.0f);
-  } else {
-    io.AnyFloat(v);
-  }
-}
-
 template <class IO, std::size_t N>
 void VisitValues(IO& io, float (&values)[N]) {
-  for (float& v : values) VisitValue(io, v);
+  for (float& v : values) VisitMostlyBoundedFloat(io, v);
 }
 
 template <class IO>
@@ -112,7 +101,7 @@ void Visit(IO& io, ReplyInput& r) {
     VisitValues(io, t.next_velocity);
     VisitValues(io, t.next_goal);
     VisitValues(io, t.action);
-    VisitValue(io, t.reward);
+    VisitMostlyBoundedFloat(io, t.reward);
     io.Bool(t.terminal);
     io.Bool(t.truncated);
     io.Int(t.policy_version);

@@ -14,6 +14,7 @@
 #include "common/dds/sequence.h"
 #include "common/dds/wire_codec.h"
 #include "common/dds/wire_types.h"
+#include "tests/fuzz/fdp_io.h"
 
 namespace socnav::fuzz {
 
@@ -40,18 +41,6 @@ struct BatchInput {
   std::vector<uint16_t> scan_mm;
 };
 
-// A float mostly in [-2, 2], sometimes anything (NaN, infinities).
-template <class IO>
-void VisitNumber(IO& io, float& v) {
-  bool bounded = v >= -2.0f && v <= 2.0f;
-  io.Bool(bounded);
-  if (bounded) {
-    io.Float(v, -2.0f, 2.0f);
-  } else {
-    io.AnyFloat(v);
-  }
-}
-
 // A column of up to `width` x kBatchMaxSteps (+1, to reach past it) values.
 template <class IO, class T>
 void VisitColumn(IO& io, std::vector<T>& column, std::size_t width) {
@@ -60,7 +49,7 @@ void VisitColumn(IO& io, std::vector<T>& column, std::size_t width) {
   column.resize(length);
   for (T& v : column) {
     if constexpr (std::is_floating_point_v<T>) {
-      VisitNumber(io, v);
+      VisitMostlyBoundedFloat(io, v);
     } else if constexpr (std::is_same_v<T, uint8_t>) {
       bool set = v != 0;
       io.Bool(set);

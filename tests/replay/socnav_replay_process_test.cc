@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -30,6 +29,7 @@
 #include "replay/dds_replay_server.h"
 #include "tests/replay/test_records.h"
 #include "tests/support/child_process.h"
+#include "tests/support/run_command.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/wait_until.h"
 
@@ -161,16 +161,6 @@ std::filesystem::path NewestSegment(const std::string& dir) {
   return newest;
 }
 
-// Runs `command` through popen; its output (stdout and stderr) and wait status.
-std::pair<std::string, int> RunCommand(const std::string& command) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (pipe && fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pipe ? pclose(pipe) : -1;
-  return {out, status};
-}
-
 TEST(SocnavReplayProcess, WatermarkedBatchesSurviveKill9AndATruncatedSegmentIsRecovered) {
   constexpr uint32_t kDomain = 205;
   constexpr uint32_t kActor = 4;
@@ -249,8 +239,8 @@ TEST(SocnavReplayProcess, StepsOfAPolicyNewerThanThePublishedOneAreDropped) {
 TEST(SocnavReplayProcess, BadConfigExits2WithOneLine) {
   const std::string dir = test_support::FreshDir("replay_process", "bad_config");
   const std::string config = WriteConfig(dir, "laser { beams: 0 }\n");
-  const auto [out, status] =
-      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config + " --run-dir " + dir);
+  const auto [out, status] = test_support::RunCommand(std::string(SOCNAV_REPLAY_BIN) +
+                                                      " --config " + config + " --run-dir " + dir);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_EQ(out.rfind("socnav-replay: bad config: " + config + ":1:", 0), 0u) << out;
@@ -261,14 +251,15 @@ TEST(SocnavReplayProcess, ADurationThatNeverEndsOrADirectoryAsConfigExits2) {
   const std::string dir = test_support::FreshDir("replay_process", "bad_options");
   const std::string config = WriteConfig(dir, GoodConfig());
   for (const char* duration : {"nan", "inf", "-1"}) {
-    const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
-                                          " --run-dir " + dir + " --duration-s " + duration);
+    const auto [out, status] =
+        test_support::RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
+                                 " --run-dir " + dir + " --duration-s " + duration);
     ASSERT_TRUE(WIFEXITED(status)) << duration;
     EXPECT_EQ(WEXITSTATUS(status), 2) << duration << ": " << out;
     EXPECT_NE(out.find("--duration-s"), std::string::npos) << out;
   }
-  const auto [out, status] =
-      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + dir + " --run-dir " + dir);
+  const auto [out, status] = test_support::RunCommand(std::string(SOCNAV_REPLAY_BIN) +
+                                                      " --config " + dir + " --run-dir " + dir);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2) << out;
   EXPECT_NE(out.find("is a directory"), std::string::npos) << out;
@@ -301,8 +292,8 @@ TEST(SocnavReplayProcess, ALogOfOtherLaserSettingsExits2AndKeepsEverySegment) {
   const std::string wider_config = dir + "/wider.textproto";
   std::ofstream(wider_config) << wider;
   const auto [out, status] =
-      RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + wider_config + " --run-dir " +
-                 dir + " --domain " + std::to_string(kDomain));
+      test_support::RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + wider_config +
+                               " --run-dir " + dir + " --domain " + std::to_string(kDomain));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2) << out;
   EXPECT_NE(out.find("scans of 90 beams, the config's laser.beams is 180"), std::string::npos)
@@ -328,8 +319,9 @@ TEST(SocnavReplayProcess, ReceiveBufferTheKernelRefusesExits3) {
   }
   const std::string dir = test_support::FreshDir("replay_process", "no_domain");
   const std::string config = WriteConfig(dir, "dds { receive_buffer_mb: 1024 }\n");
-  const auto [out, status] = RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
-                                        " --run-dir " + dir + " --domain 207");
+  const auto [out, status] =
+      test_support::RunCommand(std::string(SOCNAV_REPLAY_BIN) + " --config " + config +
+                               " --run-dir " + dir + " --domain 207");
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 3);
   EXPECT_EQ(out.rfind("socnav-replay: cannot create DDS domain 207: ", 0), 0u) << out;

@@ -1,13 +1,13 @@
 // Runs the socnav-sim binary as a user would and checks its exit codes, messages and files.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "tests/support/child_process.h"
+#include "tests/support/run_command.h"
 #include "tests/support/scratch_dir.h"
 
 namespace {
@@ -20,13 +20,9 @@ struct Result {
 };
 
 Result RunSim(const std::string& args) {
-  const std::string cmd = std::string(SOCNAV_SIM_BIN) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string output;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof(buf), pipe)) output.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  const auto [output, status] =
+      socnav::test_support::RunCommand(std::string(SOCNAV_SIM_BIN) + " " + args);
+  return {socnav::test_support::ExitCode(status), output};
 }
 
 TEST(SocnavSimCli, BadConfigExits2NamingFileLineAndField) {
