@@ -2,7 +2,8 @@
 if(Torch_FOUND)
 # --- world model ---
 add_library(socnav_world_model STATIC ego_motion.cc world_model.cc lean_map_net.cc reference_map_net.cc
-                                      early_stop.cc ensemble.cc rollout.cc angle_range_lstm.cc)
+                                      early_stop.cc ensemble.cc rollout.cc angle_range_lstm.cc
+                                      map_metrics.cc)
 target_include_directories(socnav_world_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_world_model PUBLIC socnav_sim_core socnav_sim_encoders
                                                 ${TORCH_LIBRARIES})

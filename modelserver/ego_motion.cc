@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "sim/geometry.h"
 #include "sim/state_normalization.h"
@@ -103,6 +104,32 @@ torch::Tensor EgoMotion::Warp(const torch::Tensor& maps, const torch::Tensor& th
     options.mode(torch::kBilinear);
   }
   return F::grid_sample(maps, grid, options);
+}
+
+torch::Tensor EgoMotion::KinematicCopy(const torch::Tensor& newest_map,
+                                       const torch::Tensor& velocity, const torch::Tensor& goal,
+                                       const torch::Tensor& actions) const {
+  if (newest_map.dim() != 3 || actions.dim() != 3 || actions.size(0) != newest_map.size(0) ||
+      actions.size(2) != 2) {
+    throw std::invalid_argument(
+        "EgoMotion::KinematicCopy: needs maps [B, rows, cols] and actions [B, k, 2] of one batch");
+  }
+  const int64_t batch = newest_map.size(0);
+  const torch::Tensor maps = newest_map.to(torch::kFloat).unsqueeze(1);
+  const torch::Tensor affine_row =
+      torch::tensor({0.0f, 0.0f, 1.0f}).view({1, 1, 3}).expand({batch, 1, 3});
+  torch::Tensor composed = torch::eye(3).expand({batch, 3, 3});
+  torch::Tensor v = velocity.to(torch::kFloat);
+  torch::Tensor g = goal.to(torch::kFloat);
+  std::vector<torch::Tensor> copies;
+  for (int64_t t = 0; t < actions.size(1); ++t) {
+    const EgoBatch ego = Compute(v, g, actions.select(1, t).to(torch::kFloat).contiguous());
+    composed = composed.bmm(torch::cat({ego.theta, affine_row}, 1));
+    copies.push_back(Warp(maps, composed.narrow(1, 0, 2), /*nearest=*/true).squeeze(1).ge(0.5));
+    v = ego.next_velocity;
+    g = ego.next_goal;
+  }
+  return torch::stack(copies, 1).to(torch::kUInt8);
 }
 
 }  // namespace socnav::modelserver

@@ -49,6 +49,14 @@ class EgoMotion {
   // theta from Compute: bilinear (differentiable) or nearest (keeps binary maps binary).
   static torch::Tensor Warp(const torch::Tensor& maps, const torch::Tensor& theta, bool nearest);
 
+  // The kinematic copy, the baseline a learned map must beat: newest maps [B, rows, cols] moved
+  // into the robot frame after each of the k actions [B, k, 2] from velocity and goal [B, 2] (one
+  // nearest warp by the composed motions, so static obstacles land exactly where they are and
+  // moving ones stay frozen): uint8 0/1 maps [B, k, rows, cols]. Throws std::invalid_argument on
+  // other shapes.
+  torch::Tensor KinematicCopy(const torch::Tensor& newest_map, const torch::Tensor& velocity,
+                              const torch::Tensor& goal, const torch::Tensor& actions) const;
+
   double step_s() const { return step_s_; }
 
  private:

@@ -12,6 +12,7 @@
 #include "common/config_loader.h"
 #include "modelserver/ego_motion.h"
 #include "modelserver/ensemble.h"
+#include "modelserver/map_metrics.h"
 #include "sim/crowd_env.h"
 #include "sim/encoders.h"
 #include "sim/scripted_policy.h"
@@ -135,6 +136,121 @@ TEST_F(WorldModelWarp, ArcMotionMatchesTheKinematicsEverywhere) {
     const sim::Velocity current{v(rng), w(rng)};
     Check(current, current, x(rng), y(rng));
   }
+}
+
+// The map of static obstacles `map0` (frame 0, [rows, cols]) as seen from `pose` (in frame 0),
+// cell by cell from the pixel convention of sim/encoders.h; a cell whose centre does not land on
+// a pixel centre of frame 0 (within 1e-3 px) takes the nearest one, and -1 marks such a cell.
+torch::Tensor SeenFrom(const torch::Tensor& map0, const config::MapConfig& map,
+                       const sim::Pose2& pose, bool* all_on_centres) {
+  const int64_t rows = map.rows();
+  const int64_t cols = map.cols();
+  const double res = map.resolution_m();
+  torch::Tensor out = torch::zeros({rows, cols}, torch::kUInt8);
+  *all_on_centres = true;
+  for (int64_t r = 0; r < rows; ++r) {
+    for (int64_t c = 0; c < cols; ++c) {
+      const sim::Vec2 local{(rows - r - 0.5) * res, (cols / 2.0 - c - 0.5) * res};
+      const sim::Vec2 p = sim::ToWorld(pose, local);
+      const double r0 = rows - 0.5 - p.x / res;
+      const double c0 = cols / 2.0 - 0.5 - p.y / res;
+      const int64_t ri = std::lround(r0);
+      const int64_t ci = std::lround(c0);
+      if (std::abs(r0 - ri) > 1e-3 || std::abs(c0 - ci) > 1e-3) *all_on_centres = false;
+      if (ri >= 0 && ri < rows && ci >= 0 && ci < cols) out[r][c] = map0[ri][ci];
+    }
+  }
+  return out;
+}
+
+TEST(KinematicCopy, MovesAStaticMapExactlyUnderATranslatedAndRotatedRobot) {
+  // Step 1 drives 8 px straight ahead; steps 2 and 3 turn 45 degrees each on a 10 px radius,
+  // so after step 3 the robot has moved (18, 10) px and turned 90 degrees: every pixel centre
+  // lands on a pixel centre, and only one warp by the composed motion copies it exactly (two
+  // nearest warps would round at the 45 degree pose in between).
+  config::Config cfg = Smoke();
+  config::SimConfig& sim = *cfg.mutable_sim();
+  sim.set_step_s(M_PI / 6.0);
+  sim.set_max_v(2.0);
+  sim.set_max_w(1.5);
+  sim.set_max_dv(10.0);
+  sim.set_max_dw(10.0);
+  config::MapConfig& map = *cfg.mutable_map();
+  map.set_rows(24);
+  map.set_cols(32);
+  map.set_resolution_m(0.1);
+  const EgoMotion ego(sim, map);
+  const sim::Velocity straight{0.8 / sim.step_s(), 0.0};
+  const sim::Velocity turn{1.5, 1.5};
+  const Motion first = MakeMotion(sim, straight, straight);
+  const Motion turning = MakeMotion(sim, turn, turn);
+  const torch::Tensor actions = torch::stack({first.action, turning.action, turning.action}, 1);
+
+  torch::manual_seed(3);
+  const torch::Tensor map0 = torch::rand({map.rows(), map.cols()}).lt(0.15).to(torch::kUInt8);
+  const torch::Tensor copy =
+      ego.KinematicCopy(map0.unsqueeze(0), first.velocity, torch::tensor({{0.5f, 0.5f}}), actions);
+  ASSERT_EQ(copy.sizes(), (std::vector<int64_t>{1, 3, map.rows(), map.cols()}));
+  ASSERT_EQ(copy.scalar_type(), torch::kUInt8);
+
+  sim::Pose2 pose;
+  const sim::Velocity velocities[] = {straight, turn, turn};
+  for (int64_t t = 0; t < 3; ++t) {
+    pose = sim::IntegrateUnicycle(pose, velocities[t], sim.step_s());
+    bool on_centres = false;
+    const torch::Tensor want = SeenFrom(map0, map, pose, &on_centres);
+    const torch::Tensor got = copy[0][t];
+    const int64_t wrong = got.ne(want).sum().item<int64_t>();
+    if (t == 1) {
+      // At 45 degrees cell centres fall between pixels; nearest sampling in float and the
+      // rounding here in double may pick different neighbours only where a centre lies within
+      // float error of a pixel boundary.
+      EXPECT_FALSE(on_centres);
+      EXPECT_LE(wrong, 3) << "step 2";
+      continue;
+    }
+    EXPECT_TRUE(on_centres) << "step " << t + 1 << " should map pixels onto pixels";
+    EXPECT_EQ(wrong, 0) << "step " << t + 1;
+    EXPECT_GT(want.sum().item<int64_t>(), 20) << "step " << t + 1 << " sees too few obstacles";
+  }
+  EXPECT_NEAR(pose.x, 1.8, 1e-9);
+  EXPECT_NEAR(pose.y, 1.0, 1e-9);
+  EXPECT_NEAR(pose.yaw, M_PI / 2.0, 1e-9);
+}
+
+TEST(KinematicCopy, RejectsActionsOfAnotherBatch) {
+  const config::Config cfg = Smoke();
+  const EgoMotion ego(cfg.sim(), cfg.map());
+  const torch::Tensor maps = torch::zeros({2, cfg.map().rows(), cfg.map().cols()});
+  EXPECT_THROW(
+      ego.KinematicCopy(maps, torch::zeros({2, 2}), torch::zeros({2, 2}), torch::zeros({3, 1, 2})),
+      std::invalid_argument);
+}
+
+TEST(MapMetrics, CountsOccupiedCellsAndTheMovingOnes) {
+  // Step 1: predicted occupied (>= 0.5) at (0,0) and (1,0), truly occupied at (0,0) and (1,1);
+  // the copy has only (0,0), so (1,1) is the one moving cell. Step 2: nothing anywhere.
+  const torch::Tensor predicted =
+      torch::tensor({0.9f, 0.2f, 0.6f, 0.3f, 0.1f, 0.1f, 0.1f, 0.1f}).view({1, 2, 2, 2});
+  const torch::Tensor truth =
+      torch::tensor({1, 0, 0, 1, 0, 0, 0, 0}, torch::kUInt8).view({1, 2, 2, 2});
+  const torch::Tensor copy =
+      torch::tensor({1, 0, 0, 0, 0, 0, 0, 0}, torch::kUInt8).view({1, 2, 2, 2});
+  const std::vector<MapMetrics> m = StepwiseMapMetrics(predicted, truth, copy);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_NEAR(m[0].mse, (0.01 + 0.04 + 0.36 + 0.49) / 4.0, 1e-6);
+  EXPECT_DOUBLE_EQ(m[0].precision, 0.5);
+  EXPECT_DOUBLE_EQ(m[0].recall, 0.5);
+  EXPECT_DOUBLE_EQ(m[0].iou, 1.0 / 3.0);
+  EXPECT_NEAR(m[0].moving_mse, 0.49, 1e-6);
+  EXPECT_DOUBLE_EQ(m[0].moving_fraction, 0.25);
+  EXPECT_NEAR(m[1].mse, 0.01, 1e-6);
+  EXPECT_TRUE(std::isnan(m[1].precision));
+  EXPECT_TRUE(std::isnan(m[1].recall));
+  EXPECT_TRUE(std::isnan(m[1].iou));
+  EXPECT_TRUE(std::isnan(m[1].moving_mse));
+  EXPECT_DOUBLE_EQ(m[1].moving_fraction, 0.0);
+  EXPECT_THROW(StepwiseMapMetrics(predicted, truth.select(1, 0), copy), std::invalid_argument);
 }
 
 // Ranges from pose `pose` to the world wall x = wall_x for every beam (range_max: no return).
