@@ -1,7 +1,8 @@
 #pragma once
-// MBPO's held-out early stop, shared by the ensemble's members (ensemble.h) and the prediction
-// study (prediction_study.h): what counts as a better held-out loss, and the weight snapshots
-// that bring back the best epoch's weights.
+// Held-out early stop, shared by the ensemble's members (ensemble.h, MBPO's: a better loss is
+// 1 % lower) and the prediction study (prediction_study.h, to convergence: any lower loss is a
+// new best): the ensemble's threshold, and the weight snapshots that bring back the best
+// epoch's weights.
 
 #include <torch/torch.h>
 
@@ -9,7 +10,7 @@
 
 namespace socnav::modelserver {
 
-// An epoch improves on the best held-out loss when it is this much (1 %) lower.
+// An ensemble member's epoch improves on its best held-out loss when it is this much (1 %) lower.
 inline constexpr double kMinRelativeImprovement = 0.01;
 
 // Copies of every parameter and buffer of `module`, in its own order.

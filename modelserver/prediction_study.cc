@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -70,12 +71,12 @@ uint64_t Mix(uint64_t x) {
 // Throws std::invalid_argument unless every option is in range.
 void CheckOptions(const PredictionStudyOptions& o) {
   if (o.steps < 1 || o.max_sequences < 1 || o.max_epochs < 1 || o.patience < 1 ||
-      o.lstm_hidden < 1 || !(o.lstm_lr > 0.0) || !(o.holdout_fraction > 0.0) ||
+      o.min_epochs < 0 || o.lstm_hidden < 1 || !(o.lstm_lr > 0.0) || !(o.holdout_fraction > 0.0) ||
       !(o.test_fraction > 0.0) || !(o.holdout_fraction + o.test_fraction < 1.0)) {
     throw std::invalid_argument(
         "prediction study: steps, max_sequences, max_epochs, patience and lstm_hidden must be at "
-        "least 1, lstm_lr positive, and the held-out and test fractions positive with a sum "
-        "below 1");
+        "least 1, min_epochs at least 0, lstm_lr positive, and the held-out and test fractions "
+        "positive with a sum below 1");
   }
 }
 
@@ -185,9 +186,9 @@ WorldModelInput InputRows(const TransitionDataset& d, const torch::Tensor& rows)
 // The minibatch loss of rows `rows` (int64) of a training split.
 using BatchLossFn = std::function<torch::Tensor(const torch::Tensor& rows)>;
 
-// Minibatch epochs over `rows` training rows in a seeded order until options.patience epochs in
-// a row bring no 1 % lower `holdout_loss` than the best so far (or options.max_epochs); ends with
-// the weights of the best epoch.
+// Minibatch epochs over `rows` training rows in a seeded order until, after options.min_epochs,
+// options.patience epochs in a row bring no `holdout_loss` below the best so far (or
+// options.max_epochs); ends with the weights of the best epoch.
 FitReport FitUntilConverged(torch::nn::Module& module, torch::optim::Optimizer& optimizer,
                             int64_t rows, int64_t batch_size, const BatchLossFn& batch_loss,
                             const std::function<double()>& holdout_loss,
@@ -221,13 +222,14 @@ FitReport FitUntilConverged(torch::nn::Module& module, torch::optim::Optimizer& 
     report.train_loss.push_back(sum / static_cast<double>(batches));
     const double loss = holdout_loss();
     report.holdout_loss.push_back(loss);
-    stale_epochs = loss < best * (1.0 - kMinRelativeImprovement) ? 0 : stale_epochs + 1;
+    ++stale_epochs;
     if (loss < best) {
       best = loss;
       best_state = CloneState(module);
       report.best_epoch = report.epochs;
+      stale_epochs = 0;
     }
-    if (stale_epochs >= options.patience) {
+    if (stale_epochs >= options.patience && report.epochs >= options.min_epochs) {
       report.converged = true;
       break;
     }
@@ -328,16 +330,32 @@ WorldModelInput FirstSteps(const MapSequence& seq) {
 // A table row of per-step errors [k] and their mean.
 PredictionRow MseRow(std::string model, std::string space, const torch::Tensor& step_mse,
                      std::optional<double> transitions_per_s = std::nullopt) {
-  PredictionRow row{std::move(model), std::move(space), {}, 0.0, transitions_per_s};
+  PredictionRow row{std::move(model), std::move(space), {}, 0.0, transitions_per_s, {}};
   const torch::Tensor values = step_mse.to(torch::kDouble).contiguous();
   row.step_mse.assign(values.data_ptr<double>(), values.data_ptr<double>() + values.numel());
   row.mean_mse = values.mean().item<double>();
   return row;
 }
 
+// The test sequences of the study in map space: their true maps and kinematic copies [S, k, rows,
+// cols] (uint8).
+struct MapTest {
+  MapSequence sequences;
+  torch::Tensor copy;
+};
+
+// An obstacle-map row of predicted maps [S, k, rows, cols]: their per-step MSE and MapMetrics.
+PredictionRow MapRow(std::string model, const torch::Tensor& predicted, const MapTest& test,
+                     std::optional<double> transitions_per_s = std::nullopt) {
+  PredictionRow row = MseRow(std::move(model), "obstacle map",
+                             StepwiseMse(predicted, test.sequences.targets), transitions_per_s);
+  row.map_metrics = StepwiseMapMetrics(predicted, test.sequences.targets, test.copy);
+  return row;
+}
+
 // Trains and evaluates one world-model architecture on the study's splits; adds its row.
 FitReport StudyWorldModel(config::WorldModelArchitecture architecture,
-                          const ExportedSequences& data, const MapSequence& test,
+                          const ExportedSequences& data, const MapTest& map_test,
                           const config::Config& cfg, const PredictionStudyOptions& options,
                           std::vector<PredictionRow>* rows) {
   torch::manual_seed(options.seed);
@@ -345,6 +363,7 @@ FitReport StudyWorldModel(config::WorldModelArchitecture architecture,
   model_options.architecture = architecture;
   WorldModel model(model_options, cfg);
   const FitReport fit = TrainWorldModel(*model, data.train, data.holdout, cfg, options);
+  const MapSequence& test = map_test.sequences;
   const torch::Tensor predicted = PredictMapSequence(*model, test);
   const WorldModelInput first = FirstSteps(test);
   const int64_t n = first.action.size(0);
@@ -358,14 +377,54 @@ FitReport StudyWorldModel(config::WorldModelArchitecture architecture,
       },
       n);
   const bool configured = architecture == cfg.world_model().architecture();
-  rows->push_back(MseRow("world model " + config::WorldModelArchitecture_Name(architecture) +
+  rows->push_back(MapRow("world model " + config::WorldModelArchitecture_Name(architecture) +
                              (configured ? " (config)" : ""),
-                         "obstacle map", StepwiseMse(predicted, test.targets), rate));
+                         predicted, map_test, rate));
   return fit;
 }
 
-// An error as the table shows it (the paper's four decimals).
-std::string FormatMse(double value) { return fmt::format("{:.4f}", value); }
+// An error as the table shows it (the paper's four decimals; a ratio with nothing to count: —).
+std::string FormatMse(double value) {
+  return std::isnan(value) ? std::string("—") : fmt::format("{:.4f}", value);
+}
+
+// The mean of the finite values of `values` (NaN when there is none).
+double FiniteMean(const std::vector<double>& values) {
+  double sum = 0.0;
+  int count = 0;
+  for (const double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v;
+    ++count;
+  }
+  return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The MapMetrics beyond the MSE, as the tables name them, and how each reads one step.
+struct MetricColumn {
+  const char* markdown;
+  const char* csv;
+  double (*of)(const MapMetrics&);
+};
+constexpr MetricColumn kMetricColumns[] = {
+    {"precision at 0.5", "precision", [](const MapMetrics& m) { return m.precision; }},
+    {"recall at 0.5", "recall", [](const MapMetrics& m) { return m.recall; }},
+    {"IoU at 0.5", "iou", [](const MapMetrics& m) { return m.iou; }},
+    {"MSE on moving cells", "moving_mse", [](const MapMetrics& m) { return m.moving_mse; }}};
+
+// The report's trainings with the names the tables give them.
+std::array<std::pair<const char*, const FitReport*>, 3> Fits(const PredictionStudyReport& report) {
+  return {{{"world model LEAN", &report.lean},
+           {"world model SEED", &report.seed},
+           {"angle-range LSTM", &report.lstm}}};
+}
+
+// One metric of `row` per step.
+std::vector<double> MetricSteps(const PredictionRow& row, const MetricColumn& column) {
+  std::vector<double> out;
+  for (const MapMetrics& m : row.map_metrics) out.push_back(column.of(m));
+  return out;
+}
 
 // The sizes of `split`.
 SplitSize SizeOf(const SequenceSplit& split) {
@@ -529,7 +588,11 @@ PredictionStudyReport RunPredictionStudy(const config::Config& cfg, const std::s
   report.holdout = SizeOf(data.holdout);
   report.test = SizeOf(data.test);
 
-  const MapSequence map_test = data.test.Maps();
+  const EgoMotion ego(cfg.sim(), cfg.map());
+  MapTest map_test{data.test.Maps(), {}};
+  const torch::Tensor newest = map_test.sequences.stack.select(1, cfg.map().frames() - 1);
+  map_test.copy = ego.KinematicCopy(newest, map_test.sequences.velocity, map_test.sequences.goal,
+                                    map_test.sequences.actions);
   const AngleRangeSequence scan_test = data.test.AngleRanges();
   report.lean = StudyWorldModel(config::LEAN, data, map_test, cfg, options, &report.rows);
   report.seed = StudyWorldModel(config::SEED, data, map_test, cfg, options, &report.rows);
@@ -539,7 +602,6 @@ PredictionStudyReport RunPredictionStudy(const config::Config& cfg, const std::s
   lstm_options.hidden = options.lstm_hidden;
   AngleRangeLstm lstm(lstm_options);
   report.lstm = TrainAngleRangeLstm(*lstm, data.train, data.holdout, cfg, options);
-  const EgoMotion ego(cfg.sim(), cfg.map());
   const torch::Tensor predicted_scans =
       PredictAngleRangeSequence(*lstm, scan_test, ego, cfg.laser());
   const double lstm_rate = TransitionsPerSecond(
@@ -558,24 +620,29 @@ PredictionStudyReport RunPredictionStudy(const config::Config& cfg, const std::s
   report.render_empty_from = PickEmptyThreshold(*lstm, data.holdout, cfg);
   const torch::Tensor drawn =
       RenderSequences(MarkEmpty(predicted_scans, report.render_empty_from), cfg);
-  report.rows.push_back(MseRow(
+  report.rows.push_back(MapRow(
       fmt::format("angle-range LSTM drawn as maps (bins >= {} empty)", report.render_empty_from),
-      "obstacle map", StepwiseMse(drawn, map_test.targets)));
-  report.rows.push_back(
-      MseRow("true angle-range scans drawn as maps (reference)", "obstacle map",
-             StepwiseMse(RenderSequences(scan_test.targets, cfg), map_test.targets)));
-  report.rows.push_back(MseRow("empty map (reference)", "obstacle map",
-                               StepwiseMse(torch::zeros_like(map_test.targets), map_test.targets)));
+      drawn, map_test));
+  report.rows.push_back(MapRow("true angle-range scans drawn as maps (reference)",
+                               RenderSequences(scan_test.targets, cfg), map_test));
+  const torch::Tensor& targets = map_test.sequences.targets;
+  report.rows.push_back(MapRow("empty map (reference)", torch::zeros_like(targets), map_test));
+  report.rows.push_back(MapRow("newest map as it is (reference)",
+                               newest.unsqueeze(1).expand_as(targets).contiguous(), map_test));
+  report.rows.push_back(MapRow("kinematic copy: newest map moved by the ego motion (reference)",
+                               map_test.copy, map_test));
   report.rows.push_back({"paper Table I: obstacle map (one number)",
                          "not stated",
                          {},
                          kPaperObstacleMapMse,
-                         std::nullopt});
+                         std::nullopt,
+                         {}});
   report.rows.push_back({"paper Table I: angle range (one number)",
                          "not stated",
                          {},
                          kPaperAngleRangeMse,
-                         std::nullopt});
+                         std::nullopt,
+                         {}});
   return report;
 }
 
@@ -617,21 +684,54 @@ std::string FormatPredictionMarkdown(const PredictionStudyReport& report) {
       "bin counting as empty from {} on (the threshold of {{{}}} with the lowest map-space MSE on "
       "the held-out split's one-step predictions). The true scans drawn the same way show what "
       "the angle-range representation itself loses in map space; the empty map is the error "
-      "of predicting no obstacle at all.\n\n",
+      "of predicting no obstacle at all, the newest map as it is that of predicting no change, "
+      "and the kinematic copy (the newest map moved by the ego motion the recorded actions "
+      "compute, one nearest warp per step by the composed motions) that of a world where "
+      "nothing but the robot moves: static obstacles land where they are, moving ones stay "
+      "frozen. A learned model earns its keep by beating the copy.\n\n",
       report.render_empty_from,
       fmt::join(std::begin(kEmptyThresholds), std::end(kEmptyThresholds), ", "));
+  // Every obstacle-map row is measured against the same copy, so any of them has the fraction.
+  std::vector<double> moving_fraction;
+  for (const PredictionRow& row : report.rows) {
+    if (row.map_metrics.empty()) continue;
+    for (const MapMetrics& m : row.map_metrics) moving_fraction.push_back(m.moving_fraction);
+    break;
+  }
+  md += fmt::format(
+      "## Occupied and moving cells\n\nMSE rewards predicting nothing on sparse maps, so the "
+      "obstacle-map rows also show precision, recall and IoU of the occupied cells (predicted "
+      "occupied: probability >= 0.5), and the MSE on the moving cells: those where the "
+      "kinematic copy and the true map differ (of all test cells, per step: {:.4f}). That is "
+      "what the model exists to predict; the copy's own error there is 1 by construction, and "
+      "its MSE over all cells is that fraction. —: nothing to count (e.g. the empty map "
+      "predicts no occupied cell).\n\n| model | figure |",
+      fmt::join(moving_fraction, ", "));
+  for (int64_t step = 1; step <= o.steps; ++step) md += fmt::format(" step {} |", step);
+  md += " mean |\n|---|---|";
+  for (int64_t step = 0; step <= o.steps; ++step) md += "---:|";
+  md += "\n";
+  for (const PredictionRow& row : report.rows) {
+    if (row.map_metrics.empty()) continue;
+    for (const MetricColumn& column : kMetricColumns) {
+      const std::vector<double> steps = MetricSteps(row, column);
+      md += fmt::format("| {} | {} |", row.model, column.markdown);
+      for (const double v : steps) md += " " + FormatMse(v) + " |";
+      md += " " + FormatMse(FiniteMean(steps)) + " |\n";
+    }
+  }
+  md += "\n";
   md += fmt::format(
       "## Training\n\nEach model on the train split's one-step transitions (Adam, minibatches "
       "of world_model.batch_size; world models at world_model.lr and their weighted loss, the "
-      "LSTM at {} with the MSE of the next scan) until {} epochs in a row bring no 1 % lower "
-      "held-out loss (at most {} epochs), keeping the best epoch's weights.\n\n"
+      "LSTM at {} with the MSE of the next scan) to convergence: after at least {} epochs, "
+      "until {} epochs in a row bring no new best held-out loss (any lower value counts; at "
+      "most {} epochs), keeping the best epoch's weights. Each epoch's losses: "
+      "table1_training.csv.\n\n"
       "| model | train transitions | epochs | best epoch | converged | held-out loss before | "
       "best held-out loss |\n|---|---:|---:|---:|---|---:|---:|\n",
-      o.lstm_lr, o.patience, o.max_epochs);
-  const std::pair<std::string, const FitReport*> fits[] = {{"world model LEAN", &report.lean},
-                                                           {"world model SEED", &report.seed},
-                                                           {"angle-range LSTM", &report.lstm}};
-  for (const auto& [name, fit] : fits) {
+      o.lstm_lr, o.min_epochs, o.patience, o.max_epochs);
+  for (const auto& [name, fit] : Fits(report)) {
     md += fmt::format("| {} | {} | {} | {} | {} | {:.6g} | {:.6g} |\n", name, fit->rows,
                       fit->epochs, fit->best_epoch, fit->converged ? "yes" : "no (max epochs)",
                       fit->holdout_loss.front(), fit->best_holdout_loss());
@@ -640,19 +740,39 @@ std::string FormatPredictionMarkdown(const PredictionStudyReport& report) {
 }
 
 std::string FormatPredictionCsv(const PredictionStudyReport& report) {
-  std::string csv = "model,space";
+  std::string csv = "model,space,metric";
   for (int64_t step = 1; step <= report.options.steps; ++step) {
     csv += fmt::format(",step_{}", step);
   }
   csv += ",mean,transitions_per_s\n";
   for (const PredictionRow& row : report.rows) {
-    csv += fmt::format("{},{}", row.model, row.space);
+    csv += fmt::format("{},{},mse", row.model, row.space);
     for (int64_t step = 0; step < report.options.steps; ++step) {
       csv += row.step_mse.empty() ? "," : fmt::format(",{:.6g}", row.step_mse[step]);
     }
     csv += fmt::format(
         ",{:.6g},{}\n", row.mean_mse,
         row.transitions_per_s ? fmt::format("{:.6g}", *row.transitions_per_s) : std::string());
+    if (row.map_metrics.empty()) continue;
+    for (const MetricColumn& column : kMetricColumns) {
+      const std::vector<double> steps = MetricSteps(row, column);
+      csv += fmt::format("{},{},{}", row.model, row.space, column.csv);
+      for (const double v : steps) csv += fmt::format(",{:.6g}", v);
+      csv += fmt::format(",{:.6g},\n", FiniteMean(steps));
+    }
+  }
+  return csv;
+}
+
+std::string FormatTrainingCsv(const PredictionStudyReport& report) {
+  std::string csv = "model,epoch,train_loss,holdout_loss,best\n";
+  for (const auto& [name, fit] : Fits(report)) {
+    for (std::size_t epoch = 0; epoch < fit->holdout_loss.size(); ++epoch) {
+      csv += fmt::format(
+          "{},{},{},{:.6g},{}\n", name, epoch,
+          epoch > 0 ? fmt::format("{:.6g}", fit->train_loss.at(epoch - 1)) : std::string(),
+          fit->holdout_loss[epoch], static_cast<int64_t>(epoch) == fit->best_epoch ? 1 : 0);
+    }
   }
   return csv;
 }
@@ -665,7 +785,9 @@ std::vector<std::string> WritePredictionTables(const PredictionStudyReport& repo
   if (ec) throw std::runtime_error(out_dir + ": cannot create: " + ec.message());
   common::WriteTextFile((dir / "table1.md").string(), FormatPredictionMarkdown(report));
   common::WriteTextFile((dir / "table1.csv").string(), FormatPredictionCsv(report));
-  return {(dir / "table1.md").string(), (dir / "table1.csv").string()};
+  common::WriteTextFile((dir / "table1_training.csv").string(), FormatTrainingCsv(report));
+  return {(dir / "table1.md").string(), (dir / "table1.csv").string(),
+          (dir / "table1_training.csv").string()};
 }
 
 }  // namespace socnav::modelserver

@@ -6,8 +6,12 @@
 // LSTM (sim::AngleRangeEncoder). Each model trains on the one-step transitions of the train
 // split until its held-out loss stops improving, then predicts the test split's sequences open
 // loop under the recorded actions; the errors are compared per step in each model's own space
-// and, with the LSTM's scans drawn as maps, in map space. Sequences are split by episode, so no
-// episode feeds two splits. Everything runs on the CPU (EgoMotion's tensors live there).
+// and, with the LSTM's scans drawn as maps, in map space, next to the baselines a learned model
+// must beat (the empty map, the newest map as it is, and the kinematic copy: the newest map moved
+// by the known ego motion). Obstacle-map rows also carry precision, recall and IoU of the
+// occupied cells and the error on the cells that moved (map_metrics.h). Sequences are split by
+// episode, so no episode feeds two splits. Everything runs on the CPU (EgoMotion's tensors live
+// there).
 
 #include <torch/torch.h>
 
@@ -20,6 +24,7 @@
 #include "idl/config.pb.h"
 #include "modelserver/angle_range_lstm.h"
 #include "modelserver/ensemble.h"
+#include "modelserver/map_metrics.h"
 #include "modelserver/rollout.h"
 #include "modelserver/world_model.h"
 #include "replay/env_table.h"
@@ -33,8 +38,9 @@ struct PredictionStudyOptions {
   double holdout_fraction = 0.15;  // of the kept sequences, by whole episodes (at least one)
   double test_fraction = 0.15;     // likewise
   int64_t max_epochs = 200;        // bound on every model's training
-  int64_t patience = 5;   // epochs in a row without a 1 % lower held-out loss that end a training
-  double lstm_lr = 1e-3;  // the LSTM's Adam learning rate (the world model: world_model.lr)
+  int64_t patience = 10;    // epochs in a row without a new best held-out loss that end a training
+  int64_t min_epochs = 10;  // epochs every training runs before patience may end it
+  double lstm_lr = 1e-3;    // the LSTM's Adam learning rate (the world model: world_model.lr)
   int64_t lstm_hidden = 256;  // AngleRangeLstmOptions::hidden
   uint64_t seed = 1;          // sequence draw, episode split, batch order, initial weights
 };
@@ -108,8 +114,9 @@ struct FitReport {
 // Trains `model` with Adam at world_model.lr in minibatches of world_model.batch_size on the
 // one-step transitions of `train` (WorldModelImpl::Loss, total), scoring `holdout`'s map term
 // after every epoch (what Table I compares; the reward term, far larger, would decide the stop);
-// stops after options.patience epochs in a row without a 1 % lower held-out loss than the best
-// so far, or after options.max_epochs, and ends with the best epoch's weights.
+// runs to convergence: stops once at least options.min_epochs have run and the last
+// options.patience brought no new best held-out loss (any lower value counts; no relative
+// threshold), or after options.max_epochs, and ends with the best epoch's weights.
 FitReport TrainWorldModel(WorldModelImpl& model, const SequenceSplit& train,
                           const SequenceSplit& holdout, const config::Config& cfg,
                           const PredictionStudyOptions& options);
@@ -127,6 +134,8 @@ struct PredictionRow {
   std::vector<double> step_mse;  // [k]; empty for the paper's rows (one number each)
   double mean_mse = 0.0;
   std::optional<double> transitions_per_s;  // timed one-step forward passes, no gradients
+  // [k] for the obstacle-map rows against the test split's kinematic copy; empty otherwise.
+  std::vector<MapMetrics> map_metrics;
 };
 
 // The size of one split.
@@ -163,14 +172,22 @@ PredictionStudyReport RunPredictionStudy(const config::Config& cfg, const std::s
                                          const PredictionStudyOptions& options);
 
 // The report as markdown: the table (a column per step and the mean, the paper's two numbers
-// last), then how each model trained.
+// last), the obstacle-map rows' occupied-cell and moving-cell figures, then how each model
+// trained.
 std::string FormatPredictionMarkdown(const PredictionStudyReport& report);
 
-// The table as CSV: model, space, step_1 .. step_k, mean, transitions_per_s.
+// The table as CSV: model, space, metric, step_1 .. step_k, mean, transitions_per_s; a row per
+// metric (mse, and for obstacle-map rows precision, recall, iou, moving_mse; nan where a ratio
+// had nothing to count).
 std::string FormatPredictionCsv(const PredictionStudyReport& report);
 
-// Writes table1.md and table1.csv into `out_dir` (created if missing); returns their paths.
-// Throws std::runtime_error naming the file or folder that cannot be written.
+// Each training's curve as CSV: model, epoch, train_loss, holdout_loss (epoch 0: before
+// training, no train loss), best (1 on the epoch whose weights were kept).
+std::string FormatTrainingCsv(const PredictionStudyReport& report);
+
+// Writes table1.md, table1.csv and table1_training.csv into `out_dir` (created if missing);
+// returns their paths. Throws std::runtime_error naming the file or folder that cannot be
+// written.
 std::vector<std::string> WritePredictionTables(const PredictionStudyReport& report,
                                                const std::string& out_dir);
 

@@ -1,7 +1,8 @@
 // socnav-predict: the paper's Table I from a replay log: real k-step sequences, the obstacle-map
 // world models (LEAN and SEED) and the angle-range LSTM trained on the same transitions until
-// their held-out losses stop improving, k-step prediction errors on held-back episodes; prints
-// the table and writes table1.md and table1.csv under --out.
+// their held-out losses stop improving, k-step prediction errors on held-back episodes next to
+// the empty map, the newest map and the kinematic copy; prints the table and writes table1.md,
+// table1.csv and table1_training.csv under --out.
 // Exit codes: 0 done, 1 unusable replay log or runtime failure, 2 bad config or arguments.
 
 #include <CLI/CLI.hpp>
@@ -28,7 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--replay-dir", replay_dir, "the replay's segment log (<run-dir>/replay)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  app.add_option("--out", out_dir, "output folder for table1.md and table1.csv")->required();
+  app.add_option("--out", out_dir,
+                 "output folder for table1.md, table1.csv and table1_training.csv")
+      ->required();
   app.add_option("--k", options.steps, "open-loop prediction steps (default 5)")
       ->check(CLI::Range(int64_t{1}, int64_t{1000}));
   app.add_option("--max-sequences", options.max_sequences,
@@ -37,8 +40,12 @@ int main(int argc, char** argv) {
   app.add_option("--max-epochs", options.max_epochs, "bound on each training (default 200)")
       ->check(CLI::Range(int64_t{1}, int64_t{1000000}));
   app.add_option("--patience", options.patience,
-                 "epochs without a 1 % lower held-out loss that end a training (default 5)")
+                 "epochs in a row without a new best held-out loss that end a training "
+                 "(default 10)")
       ->check(CLI::Range(int64_t{1}, int64_t{1000000}));
+  app.add_option("--min-epochs", options.min_epochs,
+                 "epochs every training runs before --patience may end it (default 10)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1000000}));
   app.add_option("--seed", options.seed,
                  "sequence draw, episode split, batch order and initial weights (default 1)");
   if (const auto rc = process::ParseCommandLine(&app, argc, argv)) return *rc;

@@ -307,21 +307,39 @@ TEST_F(PredictionStudyTest, BadLogsAreNamed) {
   }
 }
 
-TEST_F(PredictionStudyTest, AngleRangeLstmLearnsAndKeepsItsBestEpoch) {
-  config::Config cfg = *cfg_;
-  cfg.mutable_world_model()->set_batch_size(16);
-  PredictionStudyOptions options;
+// An angle-range LSTM of options.lstm_hidden units (initial weights from `seed`) trained with
+// `options` on the 3-step export of the log in `log_dir`, in minibatches of 16.
+struct TrainedLstm {
+  config::Config cfg;
+  ExportedSequences data;
+  AngleRangeLstm lstm{nullptr};
+  FitReport fit;
+};
+TrainedLstm TrainLstm(const config::Config& base, const std::string& log_dir,
+                      PredictionStudyOptions options, uint64_t seed) {
+  TrainedLstm out{base, {}, nullptr, {}};
+  out.cfg.mutable_world_model()->set_batch_size(16);
   options.steps = 3;
+  const auto table = ReadReplayLog(log_dir, out.cfg);
+  out.data = ExportSequences(*table, out.cfg, options);
+  torch::manual_seed(seed);
+  AngleRangeLstmOptions lstm_options = AngleRangeLstmOptions::FromConfig(out.cfg);
+  lstm_options.hidden = options.lstm_hidden;
+  out.lstm = AngleRangeLstm(lstm_options);
+  out.fit = TrainAngleRangeLstm(*out.lstm, out.data.train, out.data.holdout, out.cfg, options);
+  return out;
+}
+
+TEST_F(PredictionStudyTest, AngleRangeLstmLearnsAndKeepsItsBestEpoch) {
+  PredictionStudyOptions options;
   options.max_epochs = 6;
   options.patience = 6;
   options.lstm_hidden = 32;
-  const auto table = ReadReplayLog(*log_dir_, cfg);
-  const ExportedSequences data = ExportSequences(*table, cfg, options);
-  torch::manual_seed(3);
-  AngleRangeLstmOptions lstm_options = AngleRangeLstmOptions::FromConfig(cfg);
-  lstm_options.hidden = options.lstm_hidden;
-  AngleRangeLstm lstm(lstm_options);
-  const FitReport fit = TrainAngleRangeLstm(*lstm, data.train, data.holdout, cfg, options);
+  const TrainedLstm trained = TrainLstm(*cfg_, *log_dir_, options, 3);
+  const config::Config& cfg = trained.cfg;
+  const ExportedSequences& data = trained.data;
+  AngleRangeLstm lstm = trained.lstm;
+  const FitReport& fit = trained.fit;
 
   EXPECT_EQ(fit.rows, data.train.maps.size());
   ASSERT_EQ(fit.epochs, 6);
@@ -363,7 +381,7 @@ TEST_F(PredictionStudyTest, TheStudyWritesTableOneWithAColumnPerStep) {
   options.lstm_hidden = 16;
   const PredictionStudyReport report = RunPredictionStudy(*cfg_, *log_dir_, options);
   EXPECT_EQ(report.train.sequences + report.holdout.sequences + report.test.sequences, 60);
-  ASSERT_EQ(report.rows.size(), 8u);
+  ASSERT_EQ(report.rows.size(), 10u);
   for (const PredictionRow& row : report.rows) {
     if (row.step_mse.empty()) continue;
     ASSERT_EQ(row.step_mse.size(), 3u) << row.model;
@@ -388,21 +406,57 @@ TEST_F(PredictionStudyTest, TheStudyWritesTableOneWithAColumnPerStep) {
   ASSERT_EQ(empty.model, "empty map (reference)");
   EXPECT_GT(empty.mean_mse, 0.0);
   EXPECT_LT(drawn_truth.mean_mse, 0.05 * empty.mean_mse);
-  EXPECT_DOUBLE_EQ(report.rows[6].mean_mse, 0.0032);
-  EXPECT_DOUBLE_EQ(report.rows[7].mean_mse, 0.0805);
+  // The baselines: the empty map predicts no occupied cell; the kinematic copy is wrong exactly
+  // on the moving cells, so its MSE is their fraction and its error there 1.
+  const PredictionRow& newest = report.rows[6];
+  const PredictionRow& copy = report.rows[7];
+  ASSERT_EQ(newest.model, "newest map as it is (reference)");
+  ASSERT_EQ(copy.model, "kinematic copy: newest map moved by the ego motion (reference)");
+  ASSERT_EQ(empty.map_metrics.size(), 3u);
+  ASSERT_EQ(copy.map_metrics.size(), 3u);
+  for (int step = 0; step < 3; ++step) {
+    EXPECT_TRUE(std::isnan(empty.map_metrics[step].precision));
+    EXPECT_DOUBLE_EQ(empty.map_metrics[step].recall, 0.0);
+    EXPECT_NEAR(copy.step_mse[step], copy.map_metrics[step].moving_fraction, 1e-6);
+    EXPECT_GT(copy.map_metrics[step].moving_fraction, 0.0) << "the recorded crowd moves";
+    EXPECT_DOUBLE_EQ(copy.map_metrics[step].moving_mse, 1.0);
+    EXPECT_GT(copy.map_metrics[step].iou, 0.0);
+    ASSERT_EQ(newest.map_metrics.size(), 3u);
+  }
+  // The robot moves, so the copy beats the unmoved map, more so the further it has gone.
+  EXPECT_LT(copy.step_mse[2], newest.step_mse[2]);
+  EXPECT_DOUBLE_EQ(report.rows[8].mean_mse, 0.0032);
+  EXPECT_DOUBLE_EQ(report.rows[9].mean_mse, 0.0805);
 
   const std::string out = test_support::ClearedDir("prediction_study", "out").string();
   const std::vector<std::string> files = WritePredictionTables(report, out);
-  ASSERT_EQ(files, (std::vector<std::string>{out + "/table1.md", out + "/table1.csv"}));
+  ASSERT_EQ(files, (std::vector<std::string>{out + "/table1.md", out + "/table1.csv",
+                                             out + "/table1_training.csv"}));
   std::ifstream csv(files[1]);
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "model,space,step_1,step_2,step_3,mean,transitions_per_s");
+  EXPECT_EQ(header, "model,space,metric,step_1,step_2,step_3,mean,transitions_per_s");
   int lines = 0;
+  int iou_lines = 0;
   for (std::string line; std::getline(csv, line); ++lines) {
-    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 6) << line;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 7) << line;
+    if (line.find(",iou,") != std::string::npos) ++iou_lines;
   }
-  EXPECT_EQ(lines, 8);
+  // Seven obstacle-map rows of five metrics each, the LSTM's own row and the paper's two.
+  EXPECT_EQ(iou_lines, 7);
+  EXPECT_EQ(lines, 7 * 5 + 3);
+  std::ifstream training(files[2]);
+  std::getline(training, header);
+  EXPECT_EQ(header, "model,epoch,train_loss,holdout_loss,best");
+  int curve_lines = 0;
+  int best_lines = 0;
+  for (std::string line; std::getline(training, line); ++curve_lines) {
+    if (line.back() == '1') ++best_lines;
+  }
+  EXPECT_EQ(curve_lines,
+            static_cast<int>(report.lean.holdout_loss.size() + report.seed.holdout_loss.size() +
+                             report.lstm.holdout_loss.size()));
+  EXPECT_EQ(best_lines, 3);
   std::stringstream md;
   md << std::ifstream(files[0]).rdbuf();
   EXPECT_NE(md.str().find("| model | space | step 1 | step 2 | step 3 | mean | transitions/s |"),
@@ -412,6 +466,37 @@ TEST_F(PredictionStudyTest, TheStudyWritesTableOneWithAColumnPerStep) {
   EXPECT_NE(md.str().find("| 0.0032 |"), std::string::npos);
   EXPECT_NE(md.str().find("| 0.0805 |"), std::string::npos);
   EXPECT_NE(md.str().find("one mean squared error per representation"), std::string::npos);
+  EXPECT_NE(md.str().find("| kinematic copy: newest map moved by the ego motion (reference) | "
+                          "MSE on moving cells | 1.0000 | 1.0000 | 1.0000 | 1.0000 |"),
+            std::string::npos)
+      << md.str();
+}
+
+TEST_F(PredictionStudyTest, TrainingRunsToConvergenceWithoutAThreshold) {
+  PredictionStudyOptions options;
+  options.max_epochs = 40;
+  options.patience = 3;
+  options.min_epochs = 8;
+  options.lstm_hidden = 16;
+  const FitReport fit = TrainLstm(*cfg_, *log_dir_, options, 5).fit;
+
+  ASSERT_EQ(fit.holdout_loss.size(), static_cast<std::size_t>(fit.epochs + 1));
+  EXPECT_GE(fit.epochs, options.min_epochs);
+  // The kept epoch is the lowest held-out loss of the curve, and any lower loss is a new best.
+  EXPECT_EQ(fit.best_holdout_loss(),
+            *std::min_element(fit.holdout_loss.begin(), fit.holdout_loss.end()));
+  const auto first_best =
+      std::min_element(fit.holdout_loss.begin(), fit.holdout_loss.end()) - fit.holdout_loss.begin();
+  EXPECT_EQ(fit.best_epoch, first_best);
+  if (fit.converged) {
+    // Stopped exactly `patience` epochs after the best, unless min_epochs held it longer.
+    EXPECT_GE(fit.epochs - fit.best_epoch, options.patience);
+    if (fit.epochs > options.min_epochs) {
+      EXPECT_EQ(fit.epochs - fit.best_epoch, options.patience);
+    }
+  } else {
+    EXPECT_EQ(fit.epochs, options.max_epochs);
+  }
 }
 
 TEST_F(PredictionStudyTest, SocnavPredictExitCodes) {
