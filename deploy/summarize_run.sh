@@ -18,7 +18,8 @@ echo "== $run_dir"
 # names below, one line per process.
 awk -F, -v keep="env_steps steps_per_s episodes policy_version env_items model_items \
 inserts_per_s dropped_total updates updates_per_s critic_loss skipped model_version trainings \
-prediction_mse imagined_total imagined_per_s ticks missed_deadlines swaps max_swap_latency_ms \
+prediction_mse copy_mse moving_mse prediction_iou copy_iou reward_mse quality_samples \
+imagined_total imagined_per_s ticks missed_deadlines swaps max_swap_latency_ms \
 weights_rejected" '
   BEGIN { n = split(keep, names, " "); for (i = 1; i <= n; i++) wanted[names[i]] = i }
   NR > 1 && ($4 in wanted) { value[$2, $4] = $5; role[$2] = $3; seen[$2, $4] = 1 }

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -31,10 +32,19 @@ using std::chrono::milliseconds;
 using common::kEnvTable;
 // Env samples per gathering request (a reply of 256 is about 2 MB at the default laser).
 constexpr uint32_t kGatherChunk = 256;
-// Extra env samples per training for prediction_mse and the figure.
-constexpr uint32_t kFreshSamples = 32;
+// Extra env samples per training, never trained on, for the quality report and the figure: a
+// tenth of dataset_size, at least this many.
+constexpr uint32_t kMinFreshSamples = 32;
 // Held-out samples in each figure.
 constexpr int64_t kFigureSamples = 4;
+// The quality report's Stats beyond prediction_mse (read by deploy/summarize_run.sh; see
+// docs/monitor.md), published once a training has reported.
+constexpr char kCopyMse[] = "copy_mse";
+constexpr char kMovingMse[] = "moving_mse";
+constexpr char kPredictionIou[] = "prediction_iou";
+constexpr char kCopyIou[] = "copy_iou";
+constexpr char kRewardMse[] = "reward_mse";
+constexpr char kQualitySamples[] = "quality_samples";
 // Start-state requests kept in flight.
 constexpr uint32_t kStartDepth = 2;
 constexpr milliseconds kPoll{100};
@@ -125,7 +135,8 @@ double DdsModelServer::RolloutSeconds() const {
 }
 
 void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& should_stop) {
-  const uint32_t wanted = cfg_.modelserver().dataset_size() + kFreshSamples;
+  const uint32_t dataset_size = cfg_.modelserver().dataset_size();
+  const uint32_t wanted = dataset_size + std::max(kMinFreshSamples, dataset_size / 10);
   for (uint32_t sent = 0; sent < wanted; sent += kGatherChunk) {
     train_client_.Request(kEnvTable, std::min(kGatherChunk, wanted - sent));
   }
@@ -154,7 +165,7 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
                  env_inserts, samples.size());
     return;
   }
-  GatheredSamples gathered = SplitGathered(std::move(samples), cfg_.modelserver().dataset_size());
+  GatheredSamples gathered = SplitGathered(std::move(samples), dataset_size);
   const std::vector<replay::TransitionSample>& train = gathered.train;
   const std::vector<replay::TransitionSample>& fresh = gathered.fresh;
 
@@ -174,10 +185,10 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
   training_ended_ = std::chrono::steady_clock::now();
   const std::string path = CheckpointPath(options_.run_dir, cfg_.modelserver().checkpoint_dir());
   core_.Save(path);
-  double mse = 0.0;
+  ModelQuality quality;
   if (!fresh.empty()) {
     const TransitionDataset fresh_rows = builder_.Build(fresh);
-    mse = core_.PredictionMse(fresh_rows);
+    quality = core_.Quality(fresh_rows);
     const uint32_t every = cfg_.modelserver().figure_every();
     if (every > 0 && summary.model_version % every == 0) {
       const std::string figure = (std::filesystem::path(options_.run_dir) / "figures" /
@@ -194,15 +205,26 @@ void DdsModelServer::Train(uint64_t env_inserts, const std::function<bool()>& sh
   counters_.model_version = summary.model_version;
   ++counters_.trainings;
   counters_.holdout_loss = summary.holdout_loss;
-  if (!fresh.empty()) counters_.prediction_mse = mse;
+  if (!fresh.empty()) {
+    counters_.prediction_mse = quality.map_mse;
+    counters_.copy_mse = quality.copy_mse;
+    counters_.moving_mse = quality.moving_mse;
+    counters_.prediction_iou = quality.map_iou;
+    counters_.copy_iou = quality.copy_iou;
+    counters_.reward_mse = quality.reward_mse;
+    counters_.quality_samples = static_cast<uint64_t>(quality.samples);
+  }
   spdlog::info(
       "model version {} at {} env inserts: {} samples, {} steps in {:.1f} s (epochs per member "
-      "{}, kept epochs {}, {} stopped early on the held-out loss), elite held-out loss {:.4g}, "
-      "1-step map mse {:.4g} on {} fresh samples; checkpoint {}",
+      "{}, kept epochs {}, {} stopped early on the held-out loss), elite held-out loss {:.4g}; "
+      "on {} fresh samples 1-step map mse {:.4g} (kinematic copy {:.4g}), on moving cells "
+      "{:.4g} (copy 1), IoU {:.3g} (copy {:.3g}), reward mse {:.4g}; checkpoint {}",
       summary.model_version, env_inserts, train.size(), summary.report.steps,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
       fmt::join(summary.report.epochs, ","), fmt::join(summary.report.best_epoch, ","),
-      summary.report.early_stopped, summary.holdout_loss, mse, fresh.size(), path);
+      summary.report.early_stopped, summary.holdout_loss, fresh.size(), quality.map_mse,
+      quality.copy_mse, quality.moving_mse, quality.map_iou, quality.copy_iou, quality.reward_mse,
+      path);
 }
 
 void DdsModelServer::Imagine(const replay::SampleBatch& batch,
@@ -249,16 +271,29 @@ std::vector<std::pair<std::string, double>> DdsModelServer::StatValues() {
   last_imagined_ = counters_.imagined_total;
   const ModelServerCounters& c = counters_;
   namespace names = common::modelserver_stats;
-  return {{names::kModelVersion, static_cast<double>(c.model_version)},
-          {names::kTrainings, static_cast<double>(c.trainings)},
-          {names::kHoldoutLoss, c.holdout_loss},
-          {names::kPredictionMse, c.prediction_mse},
-          {names::kImaginedTotal, static_cast<double>(c.imagined_total)},
-          {names::kImaginedPerS, per_s},
-          {names::kPolicyVersion, static_cast<double>(c.policy_version)},
-          {names::kRolloutLength, static_cast<double>(c.rollout_length)},
-          {names::kEnvInserts, static_cast<double>(c.env_inserts)},
-          {names::kWeightsRejected, static_cast<double>(weights_->counters().rejected)}};
+  std::vector<std::pair<std::string, double>> values = {
+      {names::kModelVersion, static_cast<double>(c.model_version)},
+      {names::kTrainings, static_cast<double>(c.trainings)},
+      {names::kHoldoutLoss, c.holdout_loss},
+      {names::kPredictionMse, c.prediction_mse},
+      {names::kImaginedTotal, static_cast<double>(c.imagined_total)},
+      {names::kImaginedPerS, per_s},
+      {names::kPolicyVersion, static_cast<double>(c.policy_version)},
+      {names::kRolloutLength, static_cast<double>(c.rollout_length)},
+      {names::kEnvInserts, static_cast<double>(c.env_inserts)},
+      {names::kWeightsRejected, static_cast<double>(weights_->counters().rejected)}};
+  if (c.quality_samples == 0) return values;
+  const std::pair<const char*, double> quality[] = {
+      {kCopyMse, c.copy_mse},
+      {kMovingMse, c.moving_mse},
+      {kPredictionIou, c.prediction_iou},
+      {kCopyIou, c.copy_iou},
+      {kRewardMse, c.reward_mse},
+      {kQualitySamples, static_cast<double>(c.quality_samples)}};
+  for (const auto& [name, value] : quality) {
+    if (std::isfinite(value)) values.emplace_back(name, value);
+  }
+  return values;
 }
 
 void DdsModelServer::StatsLoop() {

@@ -6,8 +6,9 @@
 // One thread trains and rolls out (the ensemble is not shared between threads): it keeps
 // mbpo.rollout_batch-sized start-state requests in flight; each reply carries the replay's env
 // insert count, and when ModelServerCore::Due says so it first gathers dataset_size env samples
-// (plus a few more, not trained on, for prediction_mse and the figure), trains, checkpoints and
-// draws Fig. 5 every figure_every trainings. Otherwise it rolls the reply's states out. A stop
+// (plus a tenth as many more, at least 32, not trained on, for the quality report and the
+// figure), trains, checkpoints, reports the new model's quality and draws Fig. 5 every
+// figure_every trainings. Otherwise it rolls the reply's states out. A stop
 // request is seen between optimizer steps: a training it interrupts is discarded (the previous
 // model version stays in memory and its checkpoint on disk) and Run returns; so is a batch of
 // rollouts it interrupts (checked before every imagined step).
@@ -44,12 +45,18 @@ struct DdsModelServerOptions {
   std::chrono::nanoseconds reply_timeout = std::chrono::seconds(30);  // per gathered reply
 };
 
-// What Stats reports (stat names are the field names).
+// What Stats reports (stat names are the field names; docs/monitor.md explains them).
 struct ModelServerCounters {
   uint64_t model_version = 0;
   uint64_t trainings = 0;  // by this process
   double holdout_loss = 0.0;
-  double prediction_mse = 0.0;
+  double prediction_mse = 0.0;  // the last training's ModelQuality: map_mse
+  double copy_mse = 0.0;        // and the rest of it, NaN values left out of Stats
+  double moving_mse = 0.0;
+  double prediction_iou = 0.0;
+  double copy_iou = 0.0;
+  double reward_mse = 0.0;
+  uint64_t quality_samples = 0;
   uint64_t imagined_total = 0;
   uint64_t policy_version = 0;
   uint32_t rollout_length = 0;

@@ -6,9 +6,11 @@
 #include <optional>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include "common/schedule.h"
 #include "modelserver/imagined_items.h"
+#include "modelserver/map_metrics.h"
 
 namespace socnav::modelserver {
 namespace {
@@ -75,20 +77,37 @@ TrainingSummary ModelServerCore::Train(const TransitionDataset& data, uint64_t e
   return summary;
 }
 
-double ModelServerCore::PredictionMse(const TransitionDataset& fresh) {
+ModelQuality ModelServerCore::Quality(const TransitionDataset& fresh) {
   const int64_t n = fresh.size();
-  if (n == 0) throw std::invalid_argument("PredictionMse: no samples");
+  if (n == 0) throw std::invalid_argument("Quality: no fresh samples");
   torch::NoGradGuard no_grad;
-  double sum = 0.0;
+  const EgoMotion& ego_motion = ensemble_.ego_motion();
+  std::vector<torch::Tensor> predicted, copies, rewards;
   for (int64_t start = 0; start < n; start += kEvalChunk) {
     const TransitionDataset b =
         fresh.Select(torch::arange(start, std::min(n, start + kEvalChunk), torch::kLong));
     const WorldModelInput in{b.stack, b.velocity, b.goal, b.action};
-    const EgoBatch ego = ensemble_.ego_motion().Compute(b.velocity, b.goal, b.action);
-    const torch::Tensor predicted = ensemble_.Predict(in, ego, rng_).next_map.squeeze(1);
-    sum += (predicted - b.next_map.to(torch::kFloat)).pow(2).sum().item<double>();
+    const EgoBatch ego = ego_motion.Compute(b.velocity, b.goal, b.action);
+    const WorldModelOutput out = ensemble_.Predict(in, ego, rng_);
+    predicted.push_back(out.next_map);
+    rewards.push_back(out.reward);
+    copies.push_back(
+        ego_motion.KinematicCopy(b.stack.select(1, static_cast<int64_t>(shape_.frames) - 1),
+                                 b.velocity, b.goal, b.action.unsqueeze(1)));
   }
-  return sum / static_cast<double>(n * shape_.rows * shape_.cols);
+  const torch::Tensor truth = fresh.next_map.unsqueeze(1);
+  const torch::Tensor copy = torch::cat(copies);
+  const MapMetrics model = StepwiseMapMetrics(torch::cat(predicted), truth, copy).front();
+  const MapMetrics kinematic = StepwiseMapMetrics(copy, truth, copy).front();
+  ModelQuality q;
+  q.samples = n;
+  q.map_mse = model.mse;
+  q.copy_mse = kinematic.mse;
+  q.moving_mse = model.moving_mse;
+  q.map_iou = model.iou;
+  q.copy_iou = kinematic.iou;
+  q.reward_mse = (torch::cat(rewards) - fresh.reward).pow(2).mean().item<double>();
+  return q;
 }
 
 std::vector<FigureSample> ModelServerCore::FigureSamples(const TransitionDataset& fresh,

@@ -1,7 +1,8 @@
 #pragma once
 // The modelserver's work without DDS (MBPO, Algorithm 1 of the paper): when to retrain the
-// ensemble on env data, the training itself with its model version, checkpoints, the 1-step
-// prediction error on fresh samples, Fig. 5 samples, and imagined rollouts as replay items.
+// ensemble on env data, the training itself with its model version, checkpoints, the quality
+// report on fresh samples (1-step errors next to the kinematic copy's), Fig. 5 samples, and
+// imagined rollouts as replay items.
 
 #include <cstdint>
 #include <limits>
@@ -26,6 +27,20 @@ struct TrainingSummary {
   TrainReport report;
   double holdout_loss = 0.0;  // mean held-out loss of the elites
   bool discarded = false;     // stopped before the end: the previous model is in place
+};
+
+// How the elites predict real transitions they were not trained on, next to the kinematic copy
+// (EgoMotion::KinematicCopy: the newest map moved by the computed ego motion). The model's map
+// is worth imagining with where map_mse is below copy_mse, i.e. where it predicts the moving
+// cells (moving_mse < 1) without losing the static ones.
+struct ModelQuality {
+  int64_t samples = 0;
+  double map_mse = 0.0;     // the elites' next-map probabilities against the true next maps
+  double copy_mse = 0.0;    // the copy's: the fraction of cells where it is wrong (moving cells)
+  double moving_mse = 0.0;  // the elites' on the moving cells (the copy's is 1); NaN: none moved
+  double map_iou = 0.0;     // occupied cells (>= 0.5) in both over in either; NaN: none anywhere
+  double copy_iou = 0.0;
+  double reward_mse = 0.0;  // the reward head's against the recorded rewards
 };
 
 struct Imagined {
@@ -56,9 +71,9 @@ class ModelServerCore {
   TrainingSummary Train(const TransitionDataset& data, uint64_t env_inserts,
                         const StopFn& stop = {});
 
-  // Mean squared error of the elites' next-map probabilities against `fresh`'s next maps under
-  // its recorded actions (a random elite per sample).
-  double PredictionMse(const TransitionDataset& fresh);
+  // The 1-step quality of the elites on `fresh` under its recorded actions, a random elite per
+  // sample as the rollouts draw them. Throws std::invalid_argument when `fresh` is empty.
+  ModelQuality Quality(const TransitionDataset& fresh);
 
   // Fig. 5 rows for the first `count` rows of `fresh` (fewer when it has fewer).
   std::vector<FigureSample> FigureSamples(const TransitionDataset& fresh, int64_t count);

@@ -1,5 +1,6 @@
 // The modelserver's DDS-free parts on a tiny world: env samples as training rows, imagined
-// items, checkpoints, the 1-step prediction error and the Fig. 5 PNG.
+// items, checkpoints, the quality report (1-step errors of the elites and the kinematic copy)
+// and the Fig. 5 PNG.
 #include "modelserver/model_server_core.h"
 
 #include <gtest/gtest.h>
@@ -271,7 +272,7 @@ TEST(ModelServerCore, TrainsWhenDueThenImaginesWithItsVersions) {
   }
 }
 
-TEST(ModelServerCore, PredictionMseIsTheElitesOneStepMapError) {
+TEST(ModelServerCore, QualityReportsTheElitesAndTheKinematicCopysOneStepErrors) {
   torch::manual_seed(5);
   const config::Config cfg = Tiny();
   ModelServerCore core(cfg, TinyOptions(cfg), 12);
@@ -279,10 +280,29 @@ TEST(ModelServerCore, PredictionMseIsTheElitesOneStepMapError) {
   core.Train(d, 100);
   WorldModelImpl& elite = *core.ensemble().member(core.ensemble().elites()[0]);
   torch::NoGradGuard no_grad;
-  const torch::Tensor p = elite.forward({d.stack, d.velocity, d.goal, d.action}).next_map;
-  const double want = (p.squeeze(1) - d.next_map.to(torch::kFloat)).pow(2).mean().item<double>();
-  EXPECT_NEAR(core.PredictionMse(d), want, 1e-6);
-  EXPECT_GT(want, 0.0);
+  const WorldModelOutput out = elite.forward({d.stack, d.velocity, d.goal, d.action});
+  const torch::Tensor p = out.next_map.squeeze(1);
+  const torch::Tensor truth = d.next_map.to(torch::kFloat);
+  // The copy by hand: the newest obs frame warped once by the step's ego motion.
+  const EgoBatch ego = elite.ego_motion().Compute(d.velocity, d.goal, d.action);
+  const torch::Tensor newest = d.stack.select(1, cfg.map().frames() - 1).unsqueeze(1);
+  const torch::Tensor copy =
+      EgoMotion::Warp(newest.to(torch::kFloat), ego.theta, true).squeeze(1).ge(0.5);
+  const torch::Tensor moving = copy.ne(d.next_map.ge(1));
+  ASSERT_GT(moving.sum().item<int64_t>(), 0) << "the noise beams move";
+
+  const ModelQuality q = core.Quality(d);
+  EXPECT_EQ(q.samples, d.size());
+  EXPECT_NEAR(q.map_mse, (p - truth).pow(2).mean().item<double>(), 1e-6);
+  EXPECT_NEAR(q.copy_mse, moving.to(torch::kDouble).mean().item<double>(), 1e-9);
+  EXPECT_NEAR(q.moving_mse, (p - truth).pow(2).masked_select(moving).mean().item<double>(), 1e-6);
+  EXPECT_NEAR(q.reward_mse, (out.reward - d.reward).pow(2).mean().item<double>(), 1e-5);
+  const torch::Tensor occupied = d.next_map.ge(1);
+  EXPECT_NEAR(q.copy_iou,
+              (copy & occupied).sum().item<double>() / (copy | occupied).sum().item<double>(),
+              1e-9);
+  EXPECT_GT(q.map_mse, 0.0);
+  EXPECT_THROW(core.Quality(d.Select(torch::zeros({0}, torch::kLong))), std::invalid_argument);
 }
 
 std::string ReadFile(const fs::path& path) {
