@@ -23,6 +23,10 @@ if(Torch_FOUND)
 # --- learn ---
 add_executable(socnav_bench_learn learn_bench.cc)
 target_link_libraries(socnav_bench_learn PRIVATE socnav_bench_main socnav_td3)
+target_compile_definitions(socnav_bench_learn PRIVATE SOCNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# socnav-td3-profile: operator profile of one TD3 update (docs/results/learner-speed/).
+add_executable(socnav-td3-profile td3_profile_main.cc op_profile.cc)
+target_link_libraries(socnav-td3-profile PRIVATE socnav_td3 socnav_common socnav_malloc socnav_build_info fmt::fmt CLI11::CLI11)
 # --- end learn ---
 
 # --- sparse first layer ---

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "bench/bench_threads.h"
+#include "bench/td3_batch.h"
+#include "common/config_loader.h"
 #include "common/nn/conv_leaky_pool3d.h"
 #include "common/nn/policy_net.h"
 #include "learner/td3.h"
@@ -16,16 +18,9 @@
 namespace socnav {
 namespace {
 
+using bench::kMapDensity;
+using bench::RandomState;
 using common::nn::PolicyInput;
-
-constexpr double kDensity = 0.03;  // share of set voxels in real obstacle-map stacks
-
-PolicyInput RandomState(const config::Config& cfg, int64_t b) {
-  std::vector<int64_t> shape = common::nn::LaserShape(cfg);
-  shape.insert(shape.begin(), b);
-  return {(torch::rand(shape) < kDensity).to(torch::kFloat), torch::rand({b, 2}),
-          torch::rand({b, 2})};
-}
 
 // --- analytic FLOPs (2 per multiply-add; pooling and activations not counted) ---------------
 struct TrunkFlops {
@@ -83,25 +78,28 @@ void BM_PolicyInference(benchmark::State& state) {
 }
 BENCHMARK(BM_PolicyInference)->Arg(1)->Arg(4)->Arg(32)->Unit(benchmark::kMicrosecond);
 
-void BM_TD3Update(benchmark::State& state) {
+// Updates of a Td3 with cfg's networks on one random batch of `b` on the SOCNAV_DEVICE.
+void RunTd3Updates(benchmark::State& state, const config::Config& cfg, int64_t b) {
   const std::optional<torch::Device> device = bench::BenchDeviceOrSkip(state);
   if (!device) return;
   torch::manual_seed(2);
-  const config::Config cfg;
-  const int64_t b = state.range(0);
   learner::Td3 td3(
       cfg.td3(), [&] { return std::make_shared<common::nn::PolicyActor>(cfg); },
       [&] { return std::make_shared<common::nn::PolicyCritic>(cfg); }, *device);
-  const learner::Td3Batch batch{RandomState(cfg, b).To(*device),
-                                (torch::rand({b, 2}) * 2 - 1).to(*device),
-                                torch::rand({b, 1}).to(*device), torch::zeros({b, 1}).to(*device),
-                                RandomState(cfg, b).To(*device)};
+  const learner::Td3Batch batch = bench::RandomTd3Batch(cfg, b, *device);
   for (auto _ : state) {
     benchmark::DoNotOptimize(td3.Update(batch));
     bench::SyncDevice(*device);
   }
   state.SetItemsProcessed(state.iterations() * b);
-  const double flops = Td3UpdateFlopsPerSample(cfg) * b;
+  state.counters["updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_TD3Update(benchmark::State& state) {
+  const config::Config cfg;
+  RunTd3Updates(state, cfg, state.range(0));
+  const double flops = Td3UpdateFlopsPerSample(cfg) * state.range(0);
   state.counters["GFLOP_per_update"] = flops / 1e9;
   state.counters["GFLOPs"] =
       benchmark::Counter(flops * state.iterations() / 1e9, benchmark::Counter::kIsRate);
@@ -109,6 +107,16 @@ void BM_TD3Update(benchmark::State& state) {
 BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0);
 // The same in wall time (name suffix /real_time), the figure to compare SOCNAV_THREADS=1 and 2 by.
 BENCHMARK(BM_TD3Update)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(4.0)->UseRealTime();
+
+// BM_TD3Update at the main job's networks and batch (deploy/configs/quickstart.textproto: 4 x 20
+// x 40 maps, channels [4, 8], FC 64, batch 64): there per-operator overhead, not arithmetic,
+// bounds an update. Items are samples; updates_per_s is what the learner can make at most.
+void BM_TD3UpdateQuickstart(benchmark::State& state) {
+  const config::Config cfg =
+      common::LoadConfig(SOCNAV_SOURCE_DIR "/deploy/configs/quickstart.textproto");
+  RunTd3Updates(state, cfg, state.range(0));
+}
+BENCHMARK(BM_TD3UpdateQuickstart)->Arg(64)->Unit(benchmark::kMillisecond)->MinTime(4.0);
 
 // One piece of the dense 3D-CNN trunk at batch 32, built standalone (the trunk's own block 1 may
 // be the sparse one): arg0 = block 1..4 or 5 (flatten + FC 256 + FC 256), arg1 = 0 forward only,
@@ -125,7 +133,7 @@ void BM_TrunkBlock(benchmark::State& state) {
                         std::vector<int64_t>{i == 0 ? 2 : 1, 2, 2});
   }
   torch::nn::Linear fc1(32 * 5 * 5 * 10, 256), fc2(256, 256);
-  torch::Tensor x = (torch::rand({32, 1, 10, 80, 160}) < kDensity).to(torch::kFloat);
+  torch::Tensor x = (torch::rand({32, 1, 10, 80, 160}) < kMapDensity).to(torch::kFloat);
   for (int64_t i = 1; i < block; ++i) {
     torch::NoGradGuard no_grad;
     x = blocks[i - 1](x);
