@@ -70,7 +70,15 @@ inline constexpr char kMalformedReplies[] = "malformed_replies";
 inline constexpr char kSampleWaitMs[] = "sample_wait_ms";
 inline constexpr char kCheckpoints[] = "checkpoints";
 inline constexpr char kEvaluations[] = "evaluations";
+// The best evaluation so far (mean success % over scenarios) and its update count; published
+// once there is one (docs/results-guide.md, the best checkpoint).
+inline constexpr char kBestSuccess[] = "best_success";
+inline constexpr char kBestUpdates[] = "best_updates";
 }  // namespace learner_stats
+
+// The learner's best checkpoint, in its checkpoint folder (the learner writes it; socnav-eval
+// and socnav-robot read it for --checkpoint best).
+inline constexpr char kBestCheckpointFile[] = "best.bundle";
 
 // Role "actor".
 namespace actor_stats {

@@ -6,8 +6,12 @@
 #include <cctype>
 #include <filesystem>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
+
+#include "common/names.h"
+#include "common/text_file.h"
 
 namespace socnav::learner {
 namespace {
@@ -17,6 +21,9 @@ namespace fs = std::filesystem;
 constexpr char kCountersEntry[] = "counters";
 constexpr char kPrefix[] = "ckpt-";
 constexpr char kSuffix[] = ".bundle";
+constexpr char kBestScoreFile[] = "best.csv";
+constexpr char kBestScoreHeader[] =
+    "updates,env_steps,success_rate,collision_rate,timeout_rate,mean_return,success_se";
 
 std::string ArchitectureIdOf(const config::Config& cfg) {
   return "learner-checkpoint/" + common::nn::ArchitectureId(cfg);
@@ -106,6 +113,50 @@ std::optional<uint64_t> UpdatesOf(const std::string& name) {
   return std::stoull(digits);
 }
 
+// Writes `checkpoint` to `path` atomically, inside an envelope signed by the learner's key when
+// cfg names one.
+void WriteCheckpointFile(const config::Config& cfg, const bundle::TensorBundle& checkpoint,
+                         const std::string& path) {
+  const std::unique_ptr<common::weights::WeightsSigner> signer =
+      common::weights::SignerFromConfig(cfg);
+  if (signer) {
+    common::weights::WriteFileAtomically(
+        signer->SignFile(common::weights::SerializeBundle(checkpoint)), path);
+  } else {
+    common::weights::WriteBundleFile(checkpoint, path);
+  }
+}
+
+std::string FormatScore(const EvalScore& s) {
+  return fmt::format("{}\n{},{},{:.4f},{:.4f},{:.4f},{:.6g},{}\n", kBestScoreHeader, s.updates,
+                     s.env_steps ? std::to_string(*s.env_steps) : "", s.success_rate,
+                     s.collision_rate, s.timeout_rate, s.mean_return,
+                     s.success_se ? fmt::format("{:.4f}", *s.success_se) : "");
+}
+
+// The score in best.csv's text; throws std::invalid_argument when it is not one.
+EvalScore ParseScore(const std::string& text) {
+  std::istringstream in(text);
+  std::string header, row;
+  if (!std::getline(in, header) || header != kBestScoreHeader || !std::getline(in, row)) {
+    throw std::invalid_argument(fmt::format("not \"{}\" and one row", kBestScoreHeader));
+  }
+  std::vector<std::string> f;
+  std::istringstream fields(row);
+  for (std::string field; std::getline(fields, field, ',');) f.push_back(field);
+  if (!row.empty() && row.back() == ',') f.emplace_back();
+  if (f.size() != 7) throw std::invalid_argument("row \"" + row + "\": not 7 fields");
+  EvalScore s;
+  s.updates = std::stoull(f[0]);
+  if (!f[1].empty()) s.env_steps = std::stoull(f[1]);
+  s.success_rate = std::stod(f[2]);
+  s.collision_rate = std::stod(f[3]);
+  s.timeout_rate = std::stod(f[4]);
+  s.mean_return = std::stod(f[5]);
+  if (!f[6].empty()) s.success_se = std::stod(f[6]);
+  return s;
+}
+
 }  // namespace
 
 bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
@@ -121,7 +172,7 @@ bundle::TensorBundle MakeCheckpoint(const config::Config& cfg, const Td3& td3,
   entries.push_back(common::weights::AdamEntry("critic_adam", td3.critic_optimizer()));
   entries.push_back(CountersEntry(counters));
   return common::weights::MakeBundle(ArchitectureIdOf(cfg), ArchitectureHashOf(td3),
-                                     counters.updates, std::move(entries));
+                                     counters.policy_version, std::move(entries));
 }
 
 CheckpointCounters RestoreCheckpoint(const config::Config& cfg,
@@ -177,18 +228,62 @@ std::string CheckpointStore::Save(const config::Config& cfg, const Td3& td3,
     throw common::weights::BundleError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
   const std::string path =
       (fs::path(dir_) / fmt::format("{}{:012d}{}", kPrefix, counters.updates, kSuffix)).string();
-  const std::unique_ptr<common::weights::WeightsSigner> signer =
-      common::weights::SignerFromConfig(cfg);
-  if (signer) {
-    common::weights::WriteFileAtomically(
-        signer->SignFile(common::weights::SerializeBundle(MakeCheckpoint(cfg, td3, counters))),
-        path);
-  } else {
-    common::weights::WriteBundleFile(MakeCheckpoint(cfg, td3, counters), path);
-  }
+  WriteCheckpointFile(cfg, MakeCheckpoint(cfg, td3, counters), path);
   const std::vector<std::string> files = List();
   for (std::size_t i = keep_; i < files.size(); ++i) fs::remove(files[i], ec);
   return path;
+}
+
+std::string CheckpointStore::SaveBest(const config::Config& cfg,
+                                      const bundle::TensorBundle& checkpoint,
+                                      const EvalScore& score) const {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec)
+    throw common::weights::BundleError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
+  const std::string path = best_path();
+  WriteCheckpointFile(cfg, checkpoint, path);
+  common::weights::WriteFileAtomically(FormatScore(score),
+                                       (fs::path(dir_) / kBestScoreFile).string());
+  return path;
+}
+
+std::optional<EvalScore> CheckpointStore::LoadBest(const config::Config& cfg,
+                                                   std::vector<std::string>* warnings) const {
+  const std::string score_path = (fs::path(dir_) / kBestScoreFile).string();
+  const bool has_bundle = fs::exists(best_path()), has_score = fs::exists(score_path);
+  if (!has_bundle && !has_score) return std::nullopt;
+  const auto warn = [&](const std::string& why) {
+    if (warnings != nullptr) {
+      warnings->push_back(
+          fmt::format("best checkpoint {} not taken up ({}): the next evaluation replaces it",
+                      best_path(), why));
+    }
+    return std::nullopt;
+  };
+  if (!has_bundle) return warn(score_path + " without the bundle");
+  if (!has_score) return warn("no " + score_path);
+  EvalScore score;
+  try {
+    score = ParseScore(common::ReadTextFile(score_path));
+  } catch (const std::exception& e) {
+    return warn(fmt::format("{}: {}", score_path, e.what()));
+  }
+  uint64_t updates = 0;
+  try {
+    updates = ReadCounters(ReadCheckpointFile(cfg, best_path())).updates;
+  } catch (const common::weights::BundleError& e) {
+    return warn(e.what());
+  }
+  if (updates != score.updates) {
+    return warn(fmt::format("{} scores {} updates, the bundle holds {}", score_path, score.updates,
+                            updates));
+  }
+  return score;
+}
+
+std::string CheckpointStore::best_path() const {
+  return (fs::path(dir_) / common::kBestCheckpointFile).string();
 }
 
 std::vector<std::string> CheckpointStore::List() const {

@@ -1,8 +1,10 @@
 #pragma once
 // Learner checkpoints: actor, both critics, their targets, both Adam states and the counters in
-// one TensorBundle file, written atomically as <dir>/ckpt-<updates>.bundle; the newest `keep`
-// files are kept. Loading validates everything before it changes anything. Under DDS Security
-// (dds.security.directory) the files are signed with the learner's weights key and only files
+// one TensorBundle file (its version the policy version of its actor), written atomically as
+// <dir>/ckpt-<updates>.bundle; the newest `keep` files are kept. The best evaluated one is
+// <dir>/best.bundle with its score in best.csv, outside the rotation. Loading validates
+// everything before it changes anything. With a weights key (signing.key_directory or
+// dds.security.directory) the files are signed with the learner's weights key and only files
 // signed by the trusted key load (common/weights/weights_signature.h).
 
 #include <cstdint>
@@ -15,6 +17,7 @@
 #include "common/weights/tensor_bundle.h"
 #include "common/weights/weights_signature.h"
 #include "idl/config.pb.h"
+#include "learner/eval_report.h"
 #include "learner/td3.h"
 
 namespace socnav::learner {
@@ -60,6 +63,21 @@ class CheckpointStore {
   // the newest `keep`; returns its path. Throws common::weights::BundleError when it cannot be
   // written.
   std::string Save(const config::Config& cfg, const Td3& td3, const CheckpointCounters& counters);
+
+  // Writes `checkpoint` (a MakeCheckpoint bundle) as best.bundle, signed as Save signs, then
+  // `score` as best.csv beside it, each atomically; Save's rotation never removes them. Returns
+  // the bundle's path; throws common::weights::BundleError when a file cannot be written.
+  std::string SaveBest(const config::Config& cfg, const bundle::TensorBundle& checkpoint,
+                       const EvalScore& score) const;
+
+  // The score in best.csv when it parses and names the update count of best.bundle's counters
+  // (a checkpoint that reads under cfg's keys); otherwise nullopt and one line in `warnings`
+  // saying why, none when neither file is there.
+  std::optional<EvalScore> LoadBest(const config::Config& cfg,
+                                    std::vector<std::string>* warnings) const;
+
+  // <dir>/best.bundle.
+  std::string best_path() const;
 
   // The checkpoint files there, newest (most updates) first.
   std::vector<std::string> List() const;

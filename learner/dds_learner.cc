@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <utility>
+#include <vector>
 
 #include "common/names.h"
 #include "common/schedule.h"
@@ -78,28 +79,34 @@ void DdsLearner::PublishStatsIfDue() {
   const double env = static_cast<double>(c.env_inserts);
   const auto warmup = static_cast<double>(cfg_.replay().min_size_to_sample());
   namespace names = common::learner_stats;
-  stats_.Publish({{names::kUpdates, static_cast<double>(c.updates)},
-                  {names::kUpdatesPerS, (c.updates - last_updates_) / elapsed},
-                  {names::kUpdatesPerEnvStep,
-                   env > warmup ? static_cast<double>(c.updates) / (env - warmup) : 0.0},
-                  {names::kPolicyVersion, static_cast<double>(c.policy_version)},
-                  {names::kCriticLoss, last_.critic_loss},
-                  {names::kActorLoss, actor_loss_},
-                  {names::kMeanQ, last_.mean_q},
-                  {names::kSkipped, static_cast<double>(c.skipped)},
-                  {names::kEnvInserts, env},
-                  {names::kRealItems, static_cast<double>(s.real_used)},
-                  {names::kImaginedItems, static_cast<double>(s.imagined_used)},
-                  {names::kImaginedDropped, static_cast<double>(s.imagined_dropped)},
-                  {names::kModelUnavailable, static_cast<double>(s.model_unavailable)},
-                  {names::kModelWaits, static_cast<double>(s.model_waits)},
-                  {names::kEnvErrors, static_cast<double>(s.env_errors)},
-                  {names::kMalformedReplies, static_cast<double>(client_.malformed_replies())},
-                  {names::kSampleWaitMs,
-                   period_updates_ > 0 ? period_wait_ms_ / static_cast<double>(period_updates_)
-                                       : elapsed * 1000.0},
-                  {names::kCheckpoints, static_cast<double>(c.checkpoints)},
-                  {names::kEvaluations, static_cast<double>(c.evaluations)}});
+  std::vector<common::dds::StatEntry> values{
+      {names::kUpdates, static_cast<double>(c.updates)},
+      {names::kUpdatesPerS, (c.updates - last_updates_) / elapsed},
+      {names::kUpdatesPerEnvStep,
+       env > warmup ? static_cast<double>(c.updates) / (env - warmup) : 0.0},
+      {names::kPolicyVersion, static_cast<double>(c.policy_version)},
+      {names::kCriticLoss, last_.critic_loss},
+      {names::kActorLoss, actor_loss_},
+      {names::kMeanQ, last_.mean_q},
+      {names::kSkipped, static_cast<double>(c.skipped)},
+      {names::kEnvInserts, env},
+      {names::kRealItems, static_cast<double>(s.real_used)},
+      {names::kImaginedItems, static_cast<double>(s.imagined_used)},
+      {names::kImaginedDropped, static_cast<double>(s.imagined_dropped)},
+      {names::kModelUnavailable, static_cast<double>(s.model_unavailable)},
+      {names::kModelWaits, static_cast<double>(s.model_waits)},
+      {names::kEnvErrors, static_cast<double>(s.env_errors)},
+      {names::kMalformedReplies, static_cast<double>(client_.malformed_replies())},
+      {names::kSampleWaitMs, period_updates_ > 0
+                                 ? period_wait_ms_ / static_cast<double>(period_updates_)
+                                 : elapsed * 1000.0},
+      {names::kCheckpoints, static_cast<double>(c.checkpoints)},
+      {names::kEvaluations, static_cast<double>(c.evaluations)}};
+  if (c.best) {
+    values.push_back({names::kBestSuccess, c.best->success_rate});
+    values.push_back({names::kBestUpdates, static_cast<double>(c.best->updates)});
+  }
+  stats_.Publish(values);
   last_stats_ = now;
   last_updates_ = c.updates;
   period_updates_ = 0;

@@ -94,6 +94,7 @@ EvalResult EvaluatePolicy(const config::Config& cfg, common::nn::ActorNet& actor
       for (std::size_t i = 0; i < metrics.size(); ++i) {
         result.episodes.push_back(std::move(metrics[i]));
         result.returns.push_back(returns[i]);
+        result.rounds.push_back(round);
       }
     }
   }

@@ -22,8 +22,8 @@ uint64_t DefaultEvalSeed(const config::Config& cfg);
 uint64_t EpisodeSeed(uint64_t seed, config::ScenarioKind kind, uint32_t round);
 
 // Runs `actor` (on `device`) on PASSING, TOWARDS, CROSSING and RANDOM for `rounds` episodes each
-// (episode seeds from `seed`); returns every agent's metrics and return, and the paths of the
-// first episode of each scenario. Throws std::invalid_argument on zero rounds.
+// (episode seeds from `seed`); returns every agent's metrics, return and round, and the paths of
+// the first episode of each scenario. Throws std::invalid_argument on zero rounds.
 EvalResult EvaluatePolicy(const config::Config& cfg, common::nn::ActorNet& actor,
                           torch::Device device, uint32_t rounds, uint64_t seed);
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/names.h"
 #include "common/schedule.h"
 #include "learner/evaluation.h"
 
@@ -30,12 +31,20 @@ std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir)
   return dir.is_absolute() ? dir.string() : (std::filesystem::path(run_dir) / dir).string();
 }
 
+std::string ResolveCheckpoint(const config::Config& cfg, const std::string& run_dir,
+                              const std::string& checkpoint) {
+  if (checkpoint != "best") return checkpoint;
+  return (std::filesystem::path(CheckpointDir(cfg, run_dir)) / common::kBestCheckpointFile)
+      .string();
+}
+
 Learner::Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
-                 PublishFn publish)
+                 PublishFn publish, EvaluateFn evaluate)
     : cfg_(CheckLearnerConfig(cfg)),
       options_(std::move(options)),
       device_(device),
       publish_(std::move(publish)),
+      evaluate_(std::move(evaluate)),
       td3_(
           cfg.td3(), [this] { return std::make_shared<common::nn::PolicyActor>(cfg_); },
           [this] { return std::make_shared<common::nn::PolicyCritic>(cfg_); }, device),
@@ -61,6 +70,15 @@ bool Learner::Start() {
       resumed = true;
       spdlog::info("resumed from {}: {} updates, policy version {} (next published: {})",
                    store_.List().front(), c->updates, c->policy_version, version_.load() + 1);
+      warnings.clear();
+      const std::optional<EvalScore> best = store_.LoadBest(cfg_, &warnings);
+      for (const std::string& w : warnings) spdlog::warn("{}", w);
+      if (best) {
+        spdlog::info("best checkpoint {}: {:.1f}% success at {} updates", store_.best_path(),
+                     best->success_rate, best->updates);
+      }
+      const std::lock_guard<std::mutex> lock(best_mutex_);
+      best_ = best;
     } else {
       spdlog::info("no checkpoint in {}: starting fresh", store_.dir());
     }
@@ -95,13 +113,18 @@ Td3UpdateStats Learner::Train(const std::vector<replay::TransitionSample>& real,
   return stats;
 }
 
-std::string Learner::Checkpoint() {
+CheckpointCounters Learner::CheckpointCountersNow() const {
   CheckpointCounters c;
   c.updates = updates_;
   c.td3_updates = td3_.updates();
   c.td3_skipped = td3_.skipped();
   c.policy_version = version_;
   c.env_inserts = env_inserts_;
+  return c;
+}
+
+std::string Learner::Checkpoint() {
+  const CheckpointCounters c = CheckpointCountersNow();
   const std::string path = store_.Save(cfg_, td3_, c);
   ++checkpoints_;
   spdlog::info("checkpoint {} ({} updates, policy version {})", path, c.updates, c.policy_version);
@@ -119,37 +142,67 @@ void Learner::Evaluate() {
   auto actor = std::make_shared<common::nn::PolicyActor>(cfg_);
   actor->to(device_);
   HardUpdate(*actor, *td3_.actor());
-  const uint64_t updates = updates_, version = version_, env_steps = env_inserts_;
-  last_eval_updates_ = updates;
-  last_eval_env_steps_ = env_steps;
+  const CheckpointCounters counters = CheckpointCountersNow();
+  // The whole checkpoint as it is now, kept as best.bundle if this evaluation beats the best.
+  auto checkpoint =
+      std::make_shared<const bundle::TensorBundle>(MakeCheckpoint(cfg_, td3_, counters));
+  last_eval_updates_ = counters.updates;
+  last_eval_env_steps_ = counters.env_inserts;
   if (!options_.background_eval) {
-    RunEvaluation(std::move(actor), updates, version, env_steps);
+    RunEvaluation(std::move(actor), std::move(checkpoint), counters);
     return;
   }
   eval_running_ = true;
-  eval_thread_ =
-      std::thread([this, actor = std::move(actor), updates, version, env_steps]() mutable {
-        RunEvaluation(std::move(actor), updates, version, env_steps);
+  eval_thread_ = std::thread(
+      [this, actor = std::move(actor), checkpoint = std::move(checkpoint), counters]() mutable {
+        RunEvaluation(std::move(actor), std::move(checkpoint), counters);
         eval_running_ = false;
       });
 }
 
-void Learner::RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor, uint64_t updates,
-                            uint64_t version, uint64_t env_steps) {
+void Learner::RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor,
+                            std::shared_ptr<const bundle::TensorBundle> checkpoint,
+                            const CheckpointCounters& counters) {
+  const uint64_t updates = counters.updates;
   try {
-    EvalResult result =
-        EvaluatePolicy(cfg_, *actor, device_, cfg_.learner().eval_rounds(), DefaultEvalSeed(cfg_));
+    EvalResult result = evaluate_
+                            ? evaluate_(*actor, updates)
+                            : EvaluatePolicy(cfg_, *actor, device_, cfg_.learner().eval_rounds(),
+                                             DefaultEvalSeed(cfg_));
     result.updates = updates;
-    result.env_steps = env_steps;
-    result.policy_version = version;
-    WriteEvalReport(eval_dir_, result, cfg_.metrics());
+    result.env_steps = counters.env_inserts;
+    result.policy_version = counters.policy_version;
+    const std::vector<CurvePoint> points = CurvePoints(result);
+    const EvalScore score = ScoreOf(points);
+    std::optional<EvalScore> best;
+    {
+      const std::lock_guard<std::mutex> lock(best_mutex_);
+      best = best_;
+    }
+    const bool is_best = !best || Beats(score, *best);
+    if (is_best) {
+      store_.SaveBest(cfg_, *checkpoint, score);
+      best = score;
+      const std::lock_guard<std::mutex> lock(best_mutex_);
+      best_ = score;
+    }
+    WriteEvalReport(eval_dir_, result, cfg_.metrics(), best->updates);
     ++evaluations_;
     std::string line;
-    for (const CurvePoint& p : CurvePoints(result)) {
+    for (const CurvePoint& p : points) {
       line += fmt::format(" {} {:.0f}% ({:.1f})", p.scenario, p.success_rate, p.mean_return);
     }
     spdlog::info("evaluation at {} updates, {} env steps: success (mean return):{}", updates,
-                 env_steps, line);
+                 counters.env_inserts, line);
+    const std::string se =
+        score.success_se ? fmt::format(" (s.e. {:.1f})", *score.success_se) : std::string();
+    if (is_best) {
+      spdlog::info("new best checkpoint {}: {:.1f}% success{}, {:.1f}% collisions at {} updates",
+                   store_.best_path(), score.success_rate, se, score.collision_rate, updates);
+    } else {
+      spdlog::info("{:.1f}% success{}: the best stays {:.1f}% at {} updates", score.success_rate,
+                   se, best->success_rate, best->updates);
+    }
   } catch (const std::exception& e) {
     spdlog::error("evaluation at {} updates failed: {}", updates, e.what());
   }
@@ -191,6 +244,8 @@ LearnerCounters Learner::counters() const {
   c.checkpoints = checkpoints_;
   c.evaluations = evaluations_;
   c.evals_skipped = evals_skipped_;
+  const std::lock_guard<std::mutex> lock(best_mutex_);
+  c.best = best_;
   return c;
 }
 

@@ -3,7 +3,8 @@
 // published as versions 1, 2, ... through a callback every learner.publish_every updates (and
 // once at Start), checkpoints every learner.checkpoint_every updates, and evaluations every
 // learner.eval_every updates and learner.eval_every_env_steps stored env steps on a background
-// thread so updates go on meanwhile.
+// thread so updates go on meanwhile. The checkpoint of the best evaluation so far (Beats) is kept
+// as <checkpoint_dir>/best.bundle, its score in best.csv, and taken up again on resume.
 
 #include <torch/torch.h>
 
@@ -11,6 +12,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -19,9 +22,14 @@
 #include "idl/config.pb.h"
 #include "learner/batch_assembly.h"
 #include "learner/checkpoint.h"
+#include "learner/eval_report.h"
 #include "learner/td3.h"
 
 namespace socnav::learner {
+
+// Evaluates a copy of the actor trained for `updates` updates; the learner sets the result's
+// updates, env steps and policy version.
+using EvaluateFn = std::function<EvalResult(common::nn::PolicyActor& actor, uint64_t updates)>;
 
 struct LearnerOptions {
   std::string run_dir;  // checkpoints in <run_dir>/<learner.checkpoint_dir>, evaluations in eval/
@@ -30,13 +38,14 @@ struct LearnerOptions {
 };
 
 struct LearnerCounters {
-  uint64_t updates = 0;         // Train calls, resumed ones included
-  uint64_t policy_version = 0;  // newest version published
-  uint64_t env_inserts = 0;     // newest replay env insert count seen
-  uint64_t skipped = 0;         // TD3 steps not applied (non-finite)
-  uint64_t checkpoints = 0;     // written by this process
-  uint64_t evaluations = 0;     // finished by this process
-  uint64_t evals_skipped = 0;   // due while the previous one still ran
+  uint64_t updates = 0;           // Train calls, resumed ones included
+  uint64_t policy_version = 0;    // newest version published
+  uint64_t env_inserts = 0;       // newest replay env insert count seen
+  uint64_t skipped = 0;           // TD3 steps not applied (non-finite)
+  uint64_t checkpoints = 0;       // written by this process
+  uint64_t evaluations = 0;       // finished by this process
+  uint64_t evals_skipped = 0;     // due while the previous one still ran
+  std::optional<EvalScore> best;  // of best.bundle, this run's or the resumed one's
 };
 
 class Learner {
@@ -44,17 +53,19 @@ class Learner {
   // Called with the actor to publish and its version (increasing).
   using PublishFn = std::function<void(const common::nn::PolicyActor& actor, uint64_t version)>;
 
-  // TD3 with cfg's networks on `device`; throws std::invalid_argument when CheckLearnerConfig
-  // rejects cfg.
+  // TD3 with cfg's networks on `device`, evaluated by `evaluate` (empty: EvaluatePolicy with
+  // learner.eval_rounds and DefaultEvalSeed); throws std::invalid_argument when
+  // CheckLearnerConfig rejects cfg.
   Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
-          PublishFn publish);
+          PublishFn publish, EvaluateFn evaluate = {});
   // Waits for a running evaluation.
   ~Learner();
   Learner(const Learner&) = delete;
   Learner& operator=(const Learner&) = delete;
 
   // With options.resume, loads the newest checkpoint that loads (logging a warning for each one
-  // that does not; common::weights::BundleError when none does) and continues its counters,
+  // that does not; common::weights::BundleError when none does) and the best checkpoint's score
+  // (CheckpointStore::LoadBest, a warning when it is unusable), and continues its counters,
   // skipping versions far enough ahead that none collides with one a crashed run published after
   // that checkpoint. Then publishes the actor as the next version, and checkpoints it when it
   // did not resume (so a crash before the first periodic checkpoint resumes with versions still
@@ -86,11 +97,15 @@ class Learner {
  private:
   // Publishes the actor as the next version.
   void Publish();
+  // The counters a checkpoint made now records.
+  CheckpointCounters CheckpointCountersNow() const;
   // Evaluates a copy of the actor now, in the background when configured and nothing runs.
   void Evaluate();
-  // Runs one evaluation of `actor` at `updates`/`version`/`env_steps` and writes its report.
-  void RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor, uint64_t updates,
-                     uint64_t version, uint64_t env_steps);
+  // Runs one evaluation of `actor` (whose checkpoint is `checkpoint`, at `counters`), keeps that
+  // checkpoint as the best when it beats the best so far, and writes the evaluation's report.
+  void RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor,
+                     std::shared_ptr<const bundle::TensorBundle> checkpoint,
+                     const CheckpointCounters& counters);
   // Joins a finished or running evaluation thread.
   void JoinEvaluation();
 
@@ -98,6 +113,7 @@ class Learner {
   LearnerOptions options_;
   torch::Device device_;
   PublishFn publish_;
+  EvaluateFn evaluate_;
   Td3 td3_;
   BatchAssembler assembler_;
   CheckpointStore store_;
@@ -107,6 +123,8 @@ class Learner {
   uint64_t last_eval_env_steps_ = 0;  // the env steps of the last evaluation (or the resumed ones)
   std::atomic<bool> eval_running_{false};
   std::thread eval_thread_;
+  mutable std::mutex best_mutex_;
+  std::optional<EvalScore> best_;  // guarded by best_mutex_
 };
 
 // Returns cfg when the learner can train it; throws std::invalid_argument naming the cause when
@@ -117,5 +135,10 @@ const config::Config& CheckLearnerConfig(const config::Config& cfg);
 
 // Where checkpoints go: learner.checkpoint_dir, under `run_dir` unless it is absolute.
 std::string CheckpointDir(const config::Config& cfg, const std::string& run_dir);
+
+// The checkpoint file a --checkpoint argument names: "best" is <CheckpointDir>/best.bundle of
+// `run_dir`, anything else the path as given.
+std::string ResolveCheckpoint(const config::Config& cfg, const std::string& run_dir,
+                              const std::string& checkpoint);
 
 }  // namespace socnav::learner

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <vector>
 
 namespace socnav::learner {
 
@@ -16,27 +17,52 @@ cv::Scalar PlotColor(std::size_t index) {
   return kColors[index % std::size(kColors)];
 }
 
+std::vector<double> RoundTicks(double lo, double hi, int max_intervals) {
+  if (!(hi > lo) || max_intervals < 1) return {lo};
+  const double raw = (hi - lo) / max_intervals;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10.0 * power;
+  for (const double m : {1.0, 2.0, 2.5, 5.0}) {
+    if (m * power >= raw * (1.0 - 1e-12)) {
+      step = m * power;
+      break;
+    }
+  }
+  const double first = std::floor(lo / step + 1e-9) * step;
+  const double last = std::ceil(hi / step - 1e-9) * step;
+  std::vector<double> ticks;
+  for (int k = 0; first + k * step <= last + step * 1e-9; ++k) ticks.push_back(first + k * step);
+  return ticks;
+}
+
 void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title,
-               const std::vector<PlotSeries>& series, const PlotAxis& x, double y_lo, double y_hi) {
-  const double x_hi = x.hi;
+               const std::vector<PlotSeries>& series, const PlotAxis& x, double y_lo, double y_hi,
+               const std::vector<PlotMarker>& markers) {
+  constexpr int kMaxIntervals = 5;
+  const std::vector<double> x_ticks = RoundTicks(0.0, x.hi, kMaxIntervals);
+  const std::vector<double> y_ticks = RoundTicks(y_lo, y_hi, kMaxIntervals);
+  const double x_lo = x_ticks.front(), x_hi = x_ticks.back();
+  y_lo = y_ticks.front();
+  y_hi = y_ticks.back();
   const cv::Scalar black(0, 0, 0), grey(200, 200, 200);
   const int left = area.x + 60, right = area.x + area.width - 20;
   const int top = area.y + 40, bottom = area.y + area.height - 50;
   const auto to_px = [&](double px, double py) {
-    const double fx = x_hi > 0 ? px / x_hi : 0.0;
+    const double fx = x_hi > x_lo ? (px - x_lo) / (x_hi - x_lo) : 0.0;
     const double fy = y_hi > y_lo ? (std::clamp(py, y_lo, y_hi) - y_lo) / (y_hi - y_lo) : 0.0;
     return cv::Point(static_cast<int>(std::lround(left + fx * (right - left))),
                      static_cast<int>(std::lround(bottom - fy * (bottom - top))));
   };
-  for (int k = 0; k <= 4; ++k) {
-    const double y = y_lo + (y_hi - y_lo) * k / 4.0;
-    const cv::Point p = to_px(0.0, y);
+  for (const double y : y_ticks) {
+    const cv::Point p = to_px(x_lo, y);
     cv::line(*img, {left, p.y}, {right, p.y}, grey, 1);
-    cv::putText(*img, fmt::format("{:.4g}", y), {area.x + 4, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX,
+    cv::putText(*img, fmt::format("{:.10g}", y), {area.x + 4, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX,
                 0.4, black, 1, cv::LINE_AA);
-    const cv::Point q = to_px(x_hi * k / 4.0, y_lo);
-    cv::putText(*img, fmt::format("{:.0f}", x_hi * k / 4.0), {q.x - 10, bottom + 18},
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
+  }
+  for (const double at : x_ticks) {
+    const cv::Point q = to_px(at, y_lo);
+    cv::putText(*img, fmt::format("{:.10g}", at), {q.x - 10, bottom + 18}, cv::FONT_HERSHEY_SIMPLEX,
+                0.4, black, 1, cv::LINE_AA);
   }
   // Bands first, blended at 25 %, so that every line stays visible on top of them.
   for (std::size_t c = 0; c < series.size(); ++c) {
@@ -79,6 +105,12 @@ void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title,
     cv::line(*img, {right - 110, ly}, {right - 90, ly}, color, 2);
     cv::putText(*img, series[c].name, {right - 85, ly + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1,
                 cv::LINE_AA);
+  }
+  for (const PlotMarker& m : markers) {
+    const cv::Point p = to_px(m.at.x, m.at.y);
+    cv::circle(*img, p, 8, black, 2, cv::LINE_AA);
+    cv::putText(*img, m.label, {p.x - 20, std::max(top + 12, p.y - 12)}, cv::FONT_HERSHEY_SIMPLEX,
+                0.45, black, 1, cv::LINE_AA);
   }
 }
 

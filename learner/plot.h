@@ -1,6 +1,7 @@
 #pragma once
 // Line charts as PNG (OpenCV): panels of named series against one x axis, each series with an
-// optional ± band. The learner's learning_curve.png and the paper harness's Fig. 6 use them.
+// optional ± band, marked points, and axes ending at round tick values. The learner's
+// learning_curve.png and the paper harness's Fig. 6 use them.
 
 #include <opencv2/core.hpp>
 #include <string>
@@ -23,10 +24,23 @@ struct PlotAxis {
   std::vector<std::pair<double, std::string>> notes;
 };
 
-// Draws one panel into `area` of `img`: axes from (0, y_lo) to (x.hi, y_hi), a legend, one line
-// per series in the colours of PlotColor(index).
+// A point to ring and label (e.g. the best checkpoint's evaluation).
+struct PlotMarker {
+  cv::Point2d at;
+  std::string label;
+};
+
+// Round tick values covering [lo, hi]: the multiples of the smallest step of 1, 2, 2.5 or 5 times
+// a power of ten that is at least (hi - lo) / max_intervals, from the last one <= lo to the first
+// one >= hi; {lo} when hi <= lo or max_intervals < 1.
+std::vector<double> RoundTicks(double lo, double hi, int max_intervals);
+
+// Draws one panel into `area` of `img`: axes from 0 and y_lo to x.hi and y_hi, widened to the
+// round ticks around them (RoundTicks, at most 5 intervals), a legend, one line per series in
+// the colours of PlotColor(index), and a ring with its label at each marker.
 void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title,
-               const std::vector<PlotSeries>& series, const PlotAxis& x, double y_lo, double y_hi);
+               const std::vector<PlotSeries>& series, const PlotAxis& x, double y_lo, double y_hi,
+               const std::vector<PlotMarker>& markers = {});
 
 // The colour of the series at `index` (a fixed palette, repeated).
 cv::Scalar PlotColor(std::size_t index);

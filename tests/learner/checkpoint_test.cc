@@ -1,13 +1,16 @@
 // Checkpoints: a bit-exact round trip that continues training identically, the newest two kept,
 // a corrupted newest file falls back to the older one with a warning, signed files under DDS
-// Security (only trusted ones load), and a resumed learner
-// continues its updates and publishes versions above every earlier one.
+// Security (only trusted ones load), the best checkpoint outside the rotation with its score, a
+// resumed learner continues its updates and publishes versions above every earlier one, and a
+// learner keeps the checkpoint of its best evaluation (an earlier one scoring above the last)
+// across a resume.
 #include "learner/checkpoint.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -263,6 +266,147 @@ TEST(LearnerResume, ContinuesUpdatesAndPublishesNewerVersions) {
   second->Finish();
   EXPECT_EQ(fs::path(CheckpointStore(CheckpointDir(r.cfg, r.run.string())).List()[0]).filename(),
             "ckpt-000000000004.bundle");
+}
+
+TEST(BestCheckpoint, StaysOutsideTheRotationAndItsScoreReadsBackOnlyWithItsBundle) {
+  const config::Config cfg = TinyConfig();
+  const std::unique_ptr<Td3> td3 = MakeTd3(cfg, 1);
+  const fs::path dir = FreshDir("learner", "best_store");
+  CheckpointStore store(dir.string());
+  std::vector<std::string> warnings;
+  EXPECT_FALSE(store.LoadBest(cfg, &warnings).has_value());
+  EXPECT_TRUE(warnings.empty()) << "nothing to warn about without the files";
+
+  EvalScore score;
+  score.updates = 10;
+  score.env_steps = 400;
+  score.success_rate = 62.5;
+  score.collision_rate = 12.5;
+  score.timeout_rate = 25.0;
+  score.mean_return = -3.25;
+  score.success_se = 4.5;
+  const std::string best =
+      store.SaveBest(cfg, MakeCheckpoint(cfg, *td3, {10, 0, 0, 4, 400}), score);
+  EXPECT_EQ(fs::path(best).filename(), "best.bundle");
+  for (uint64_t u : {20, 30, 40}) store.Save(cfg, *td3, {u, 0, 0, u / 5, 0});
+  EXPECT_EQ(store.List().size(), 2u);
+  ASSERT_TRUE(fs::exists(best)) << "the keep-newest rotation removed best.bundle";
+  CheckpointCounters counters;
+  EXPECT_TRUE(LoadCheckpointActor(cfg, best, &counters));
+  EXPECT_EQ(counters.updates, 10u);
+  EXPECT_EQ(counters.policy_version, 4u);
+
+  const std::optional<EvalScore> read = store.LoadBest(cfg, &warnings);
+  ASSERT_TRUE(read.has_value()) << (warnings.empty() ? "" : warnings[0]);
+  EXPECT_EQ(read->updates, 10u);
+  EXPECT_EQ(read->env_steps, 400u);
+  EXPECT_DOUBLE_EQ(read->success_rate, 62.5);
+  EXPECT_DOUBLE_EQ(read->collision_rate, 12.5);
+  EXPECT_DOUBLE_EQ(read->mean_return, -3.25);
+  EXPECT_DOUBLE_EQ(*read->success_se, 4.5);
+
+  // A bundle the score does not describe (a crash between the two writes) is not taken up.
+  common::weights::WriteBundleFile(MakeCheckpoint(cfg, *td3, {30, 0, 0, 6, 0}), best);
+  EXPECT_FALSE(store.LoadBest(cfg, &warnings).has_value());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("scores 10 updates, the bundle holds 30"), std::string::npos)
+      << warnings[0];
+  fs::remove(best);
+  warnings.clear();
+  EXPECT_FALSE(store.LoadBest(cfg, &warnings).has_value());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("without the bundle"), std::string::npos) << warnings[0];
+}
+
+// An evaluation whose four scenarios each have `successes_of_four` successful agent-episodes of
+// four (two rounds of two agents), the others collisions.
+EvalResult ScriptedEvaluation(int successes_of_four) {
+  EvalResult result;
+  for (const char* scenario : {"crossing", "passing", "random", "towards"}) {
+    for (int k = 0; k < 4; ++k) {
+      sim::EpisodeMetrics m;
+      m.scenario = scenario;
+      m.success = k < successes_of_four;
+      m.collision = !m.success;
+      result.episodes.push_back(m);
+      result.returns.push_back(m.success ? 1.0 : -1.0);
+      result.rounds.push_back(k % 2);
+    }
+  }
+  return result;
+}
+
+// A learner evaluated every 2 updates by a scripted evaluation: successes (of 4) per update count.
+struct ScriptedRun {
+  explicit ScriptedRun(const std::string& name)
+      : cfg(TinyConfig()), run(FreshDir("learner", name)) {
+    cfg.mutable_learner()->set_publish_every(1);
+    cfg.mutable_learner()->set_checkpoint_every(2);
+    cfg.mutable_learner()->set_eval_every(2);
+  }
+  std::unique_ptr<Learner> Make(bool resume) {
+    LearnerOptions options;
+    options.run_dir = run.string();
+    options.resume = resume;
+    options.background_eval = false;
+    return std::make_unique<Learner>(
+        cfg, options, torch::kCPU, [](const common::nn::PolicyActor&, uint64_t) {},
+        [this](common::nn::PolicyActor& actor, uint64_t updates) {
+          actor_at[updates] = common::weights::ModuleEntry("actor", actor).SerializeAsString();
+          return ScriptedEvaluation(successes.at(updates));
+        });
+  }
+  void Train(Learner* learner, int updates) {
+    const std::vector<replay::TransitionSample> real{MakeSample(cfg, 1, false, false),
+                                                     MakeSample(cfg, 2, false, false)};
+    for (int i = 0; i < updates; ++i) learner->Train(real, {}, 100);
+  }
+  std::string best_path() const { return (run / "checkpoints" / "best.bundle").string(); }
+
+  config::Config cfg;
+  fs::path run;
+  std::map<uint64_t, int> successes;
+  std::map<uint64_t, std::string> actor_at;  // the evaluated actor's bytes per update count
+};
+
+TEST(LearnerBest, KeepsTheEarlierBetterEvaluationAndTakesItUpAgainOnResume) {
+  ScriptedRun r("learner_best");
+  r.successes = {{2, 1}, {4, 3}, {6, 2}, {8, 2}, {10, 3}, {12, 4}};
+  {
+    const std::unique_ptr<Learner> first = r.Make(false);
+    first->Start();
+    r.Train(first.get(), 6);  // 25 %, 75 %, 50 %: the last evaluation scores below the second
+    ASSERT_EQ(first->counters().evaluations, 3u);
+    ASSERT_TRUE(first->counters().best.has_value());
+    EXPECT_EQ(first->counters().best->updates, 4u);
+    EXPECT_DOUBLE_EQ(first->counters().best->success_rate, 75.0);
+  }
+  CheckpointCounters counters;
+  const std::shared_ptr<common::nn::PolicyActor> best =
+      LoadCheckpointActor(r.cfg, r.best_path(), &counters);
+  EXPECT_EQ(counters.updates, 4u);
+  EXPECT_EQ(common::weights::ModuleEntry("actor", *best).SerializeAsString(), r.actor_at.at(4))
+      << "best.bundle does not hold the actor evaluated at 4 updates";
+  EXPECT_NE(r.actor_at.at(4), r.actor_at.at(6));
+  const std::vector<CurvePoint> curve = ReadCurve((r.run / "eval" / "curve.csv").string());
+  EXPECT_EQ(curve.size(), 12u);
+
+  // Resumed from the checkpoint at 6 updates: 50 % at 8 does not beat the 75 % taken up again.
+  const std::unique_ptr<Learner> second = r.Make(true);
+  ASSERT_TRUE(second->Start());
+  ASSERT_TRUE(second->counters().best.has_value());
+  EXPECT_EQ(second->counters().best->updates, 4u);
+  r.Train(second.get(), 2);
+  EXPECT_EQ(second->counters().best->updates, 4u);
+  LoadCheckpointActor(r.cfg, r.best_path(), &counters);
+  EXPECT_EQ(counters.updates, 4u);
+  // 75 % again at 10: a tie on success, collisions and return keeps the earlier one.
+  r.Train(second.get(), 2);
+  EXPECT_EQ(second->counters().best->updates, 4u);
+  r.Train(second.get(), 2);  // 100 %
+  EXPECT_EQ(second->counters().best->updates, 12u);
+  LoadCheckpointActor(r.cfg, r.best_path(), &counters);
+  EXPECT_EQ(counters.updates, 12u);
 }
 
 }  // namespace

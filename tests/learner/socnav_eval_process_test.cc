@@ -1,5 +1,6 @@
 // socnav-eval as a process: a corrupt checkpoint exits 1 with one line naming the file and the
-// problem, a bad config exits 2, and a real checkpoint gives the library's Table II.
+// problem, a bad config exits 2, a real checkpoint gives the library's Table II, and
+// `--checkpoint best` is the run's best.bundle.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -92,6 +93,37 @@ TEST(SocnavEvalProcess, WritesTheLibrarysTableForACheckpoint) {
   EXPECT_EQ(ReadText(out / "table.csv"), report.tables.csv);
   EXPECT_NE(eval.Log().find(report.tables.markdown), std::string::npos) << eval.Log();
   EXPECT_TRUE(fs::exists(out / "trajectories-crossing.png"));
+}
+
+TEST(SocnavEvalProcess, CheckpointBestIsTheRunsBestBundle) {
+  const fs::path dir = FreshDir("learner", "eval_best");
+  const std::string cfg_path = WriteConfig(dir);
+  config::Config cfg = EvalConfig();
+  cfg.mutable_learner()->set_eval_every(1);
+  cfg.mutable_learner()->set_eval_rounds(1);
+  const fs::path run = dir / "run";
+  {
+    Learner learner(cfg, {run.string(), false, false}, torch::kCPU,
+                    [](const common::nn::PolicyActor&, uint64_t) {});
+    learner.Start();
+    learner.Finish();  // evaluates the start's policy: the first evaluation is the best
+  }
+  const fs::path best = run / "checkpoints" / "best.bundle";
+  ASSERT_TRUE(fs::exists(best));
+  ChildProcess eval({SOCNAV_EVAL_BIN, "--config", cfg_path, "--checkpoint", "best", "--run-dir",
+                     run.string(), "--rounds", "1"},
+                    (dir / "log.txt").string());
+  ASSERT_EQ(ExitCode(eval.Wait(std::chrono::seconds(120))), 0) << eval.Log();
+  EXPECT_EQ(eval.Log().rfind(best.string() + " (0 updates", 0), 0u) << eval.Log();
+  EXPECT_TRUE(fs::exists(run / "checkpoints" / "best-eval" / "table.csv"));
+
+  ChildProcess none({SOCNAV_EVAL_BIN, "--config", cfg_path, "--checkpoint", "best", "--run-dir",
+                     (dir / "empty").string()},
+                    (dir / "none.txt").string());
+  EXPECT_EQ(ExitCode(none.Wait(std::chrono::seconds(60))), 1) << none.Log();
+  EXPECT_NE(none.Log().find((dir / "empty" / "checkpoints" / "best.bundle").string()),
+            std::string::npos)
+      << none.Log();
 }
 
 }  // namespace
