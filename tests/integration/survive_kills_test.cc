@@ -129,6 +129,21 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
       << logs();
   ASSERT_TRUE(launch.child().Running()) << logs();
 
+  // The model server's quality report of its first training reaches the monitor's CSV: the
+  // elites' 1-step errors next to the kinematic copy's, on fresh samples it never trained on.
+  const auto quality = [](const std::vector<StatRow>& rows, const char* name) {
+    return MaxOf(rows, "modelserver", name, 0);
+  };
+  ASSERT_TRUE(WaitUntil([&] { return quality(ReadStats(run_dir), "quality_samples") >= 1; },
+                        budget.Left(seconds(30))))
+      << logs();
+  const std::vector<StatRow> first = ReadStats(run_dir);
+  for (const char* name : {"prediction_mse", "copy_mse", "copy_iou", "prediction_iou"}) {
+    EXPECT_GE(quality(first, name), 0.0) << name;
+    EXPECT_LE(quality(first, name), 1.0) << name;
+  }
+  EXPECT_GE(quality(first, "reward_mse"), 0.0);
+
   for (const std::string victim : {"actor-1", "modelserver", "learner", "replay", "robot"}) {
     const pid_t pid = PidsOf(run_dir, victim).at(0);
     ASSERT_EQ(kill(pid, SIGKILL), 0) << victim;
