@@ -8,10 +8,12 @@
 #include <map>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
 
+#include "common/config_loader.h"
 #include "common/text_file.h"
 #include "learner/plot.h"
 
@@ -120,6 +122,11 @@ PaperRuns ReadPaperRuns(const std::string& root) {
       r.method = method.path().filename().string();
       r.seed = *seed;
       r.table = sim::ParseCsv(common::ReadTextFile(table.string()), table.string());
+      const fs::path config = run.path() / "config.textproto";
+      if (fs::exists(config)) {
+        r.eval_every_env_steps =
+            common::LoadConfig(config.string()).learner().eval_every_env_steps();
+      }
       const fs::path curve = run.path() / "eval" / "curve.csv";
       if (fs::exists(curve)) r.curve = ReadCurve(curve.string());
       found.runs.push_back(std::move(r));
@@ -181,69 +188,120 @@ std::string FormatTable2(const std::vector<PaperRun>& runs) {
 }
 
 std::vector<RewardPoint> AverageRewardCurves(const std::vector<PaperRun>& runs) {
-  // (method, evaluation index) -> per seed: updates, env steps and the mean return over its
-  // scenarios.
+  // (method, mark) -> per seed: the update count and the average reward of its evaluation there.
   struct PerSeed {
-    std::vector<double> updates, env_steps, rewards;
+    std::vector<double> updates, rewards;
   };
-  std::map<std::pair<std::string, std::size_t>, PerSeed> at;
+  std::map<std::pair<std::string, uint64_t>, PerSeed> at;
+  std::map<std::string, std::size_t> method_seeds;
   for (const PaperRun& r : runs) {
-    // updates -> (sum of returns, scenarios, env steps); rows of one update count (a resumed
-    // run's final evaluation repeated) are one evaluation.
-    std::map<uint64_t, std::tuple<double, std::size_t, double>> evaluations;
+    if (r.curve.empty()) continue;
+    const std::string run = fmt::format("{} seed {}", r.method, r.seed);
+    if (r.eval_every_env_steps == 0) {
+      throw std::runtime_error(fmt::format(
+          "{}: its config.textproto sets no learner.eval_every_env_steps, so its evaluations "
+          "have no env-step marks to line up with the other seeds' on Fig. 6",
+          run));
+    }
+    // updates -> (env steps, sum of returns, scenarios): one evaluation (rows of one update
+    // count, e.g. a resumed run's final evaluation repeated, are one).
+    std::map<uint64_t, std::tuple<uint64_t, double, std::size_t>> evaluations;
     for (const CurvePoint& p : r.curve) {
-      auto& [sum, n, steps] = evaluations[p.updates];
+      if (!p.env_steps) {
+        throw std::runtime_error(fmt::format(
+            "{}: eval/curve.csv has rows without env_steps (written before the column), which "
+            "Fig. 6 cannot place",
+            run));
+      }
+      auto& [env_steps, sum, n] = evaluations[p.updates];
+      if (n == 0) env_steps = *p.env_steps;
       sum += p.mean_return;
       ++n;
-      steps = static_cast<double>(p.env_steps.value_or(0));
     }
-    std::size_t index = 0;
+    ++method_seeds[r.method];
+    std::set<uint64_t> marked;
     for (const auto& [updates, e] : evaluations) {
-      PerSeed& s = at[{r.method, ++index}];
+      const auto& [env_steps, sum, n] = e;
+      const uint64_t mark = env_steps / r.eval_every_env_steps * r.eval_every_env_steps;
+      // Before the first mark, or not the first evaluation at or past its mark.
+      if (mark == 0 || !marked.insert(mark).second) continue;
+      PerSeed& s = at[{r.method, mark}];
       s.updates.push_back(static_cast<double>(updates));
-      s.env_steps.push_back(std::get<2>(e));
-      s.rewards.push_back(std::get<0>(e) / static_cast<double>(std::get<1>(e)));
+      s.rewards.push_back(sum / static_cast<double>(n));
     }
   }
   std::vector<RewardPoint> points;
   for (const auto& [key, s] : at) {
     RewardPoint p;
     p.method = key.first;
-    p.evaluation = key.second;
+    p.env_steps = key.second;
     p.updates = MeanStd(s.updates).first;
-    p.env_steps = MeanStd(s.env_steps).first;
     std::tie(p.mean_reward, p.std_reward) = MeanStd(s.rewards);
     p.seeds = s.rewards.size();
+    p.method_seeds = method_seeds[p.method];
     points.push_back(p);
   }
   std::stable_sort(points.begin(), points.end(), [](const RewardPoint& a, const RewardPoint& b) {
-    return a.method != b.method ? PaperOrder(a.method, b.method) : a.evaluation < b.evaluation;
+    return a.method != b.method ? PaperOrder(a.method, b.method) : a.env_steps < b.env_steps;
   });
   return points;
 }
 
-std::string FormatRewardCsv(const std::vector<RewardPoint>& points) {
-  std::string csv = "method,evaluation,updates,env_steps,mean_reward,std_reward,seeds\n";
+std::vector<RewardPoint> FinalRewards(const std::vector<RewardPoint>& points) {
+  std::vector<RewardPoint> finals;
   for (const RewardPoint& p : points) {
-    csv += fmt::format("{},{},{:.0f},{:.0f},{:.6g},{:.6g},{}\n", p.method, p.evaluation, p.updates,
-                       p.env_steps, p.mean_reward, p.std_reward, p.seeds);
+    if (p.seeds != p.method_seeds) continue;
+    if (!finals.empty() && finals.back().method == p.method) {
+      finals.back() = p;  // points are in mark order within a method
+    } else {
+      finals.push_back(p);
+    }
+  }
+  return finals;
+}
+
+std::string FormatFinalRewards(const std::vector<RewardPoint>& finals) {
+  std::string md = "| method | env steps | seeds | average reward |\n|---|---|---|---|\n";
+  for (const RewardPoint& p : finals) {
+    md += fmt::format("| {} | {} | {} | {} |\n", Label(p.method), p.env_steps, p.seeds,
+                      p.seeds == 1 ? fmt::format("{:.1f}", p.mean_reward)
+                                   : fmt::format("{:.1f} ± {:.1f}", p.mean_reward, p.std_reward));
+  }
+  return md;
+}
+
+std::string FormatRewardCsv(const std::vector<RewardPoint>& points) {
+  std::string csv = "method,env_steps,seeds,method_seeds,updates,mean_reward,std_reward\n";
+  for (const RewardPoint& p : points) {
+    csv += fmt::format("{},{},{},{},{:.0f},{:.6g},{:.6g}\n", p.method, p.env_steps, p.seeds,
+                       p.method_seeds, p.updates, p.mean_reward, p.std_reward);
   }
   return csv;
 }
 
 void DrawRewardFigure(const std::vector<RewardPoint>& points, const std::string& path) {
-  std::vector<PlotSeries> series;
+  // Per method in order: its series and how many of its points have fewer seeds than it has.
+  std::vector<std::pair<PlotSeries, std::size_t>> lines;
   PlotAxis x{"env steps", 1.0, {}};
   double lo = 0.0, hi = 0.0;
+  std::string method;
   for (const RewardPoint& p : points) {
-    if (series.empty() || series.back().name != Label(p.method)) {
-      series.push_back({Label(p.method), {}, {}});
+    if (lines.empty() || p.method != method) {
+      method = p.method;
+      lines.push_back({{Label(p.method), {}, {}}, 0});
     }
-    series.back().points.emplace_back(p.env_steps, p.mean_reward);
-    series.back().spread.push_back(p.std_reward);
-    x.hi = std::max(x.hi, p.env_steps);
+    auto& [line, short_of_seeds] = lines.back();
+    line.points.emplace_back(static_cast<double>(p.env_steps), p.mean_reward);
+    line.spread.push_back(p.std_reward);
+    if (p.seeds < p.method_seeds) ++short_of_seeds;
+    x.hi = std::max(x.hi, static_cast<double>(p.env_steps));
     lo = std::min(lo, p.mean_reward - p.std_reward);
     hi = std::max(hi, p.mean_reward + p.std_reward);
+  }
+  std::vector<PlotSeries> series;
+  for (auto& [line, short_of_seeds] : lines) {
+    if (short_of_seeds > 0) line.name += fmt::format(" ({} points short of seeds)", short_of_seeds);
+    series.push_back(std::move(line));
   }
   if (hi - lo < 1e-9) hi = lo + 1.0;
   cv::Mat img(450, 700, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -257,17 +315,21 @@ std::vector<std::string> WritePaperReport(const std::string& root, const std::st
     throw std::runtime_error(
         fmt::format("{}: no finished run (<method>/seed-<n>/final/table.csv) to report", root));
   }
+  const std::vector<RewardPoint> points = AverageRewardCurves(found.runs);
   const fs::path out(out_dir);
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create: {}", out_dir, ec.message()));
   std::string md = "# Table II: navigation (final checkpoint of each run, socnav-eval)\n\n" +
                    FormatTable2(found.runs);
+  md +=
+      "\n## Fig. 6's final average reward (at the last env-step mark all of a method's seeds "
+      "reached)\n\n" +
+      FormatFinalRewards(FinalRewards(points));
   if (!found.unfinished.empty()) {
     md += "\nNot finished yet (left out):\n";
     for (const std::string& run : found.unfinished) md += "- " + run + "\n";
   }
-  const std::vector<RewardPoint> points = AverageRewardCurves(found.runs);
   std::vector<std::string> files = {(out / "table2.md").string(), (out / "fig6.csv").string(),
                                     (out / "fig6.png").string()};
   common::WriteTextFile(files[0], md);

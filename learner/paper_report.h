@@ -1,8 +1,9 @@
 #pragma once
 // The paper harness's report (bench/paper/run_all.sh): from every finished run under one root,
-// <root>/<method>/seed-<seed>/ with the learner's eval/curve.csv and socnav-eval's final
-// table.csv, the paper's Table II (mean ± std over seeds beside the paper's rows) and Fig. 6
-// (average reward against env steps, mean ± std over seeds, as CSV and PNG).
+// <root>/<method>/seed-<seed>/ with its config.textproto, the learner's eval/curve.csv and
+// socnav-eval's final table.csv, the paper's Table II (mean ± std over seeds beside the paper's
+// rows) and Fig. 6 (average reward at fixed env-step marks, mean ± std over seeds, as CSV and
+// PNG, and each method's final value).
 
 #include <cstdint>
 #include <string>
@@ -17,6 +18,7 @@ namespace socnav::learner {
 struct PaperRun {
   std::string method;  // deploy/configs/methods/<method>.textproto
   uint64_t seed = 0;
+  uint64_t eval_every_env_steps = 0;        // its config's: Fig. 6's marks are its multiples
   std::vector<CurvePoint> curve;            // the learner's periodic evaluations
   std::vector<sim::ScenarioSummary> table;  // socnav-eval of its final checkpoint
 };
@@ -28,9 +30,9 @@ struct PaperRuns {
 };
 
 // Reads every <root>/<method>/seed-<n> folder: those with final/table.csv are runs (their
-// eval/curve.csv may be missing: no periodic evaluation), the others are listed as unfinished.
-// Throws std::runtime_error naming the file of a table or curve that does not parse, or a root
-// that is not a folder.
+// eval/curve.csv may be missing: no periodic evaluation; config.textproto is read when it is
+// there), the others are listed as unfinished. Throws std::runtime_error naming the file of a
+// table, curve or config that does not parse, or a root that is not a folder.
 PaperRuns ReadPaperRuns(const std::string& root);
 
 // The paper's Table II as markdown: per scenario (passing, towards, crossing, random) success %,
@@ -38,31 +40,46 @@ PaperRuns ReadPaperRuns(const std::string& root);
 // FDMCA, MNDS and OURS rows beside ours.
 std::string FormatTable2(const std::vector<PaperRun>& runs);
 
-// One point of Fig. 6: the k-th periodic evaluation of each seed of a method (the learners
-// evaluate at the same stored env steps, learner.eval_every_env_steps, whatever their speed).
+// One point of Fig. 6: a method's seeds at one env-step mark, a multiple of their
+// learner.eval_every_env_steps. A seed's value there is its evaluation the mark triggered: the
+// first at or past the mark and before the next one (the learner evaluates once the stored env
+// steps pass a multiple, a few steps after it). Its other evaluations (the one a stop makes and
+// the one after a resume, the final one after the mark at the budget) do not count, so they
+// shift nothing.
 struct RewardPoint {
   std::string method;
-  std::size_t evaluation = 0;  // k, from 1
-  double updates = 0.0;        // mean over the seeds
-  double env_steps = 0.0;      // mean over the seeds
-  double mean_reward = 0.0;    // mean over seeds of the mean return over scenarios
-  double std_reward = 0.0;     // sample standard deviation over seeds (0 for one seed)
-  std::size_t seeds = 0;
+  uint64_t env_steps = 0;        // the mark
+  double updates = 0.0;          // mean over the seeds of their evaluations' update counts
+  double mean_reward = 0.0;      // mean over seeds of the mean return over scenarios
+  double std_reward = 0.0;       // sample standard deviation over seeds (0 for one seed)
+  std::size_t seeds = 0;         // seeds evaluated at this mark
+  std::size_t method_seeds = 0;  // the method's seeds with evaluations: more than `seeds` when
+                                 // some have not reached (or missed) this mark
 };
 
-// Fig. 6's points, per method in paper order, then by evaluation.
+// Fig. 6's points, per method in paper order, then by mark. Throws std::runtime_error naming
+// the run whose config sets no learner.eval_every_env_steps, or whose curve.csv has rows without
+// env steps (written before the column), when it has evaluations: they have no mark.
 std::vector<RewardPoint> AverageRewardCurves(const std::vector<PaperRun>& runs);
+
+// Each method's final Fig. 6 value: its point at the last mark every one of its seeds reached
+// (none for a method whose seeds share no mark).
+std::vector<RewardPoint> FinalRewards(const std::vector<RewardPoint>& points);
+
+// The final values as markdown: method, env steps, seeds and mean ± std average reward.
+std::string FormatFinalRewards(const std::vector<RewardPoint>& finals);
 
 // The points as CSV with a header line.
 std::string FormatRewardCsv(const std::vector<RewardPoint>& points);
 
-// Fig. 6 as a PNG at `path`: one line per method with its ± std band. Throws
-// std::runtime_error when it cannot be written.
+// Fig. 6 as a PNG at `path`: one line per method with its ± std band, its legend saying how many
+// of its points have fewer seeds than it has (fig6.csv says which). Throws std::runtime_error
+// when it cannot be written.
 void DrawRewardFigure(const std::vector<RewardPoint>& points, const std::string& path);
 
-// Writes table2.md, fig6.csv and fig6.png under `out_dir` (created if missing) from the runs
-// under `root`; returns the paths written. Throws std::runtime_error as ReadPaperRuns does, when
-// no run is finished, or when a file cannot be written.
+// Writes table2.md (with Fig. 6's final values), fig6.csv and fig6.png under `out_dir` (created
+// if missing) from the runs under `root`; returns the paths written. Throws std::runtime_error as
+// ReadPaperRuns does, when no run is finished, or when a file cannot be written.
 std::vector<std::string> WritePaperReport(const std::string& root, const std::string& out_dir);
 
 }  // namespace socnav::learner

@@ -1,5 +1,6 @@
 // socnav-paper-report: the paper's Table II and Fig. 6 from the runs bench/paper/run_all.sh
-// made under one root (<root>/<method>/seed-<n>/): table2.md, fig6.csv and fig6.png.
+// made under one root (<root>/<method>/seed-<n>/): table2.md (with Fig. 6's final values),
+// fig6.csv and fig6.png.
 // Exit codes: 0 written, 1 unreadable runs or unwritable output, 2 bad arguments.
 
 #include <CLI/CLI.hpp>

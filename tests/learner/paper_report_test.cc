@@ -1,6 +1,7 @@
 // The paper report over harness runs written by hand: Table II's mean ± std over seeds beside
-// the paper's rows, Fig. 6's points averaged over seeds at equal update counts, the files, and
-// a bad table named.
+// the paper's rows; Fig. 6's points at fixed env-step marks, averaged over seeds, unshifted by a
+// stopped and resumed run's extra evaluations, a point short of seeds saying so, and each
+// method's final value at its seeds' last common mark; the files; bad runs named.
 
 #include "learner/paper_report.h"
 
@@ -24,13 +25,17 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 // Writes run <root>/<method>/seed-<seed> with one final-table row per scenario (success %,
-// arriving time) and curve rows "updates,env_steps,scenario,mean_return".
+// arriving time), curve rows "updates,env_steps,scenario,mean_return" and a config evaluating
+// every `eval_every_env_steps` stored env steps.
 void WriteRun(const fs::path& root, const std::string& method, int seed,
               const std::vector<std::tuple<std::string, double, double>>& table,
-              const std::vector<std::tuple<int, int, std::string, double>>& curve) {
+              const std::vector<std::tuple<int, int, std::string, double>>& curve,
+              int eval_every_env_steps = 1000) {
   const fs::path run = root / method / ("seed-" + std::to_string(seed));
   fs::create_directories(run / "final");
   fs::create_directories(run / "eval");
+  std::ofstream(run / "config.textproto")
+      << "learner { eval_every_env_steps: " << eval_every_env_steps << " }\n";
   std::vector<sim::ScenarioSummary> rows;
   for (const auto& [scenario, success, time] : table) {
     sim::ScenarioSummary r;
@@ -86,23 +91,79 @@ TEST(PaperReport, TableIIHasMeanAndStdOverSeedsBesideThePapersRows) {
   EXPECT_LT(md.find("Ours (this repo)"), md.find("MNDS (this repo)"));
 }
 
-TEST(PaperReport, Fig6AlignsTheSeedsEvaluationsByTheirOrder) {
-  const fs::path root = test_support::FreshDir("learner", "paper_report_order");
-  // Two seeds evaluated at the same env steps after slightly different update counts; seed 2's
-  // last evaluation is repeated (a resumed run) and counts once.
-  WriteRun(root, "fdmca", 1, {{"passing", 0, 0}},
-           {{3, 1000, "passing", 1}, {52, 2000, "passing", 3}});
-  WriteRun(root, "fdmca", 2, {{"passing", 0, 0}},
-           {{5, 1000, "passing", 2}, {49, 2000, "passing", 5}, {49, 2000, "passing", 5}});
+TEST(PaperReport, ReadsEachRunsEvaluationInterval) {
+  const PaperRuns found = ReadPaperRuns(ThreeRuns().string());
+  ASSERT_EQ(found.runs.size(), 3u);
+  EXPECT_EQ(found.runs[0].eval_every_env_steps, 1000u);
+}
+
+// One evaluation of one scenario: updates, env steps and mean return.
+using Evaluation = std::tuple<int, int, std::string, double>;
+
+TEST(PaperReport, Fig6LinesSeedsUpByEnvStepsWhateverEvaluationsAStopAndResumeAdd) {
+  const fs::path root = test_support::FreshDir("learner", "paper_report_resumed");
+  // Seed 1 ran through: one evaluation a few env steps past each multiple of 1000, then the
+  // final one after the last update, at the same env steps as the one at 5000.
+  WriteRun(root, "ours-wo-20", 1, {{"passing", 0, 0}},
+           {{1, 1003, "passing", -30},
+            {20000, 2005, "passing", -20},
+            {40000, 3002, "passing", -10},
+            {60000, 4004, "passing", -6},
+            {79900, 5010, "passing", -2},
+            {80000, 5010, "passing", 9}});
+  // Seed 2 was stopped at 2600 env steps (its last evaluation then), resumed, and evaluated
+  // again on the resume; the outliers would show in any point they were mixed into.
+  WriteRun(root, "ours-wo-20", 2, {{"passing", 0, 0}},
+           {{1, 1002, "passing", -26},
+            {19800, 2001, "passing", -16},
+            {31000, 2600, "passing", 100},
+            {31005, 2603, "passing", 200},
+            {39900, 3004, "passing", -6},
+            {59800, 4001, "passing", -2},
+            {79950, 5019, "passing", 2},
+            {80000, 5019, "passing", 7}});
   const std::vector<RewardPoint> points = AverageRewardCurves(ReadPaperRuns(root.string()).runs);
-  ASSERT_EQ(points.size(), 2u);
-  EXPECT_EQ(points[0].seeds, 2u);
-  EXPECT_DOUBLE_EQ(points[0].updates, 4.0);
-  EXPECT_DOUBLE_EQ(points[0].mean_reward, 1.5);
-  EXPECT_EQ(points[1].evaluation, 2u);
+  ASSERT_EQ(points.size(), 5u);
+  const double expected[] = {-28, -18, -8, -4, 0};
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_EQ(points[i].env_steps, 1000u * (i + 1)) << i;
+    EXPECT_EQ(points[i].seeds, 2u) << i;
+    EXPECT_EQ(points[i].method_seeds, 2u) << i;
+    EXPECT_DOUBLE_EQ(points[i].mean_reward, expected[i]) << i;
+    EXPECT_DOUBLE_EQ(points[i].std_reward, std::sqrt(8.0)) << i;  // the seeds 4 apart
+  }
+  EXPECT_DOUBLE_EQ(points[2].updates, 39950.0);
+  const std::vector<RewardPoint> finals = FinalRewards(points);
+  ASSERT_EQ(finals.size(), 1u);
+  EXPECT_EQ(finals[0].env_steps, 5000u);
+  EXPECT_DOUBLE_EQ(finals[0].mean_reward, 0.0);
+  EXPECT_THAT(FormatFinalRewards(finals),
+              HasSubstr("| method | env steps | seeds | average reward |\n|---|---|---|---|\n"
+                        "| Ours w/o-20 | 5000 | 2 | 0.0 ± 2.8 |\n"));
+}
+
+TEST(PaperReport, APointShortOfSeedsSaysSoAndTheFinalValueIsTheLastCommonOne) {
+  const fs::path root = test_support::FreshDir("learner", "paper_report_short");
+  WriteRun(root, "mnds", 1, {{"passing", 0, 0}},
+           {{1, 1001, "passing", -20}, {40, 2001, "passing", -10}, {80, 3001, "passing", 4}});
+  // Seed 2 missed the mark at 2000 (nothing between 2000 and 3000) and ran shorter.
+  WriteRun(root, "mnds", 2, {{"passing", 0, 0}},
+           {{1, 1002, "passing", -30}, {40, 3002, "passing", -2}});
+  WriteRun(root, "mnds", 3, {{"passing", 0, 0}},
+           {{1, 1003, "passing", -25}, {40, 2003, "passing", -12}});
+  const std::vector<RewardPoint> points = AverageRewardCurves(ReadPaperRuns(root.string()).runs);
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(points[0].seeds, 3u);
+  EXPECT_EQ(points[1].env_steps, 2000u);
   EXPECT_EQ(points[1].seeds, 2u);
-  EXPECT_DOUBLE_EQ(points[1].env_steps, 2000.0);
-  EXPECT_DOUBLE_EQ(points[1].mean_reward, 4.0);
+  EXPECT_EQ(points[1].method_seeds, 3u);
+  EXPECT_DOUBLE_EQ(points[1].mean_reward, -11.0);
+  EXPECT_EQ(points[2].seeds, 2u);
+  EXPECT_THAT(FormatRewardCsv(points), HasSubstr("\nmnds,2000,2,3,40,-11,1.41421\n"));
+  const std::vector<RewardPoint> finals = FinalRewards(points);
+  ASSERT_EQ(finals.size(), 1u);
+  EXPECT_EQ(finals[0].env_steps, 1000u);
+  EXPECT_DOUBLE_EQ(finals[0].mean_reward, -25.0);
 }
 
 TEST(PaperReport, Fig6AveragesTheMeanReturnOverScenariosThenSeeds) {
@@ -110,9 +171,8 @@ TEST(PaperReport, Fig6AveragesTheMeanReturnOverScenariosThenSeeds) {
       AverageRewardCurves(ReadPaperRuns(ThreeRuns().string()).runs);
   ASSERT_EQ(points.size(), 3u);
   EXPECT_EQ(points[0].method, "ours");
-  EXPECT_EQ(points[0].evaluation, 1u);
+  EXPECT_EQ(points[0].env_steps, 1000u);
   EXPECT_DOUBLE_EQ(points[0].updates, 100.0);
-  EXPECT_DOUBLE_EQ(points[0].env_steps, 1050.0);
   EXPECT_DOUBLE_EQ(points[0].mean_reward, 3.0);  // seed 1: (1 + 3) / 2, seed 2: 4
   EXPECT_NEAR(points[0].std_reward, std::sqrt(2.0), 1e-12);
   EXPECT_EQ(points[0].seeds, 2u);
@@ -120,8 +180,24 @@ TEST(PaperReport, Fig6AveragesTheMeanReturnOverScenariosThenSeeds) {
   EXPECT_EQ(points[2].method, "mnds");
   EXPECT_DOUBLE_EQ(points[2].std_reward, 0.0);
   EXPECT_THAT(FormatRewardCsv(points),
-              HasSubstr("method,evaluation,updates,env_steps,mean_reward,std_reward,seeds\n"
-                        "ours,1,100,1050,3,1.41421,2\n"));
+              HasSubstr("method,env_steps,seeds,method_seeds,updates,mean_reward,std_reward\n"
+                        "ours,1000,2,2,100,3,1.41421\n"));
+}
+
+TEST(PaperReport, ARunWhoseEvaluationsHaveNoMarksIsNamed) {
+  const fs::path root = test_support::FreshDir("learner", "paper_report_unmarked");
+  WriteRun(root, "fdmca", 4, {{"passing", 0, 0}}, {{1, 1001, "passing", -20}}, 0);
+  EXPECT_THAT([&] { AverageRewardCurves(ReadPaperRuns(root.string()).runs); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  HasSubstr("fdmca seed 4: its config.textproto sets no "
+                            "learner.eval_every_env_steps")));
+  WriteRun(root, "fdmca", 4, {{"passing", 0, 0}}, {{1, 1001, "passing", -20}});
+  std::ofstream(root / "fdmca" / "seed-4" / "eval" / "curve.csv")
+      << "updates,scenario,episodes,success_rate,collision_rate,timeout_rate,mean_return\n"
+         "1,passing,4,50,25,25,-20\n";
+  EXPECT_THAT([&] { AverageRewardCurves(ReadPaperRuns(root.string()).runs); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  HasSubstr("fdmca seed 4: eval/curve.csv has rows without env_steps")));
 }
 
 TEST(PaperReport, WritesTheTableTheCurveAndTheFigure) {
@@ -136,6 +212,8 @@ TEST(PaperReport, WritesTheTableTheCurveAndTheFigure) {
   std::ifstream table(out / "table2.md");
   const std::string md((std::istreambuf_iterator<char>(table)), std::istreambuf_iterator<char>());
   EXPECT_THAT(md, HasSubstr("Not finished yet"));
+  // Ours' seeds share the marks 1000 and 2000: its final value is at 2000, (7 + 9) / 2.
+  EXPECT_THAT(md, HasSubstr("| Ours | 2000 | 2 | 8.0 ± 1.4 |"));
 }
 
 TEST(PaperReport, ABadTableIsNamedAndNothingIsWritten) {
