@@ -17,3 +17,23 @@ provenance() {
   echo "- machine: $(nproc) cores, ${cpu:-unknown CPU}, Linux $(uname -r)"
   echo "- date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
 }
+
+# Prints one markdown list line per binary $2... (paths under build folder $1, e.g.
+# learner/socnav-learner), in that order: its --version, which names the commit and build it was
+# made from. The binaries are asked at once (a LibTorch binary takes a second to start). Usage:
+#   binary_versions build/release common/socnav-config learner/socnav-learner >> summary.md
+binary_versions() {
+  local build="$1" answers tool i=0
+  shift
+  local -a pids=()
+  answers=$(mktemp -d)
+  for tool in "$@"; do
+    { "$build/$tool" --version 2>/dev/null || echo "${tool##*/}: unknown (no $build/$tool)"; } \
+      >"$answers/$i" &
+    pids+=($!)
+    i=$((i + 1))
+  done
+  wait "${pids[@]}"
+  for ((i = 0; i < $#; i++)); do echo "- \`$(head -n 1 "$answers/$i")\`"; done
+  rm -rf "$answers"
+}

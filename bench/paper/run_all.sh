@@ -5,17 +5,21 @@
 # has trained on the preset's learner.max_env_steps stored env steps (the same real-data budget
 # for every method, as Fig. 6 compares them), then its final checkpoint evaluated by socnav-eval
 # (EVAL_ROUNDS rounds per scenario, 4 policy-sharing agents). socnav-paper-report then writes
-# table2.md (mean ± std over the seeds beside the paper's rows), fig6.csv and fig6.png (average
-# reward against env steps, mean ± std over the seeds, from the learner's periodic evaluations)
-# and provenance.md (the commands, the commit and the machine) under OUT; socnav-predict writes
-# Table I (table1.md, table1.csv: k-step prediction error of the obstacle-map world models and
-# the angle-range LSTM) from the first seed's "ours" replay log.
+# table2.md (mean ± std over the seeds beside the paper's rows, and Fig. 6's final values),
+# fig6.csv and fig6.png (average reward at every learner.eval_every_env_steps mark, mean ± std
+# over the seeds, from the learner's periodic evaluations) and provenance.md (the commands, each
+# binary's --version: the commit and build it was made from, and the machine) under OUT;
+# socnav-predict writes Table I (table1.md, table1.csv: k-step prediction error of the
+# obstacle-map world models and the angle-range LSTM) from the first seed's "ours" replay log.
+# A preset without learner.max_env_steps (the runs would not end) or eval_every_env_steps (Fig. 6
+# would have no points) is refused (exit 2), as is an unknown method.
 #
 # Resumable: a run whose final/table.csv exists is skipped; a run stopped part-way (Ctrl-C, a
 # session's end) is continued from its checkpoints and replay log by the next call, so the set
-# can be run in pieces. Ctrl-C stops the current run cleanly.
+# can be run in pieces. Ctrl-C stops the current run cleanly. --dry-run checks the binaries and
+# the preset, prints what each run would do and exits 0, writing nothing.
 #
-# usage: bench/paper/run_all.sh [BUILD_DIR]   (default build/release)
+# usage: bench/paper/run_all.sh [--dry-run] [BUILD_DIR]   (default build/release)
 #   CONFIG=base preset (deploy/configs/lite.textproto; deploy/configs/paper.textproto for big
 #   machines), METHODS="ours ours-wo-1 ours-wo-20 fdmca mnds", SEEDS="1 2 3", EVAL_ROUNDS=20,
 #   ACTORS=actor processes (2), OUT=folder (runs/paper-<preset name>), DOMAIN=DDS domain (the
@@ -25,6 +29,13 @@ set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")/../.."
 # shellcheck source=deploy/lib.sh
 source deploy/lib.sh
+# shellcheck source=bench/provenance.sh
+source bench/provenance.sh
+dry_run=0
+if [[ "${1:-}" == --dry-run ]]; then
+  dry_run=1
+  shift
+fi
 build=${1:-build/release}
 config=${CONFIG:-deploy/configs/lite.textproto}
 methods=${METHODS:-ours ours-wo-1 ours-wo-20 fdmca mnds}
@@ -34,31 +45,68 @@ actors=${ACTORS:-2}
 out=${OUT:-runs/paper-$(basename "$config" .textproto)}
 grace_s=${GRACE_S:-60}
 
-for tool in common/socnav-config learner/socnav-learner learner/socnav-eval \
-  learner/socnav-paper-report modelserver/socnav-predict; do
+# Every binary a run uses: run here, or by deploy/launch.sh (replay, actors, learner, model
+# server); provenance.md records each one's --version.
+tools=(common/socnav-config replay/socnav-replay actors/socnav-actor learner/socnav-learner
+       modelserver/socnav-modelserver learner/socnav-eval learner/socnav-paper-report
+       modelserver/socnav-predict)
+for tool in "${tools[@]}"; do
   [[ -x "$build/$tool" ]] || { echo "run_all: $build/$tool is not built" >&2; exit 2; }
+done
+[[ -f "$config" ]] || { echo "run_all: no preset $config (CONFIG)" >&2; exit 2; }
+for method in $methods; do
+  [[ -f "deploy/configs/methods/$method.textproto" ]] || {
+    echo "run_all: unknown method '$method' (METHODS): no" \
+      "deploy/configs/methods/$method.textproto" >&2
+    exit 2
+  }
 done
 max_env_steps=$("$build/common/socnav-config" --config "$config" \
   --print-field learner.max_env_steps)
+eval_every_env_steps=$("$build/common/socnav-config" --config "$config" \
+  --print-field learner.eval_every_env_steps)
 if [[ "$max_env_steps" == 0 ]]; then
   echo "run_all: $config sets no learner.max_env_steps: the runs would not end" >&2
   exit 2
 fi
+if [[ "$eval_every_env_steps" == 0 ]]; then
+  echo "run_all: $config sets no learner.eval_every_env_steps: Fig. 6 would have no points" >&2
+  exit 2
+fi
+echo "run_all: $config: $max_env_steps stored env steps per run, an evaluation every" \
+  "$eval_every_env_steps (Fig. 6's points)"
+if [[ "$dry_run" == 1 ]]; then
+  for method in $methods; do
+    for seed in $seeds; do
+      run="$out/$method/seed-$seed"
+      if [[ -s "$run/final/table.csv" ]]; then
+        echo "run_all: $method seed $seed: done before, would be skipped ($run)"
+      elif [[ -d "$run/checkpoints" ]]; then
+        echo "run_all: $method seed $seed: would be continued from its checkpoints ($run)"
+      else
+        echo "run_all: $method seed $seed: would be trained ($run)"
+      fi
+    done
+  done
+  echo "run_all: --dry-run: nothing trained or written"
+  exit 0
+fi
 mkdir -p "$out"
 started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
-# The tree the binaries were built from may change while a long call runs: both ends are kept.
-commit_now() {
-  echo "$(git rev-parse --short HEAD 2> /dev/null || echo unknown)$(git diff --quiet HEAD \
-    2> /dev/null || echo ' (with uncommitted changes)')"
-}
-commit_at_start=$(commit_now)
+# The binaries may be rebuilt while a long call runs: their versions at the start are kept, and
+# those at the end too if any binary changed (its time or size).
+binaries_now() { stat -c '%Y %s %n' "${tools[@]/#/$build/}" 2> /dev/null; }
+binaries_at_start=$(binaries_now)
+versions_at_start=$(binary_versions "$build" "${tools[@]}")
 trained=()  # what this call trained, for provenance.md
 
 # provenance.md gets one section per call, so a set run in pieces keeps every piece's record:
 # written on every exit from here on, so a call stopped part-way keeps the runs it finished.
 record_call() {
-  local status=$? line commit_at_end
+  local status=$? line checkout
   [[ -s "$out/provenance.md" ]] || printf '# Provenance\n' > "$out/provenance.md"
+  checkout="$(git rev-parse --short=12 HEAD 2> /dev/null || echo unknown)"
+  git diff --quiet HEAD -- 2> /dev/null || checkout+=" (with uncommitted changes)"
   {
     echo
     echo "## $started to $(date -u +%Y-%m-%dT%H:%M:%SZ)"
@@ -66,16 +114,22 @@ record_call() {
     echo "Command: \`CONFIG=$config METHODS=\"$methods\" SEEDS=\"$seeds\" EVAL_ROUNDS=$rounds" \
       "ACTORS=$actors bench/paper/run_all.sh $build\`"
     echo
-    commit_at_end=$(commit_now)
-    if [[ "$commit_at_end" == "$commit_at_start" ]]; then
-      echo "- commit: $commit_at_start"
+    if [[ "$(binaries_now)" == "$binaries_at_start" ]]; then
+      echo "- binaries (each one's --version: the commit and build it was made from):"
+      echo "  ${versions_at_start//$'\n'/$'\n'  }"
     else
-      echo "- commit: $commit_at_start at the start, $commit_at_end at the end"
+      local versions_at_end
+      versions_at_end=$(binary_versions "$build" "${tools[@]}")
+      echo "- binaries at the start (each one's --version: the commit and build it was made from):"
+      echo "  ${versions_at_start//$'\n'/$'\n'  }"
+      echo "- binaries at the end (some were rebuilt during the call):"
+      echo "  ${versions_at_end//$'\n'/$'\n'  }"
     fi
-    echo "- binaries: \`$("$build/common/socnav-config" --version 2>/dev/null || echo unknown)\`"
+    echo "- checkout at the end (the scripts and presets read): \`$checkout\`"
     echo "- machine: $(nproc) cores, $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo |
       head -1)"
-    echo "- budget: max_env_steps: $max_env_steps stored env steps per run"
+    echo "- budget: max_env_steps: $max_env_steps stored env steps per run, an evaluation every" \
+      "$eval_every_env_steps"
     for line in "${trained[@]}"; do echo "- trained $line"; done
     [[ "$status" == 0 ]] ||
       echo "- stopped with exit status $status before the set was complete: run it again to go on"
