@@ -1,7 +1,7 @@
 # TD3 and the socnav-learner process.
 if(Torch_FOUND)
 # --- td3 ---
-add_library(socnav_td3 STATIC td3.cc)
+add_library(socnav_td3 STATIC td3.cc flat_parameters.cc)
 target_include_directories(socnav_td3 PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_td3 PUBLIC socnav_policy)
 # --- end td3 ---

@@ -46,17 +46,24 @@ Td3::Td3(const config::Td3Config& cfg, const ActorFactory& make_actor,
   actor_ = make_actor();
   actor_->to(device_);
   target_actor_ = MakeTarget(actor_, make_actor(), device_);
+  std::vector<torch::Tensor> critic_params, target_critic_params;
   for (int i = 0; i < 2; ++i) {
     critics_[i] = make_critic();
     critics_[i]->to(device_);
     target_critics_[i] = MakeTarget(critics_[i], make_critic(), device_);
-    for (auto& p : critics_[i]->parameters()) critic_params_.push_back(p);
+    for (auto& p : critics_[i]->parameters()) critic_params.push_back(p);
+    for (auto& p : target_critics_[i]->parameters()) target_critic_params.push_back(p);
   }
-  actor_params_ = actor_->parameters();
-  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_params_,
+  actor_params_ = std::make_unique<FlatParameters>(actor_->parameters());
+  critic_params_ = std::make_unique<FlatParameters>(critic_params);
+  target_actor_params_ = std::make_unique<FlatParameters>(target_actor_->parameters());
+  target_critic_params_ = std::make_unique<FlatParameters>(target_critic_params);
+  actor_opt_ = std::make_unique<torch::optim::Adam>(actor_params_->tensors(),
                                                     torch::optim::AdamOptions(cfg_.actor_lr()));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(critic_params_,
+  critic_opt_ = std::make_unique<torch::optim::Adam>(critic_params_->tensors(),
                                                      torch::optim::AdamOptions(cfg_.critic_lr()));
+  actor_adam_ = std::make_unique<FlatAdam>(actor_opt_.get(), actor_params_.get());
+  critic_adam_ = std::make_unique<FlatAdam>(critic_opt_.get(), critic_params_.get());
 }
 
 torch::Tensor Td3::Target(const Td3Batch& batch) {
@@ -83,22 +90,15 @@ torch::Tensor Td3::Target(const Td3Batch& batch) {
   return target;
 }
 
-bool Td3::Step(const torch::Tensor& loss, const std::vector<torch::Tensor>& params,
-               torch::optim::Optimizer& opt) {
+bool Td3::Step(const torch::Tensor& loss, FlatParameters& params, FlatAdam& adam) {
   if (!std::isfinite(loss.item<double>())) return false;
-  std::vector<torch::Tensor> grads = torch::autograd::grad({loss}, params);
-  std::vector<torch::Tensor> squares;
-  squares.reserve(grads.size());
-  for (const auto& g : grads) squares.push_back(g.square().sum());
-  const double norm = torch::stack(squares).sum().sqrt().item<double>();
+  params.Rebind();
+  const torch::Tensor& grads = params.SetGradients(torch::autograd::grad({loss}, params.tensors()));
+  const double norm = grads.norm().item<double>();
   if (!std::isfinite(norm)) return false;
   const double max_norm = cfg_.grad_clip_norm();
-  const double scale = max_norm > 0.0 && norm > max_norm ? max_norm / (norm + 1e-6) : 1.0;
-  for (std::size_t i = 0; i < params.size(); ++i) {
-    if (scale != 1.0) grads[i].mul_(scale);
-    params[i].mutable_grad() = grads[i];
-  }
-  opt.step();
+  if (max_norm > 0.0 && norm > max_norm) grads.mul_(max_norm / (norm + 1e-6));
+  adam.Step();
   return true;
 }
 
@@ -117,17 +117,16 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   stats.critic_loss = critic_loss.item<double>();
   stats.mean_q = q1.mean().item<double>();
 
-  bool applied = Step(critic_loss, critic_params_, *critic_opt_);
+  bool applied = Step(critic_loss, *critic_params_, *critic_adam_);
   if (applied) {
     ++updates_;
     if (updates_ % cfg_.policy_delay() == 0) {
       const torch::Tensor actor_loss = -critics_[0]->forward(state, actor_->forward(state)).mean();
       stats.actor_loss = actor_loss.item<double>();
-      applied = Step(actor_loss, actor_params_, *actor_opt_);
+      applied = Step(actor_loss, *actor_params_, *actor_adam_);
       if (applied) {
-        SoftUpdate(*target_actor_, *actor_, cfg_.tau());
-        SoftUpdate(*target_critics_[0], *critics_[0], cfg_.tau());
-        SoftUpdate(*target_critics_[1], *critics_[1], cfg_.tau());
+        SoftUpdateFlat(*target_actor_params_, *actor_params_, cfg_.tau());
+        SoftUpdateFlat(*target_critic_params_, *critic_params_, cfg_.tau());
       }
     }
   }
@@ -136,14 +135,6 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   stats.skipped_total = skipped_;
   stats.updates_total = updates_;
   return stats;
-}
-
-void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau) {
-  torch::NoGradGuard no_grad;
-  const std::vector<torch::Tensor> t = target.parameters();
-  const std::vector<torch::Tensor> s = source.parameters();
-  CheckSameArchitecture(t, s, "SoftUpdate");
-  for (std::size_t i = 0; i < t.size(); ++i) t[i].lerp_(s[i], tau);
 }
 
 void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source) {

@@ -14,6 +14,7 @@
 
 #include "common/nn/policy_net.h"
 #include "idl/config.pb.h"
+#include "learner/flat_parameters.h"
 
 namespace socnav::learner {
 
@@ -81,23 +82,23 @@ class Td3 {
   }
 
  private:
-  // Gradients of `loss` for `params` only; clips; steps `opt`. False (nothing applied) if the
+  // Gradients of `loss` for `params` only; clips; steps `adam`. False (nothing applied) if the
   // loss or any gradient is non-finite.
-  bool Step(const torch::Tensor& loss, const std::vector<torch::Tensor>& params,
-            torch::optim::Optimizer& opt);
+  bool Step(const torch::Tensor& loss, FlatParameters& params, FlatAdam& adam);
 
   config::Td3Config cfg_;
   torch::Device device_;
   std::shared_ptr<common::nn::ActorNet> actor_, target_actor_;
   std::array<std::shared_ptr<common::nn::CriticNet>, 2> critics_, target_critics_;
-  std::vector<torch::Tensor> actor_params_, critic_params_;
+  // Online and target parameters as flat buffers (the twin critics' in one, critic 0 first), so
+  // that clipping, Adam and the soft updates are a few operators each.
+  std::unique_ptr<FlatParameters> actor_params_, critic_params_;
+  std::unique_ptr<FlatParameters> target_actor_params_, target_critic_params_;
   std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  std::unique_ptr<FlatAdam> actor_adam_, critic_adam_;
   uint64_t updates_ = 0;
   uint64_t skipped_ = 0;
 };
-
-// target <- tau * source + (1 - tau) * target, parameter by parameter (same architecture).
-void SoftUpdate(torch::nn::Module& target, const torch::nn::Module& source, double tau);
 
 // target <- source for every parameter and buffer (same architecture).
 void HardUpdate(torch::nn::Module& target, const torch::nn::Module& source);

@@ -314,22 +314,13 @@ TEST(Td3Test, TargetsStartAsCopies) {
                            td3.target_critic(1)->forward(batch.state, batch.action)));
 }
 
-TEST(Td3Test, SoftUpdateMath) {
+TEST(Td3Test, HardUpdateCopies) {
   nn::Linear target(2, 1), source(2, 1);
-  {
-    torch::NoGradGuard no_grad;
-    target->weight.copy_(torch::tensor({{1.0f, 2.0f}}));
-    target->bias.fill_(4.0f);
-    source->weight.copy_(torch::tensor({{5.0f, -2.0f}}));
-    source->bias.fill_(0.0f);
-  }
-  SoftUpdate(*target, *source, 0.25);
-  EXPECT_TRUE(torch::allclose(target->weight, torch::tensor({{2.0f, 1.0f}})));
-  EXPECT_NEAR(target->bias.item<float>(), 3.0f, 1e-6);
   HardUpdate(*target, *source);
   EXPECT_TRUE(torch::equal(target->weight, source->weight));
+  EXPECT_TRUE(torch::equal(target->bias, source->bias));
   nn::Linear other(3, 1);
-  EXPECT_THROW(SoftUpdate(*other, *source, 0.5), std::invalid_argument);
+  EXPECT_THROW(HardUpdate(*other, *source), std::invalid_argument);
 }
 
 TEST(Td3Test, ExplorationNoiseDecaysLinearly) {
