@@ -15,8 +15,9 @@ namespace {
 constexpr const char* kOpName = "ConvLeakyPool122: ";
 // An argmax code is (window element: row bit << 1 | column bit) | kPositive when max > 0.
 constexpr uint8_t kPositive = 4;
-constexpr int64_t kTapRows = 9;  // (kd, kh) rows of a 3 x 3 x 3 kernel
-constexpr int64_t kLanes = 16;   // floats per Vec16
+constexpr int64_t kTapRows = 9;   // (kd, kh) rows of a 3 x 3 x 3 kernel
+constexpr int64_t kWideRow = 32;  // pooled rows at least this wide are pooled in place
+constexpr int64_t kLanes = 16;    // floats per Vec16
 
 // The sizes of one call. Backward works on one sample and group at a time in a zero-padded,
 // channels-last copy [D + 2][H + 2][W + 2][group_in] of its input, where the input voxels one
@@ -117,11 +118,26 @@ std::array<torch::Tensor, 2> PoolForward(const torch::Tensor& y, float slope) {
   float* dst = out.data_ptr<float>();
   uint8_t* code = codes.data_ptr<uint8_t>();
   at::parallel_for(0, planes, 1, [&](int64_t begin, int64_t end) {
+    if (ow >= kWideRow) {
+      for (int64_t p = begin; p < end; ++p) {
+        for (int64_t r = 0; r < oh; ++r) {
+          const float* row0 = src + (p * h + 2 * r) * w;
+          PoolRow(row0, row0 + w, ow, slope, dst + (p * oh + r) * ow, code + (p * oh + r) * ow);
+        }
+      }
+      return;
+    }
+    // Narrow rows would leave PoolRow mostly in its scalar tail, whose compares mispredict on
+    // binary-map activations: gather a plane's even and odd rows into two contiguous blocks and
+    // pool the whole plane as one row (output j = r * ow + i reads column 2j of both blocks).
+    std::vector<float> even(oh * 2 * ow), odd(oh * 2 * ow);
     for (int64_t p = begin; p < end; ++p) {
       for (int64_t r = 0; r < oh; ++r) {
         const float* row0 = src + (p * h + 2 * r) * w;
-        PoolRow(row0, row0 + w, ow, slope, dst + (p * oh + r) * ow, code + (p * oh + r) * ow);
+        std::copy(row0, row0 + 2 * ow, even.begin() + r * 2 * ow);
+        std::copy(row0 + w, row0 + w + 2 * ow, odd.begin() + r * 2 * ow);
       }
+      PoolRow(even.data(), odd.data(), oh * ow, slope, dst + p * oh * ow, code + p * oh * ow);
     }
   });
   return {out, codes};

@@ -253,6 +253,17 @@ TEST(ConvLeakyPool122Test, WideRowsAndPartialChannelBlocksEqualTheDenseCompositi
   ExpectFusedEqualsDense(x, weight, bias, 0.01, 2, {2, 24, 2, 2, 18}, {weight, bias, x});
 }
 
+// Pooled rows at least kWideRow (32) wide are pooled in place, narrower ones plane by plane from
+// gathered rows: 67 columns (33 pooled, the last input column dropped) take the in-place path.
+TEST(ConvLeakyPool122Test, RowsPooledInPlaceEqualTheDenseComposition) {
+  torch::manual_seed(23);
+  const torch::Tensor x =
+      (torch::rand({2, 2, 2, 4, 67}) < 0.3).to(torch::kFloat).set_requires_grad(true);
+  const torch::Tensor weight = (torch::randn({4, 2, 3, 3, 3}) * 0.3).set_requires_grad(true);
+  const torch::Tensor bias = (torch::randn({4}) * 0.1).set_requires_grad(true);
+  ExpectFusedEqualsDense(x, weight, bias, 0.01, 1, {2, 4, 2, 2, 33}, {weight, bias, x});
+}
+
 TEST(ConvLeakyPool122Test, NaNsPropagateAndBadArgumentsThrow) {
   torch::Tensor x = torch::zeros({1, 4, 1, 2, 2});
   x[0][1][0][1][0] = std::nanf("");
