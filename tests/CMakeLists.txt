@@ -68,7 +68,8 @@ socnav_add_test(socnav_test_sparse_conv common/nn/sparse_conv3d_test.cc LIBS soc
 # --- end sparse first layer ---
 
 # --- policy networks and td3 ---
-socnav_add_test(socnav_test_td3 common/nn/policy_net_test.cc learner/td3_test.cc LIBS socnav_td3)
+socnav_add_test(socnav_test_td3 common/nn/policy_net_test.cc learner/td3_test.cc
+                learner/flat_parameters_test.cc LIBS socnav_td3)
 # --- end policy networks and td3 ---
 
 # --- world model ---
