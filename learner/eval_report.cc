@@ -253,7 +253,7 @@ void DrawLearningCurve(const std::vector<CurvePoint>& points, const std::string&
   if (r_hi - r_lo < 1e-9) r_hi = r_lo + 1.0;
   // The mean over scenarios first, with its standard error as the band (none where unknown);
   // update order is x order (env steps grow with updates).
-  PlotSeries mean{"mean +- s.e.", {}, {}};
+  PlotSeries mean{"mean, s.e.", {}, {}};
   std::vector<PlotMarker> markers;
   for (const EvalScore& score : ScoresOf(points)) {
     const double at = x_of(score.updates, score.env_steps);

@@ -61,8 +61,11 @@ void DrawPanel(cv::Mat* img, const cv::Rect& area, const std::string& title,
   }
   for (const double at : x_ticks) {
     const cv::Point q = to_px(at, y_lo);
-    cv::putText(*img, fmt::format("{:.10g}", at), {q.x - 10, bottom + 18}, cv::FONT_HERSHEY_SIMPLEX,
-                0.4, black, 1, cv::LINE_AA);
+    const std::string label = fmt::format("{:.10g}", at);
+    int baseline = 0;
+    const int width = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &baseline).width;
+    cv::putText(*img, label, {q.x - width / 2, bottom + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black,
+                1, cv::LINE_AA);
   }
   // Bands first, blended at 25 %, so that every line stays visible on top of them.
   for (std::size_t c = 0; c < series.size(); ++c) {
