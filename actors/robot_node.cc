@@ -1,5 +1,6 @@
 #include "actors/robot_node.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -20,6 +21,8 @@
 #include "common/names.h"
 #include "common/process/realtime.h"
 #include "common/weights/policy_weights.h"
+#include "common/weights/tensor_bundle.h"
+#include "common/weights/weights_signature.h"
 
 namespace socnav::actors {
 namespace {
@@ -43,6 +46,26 @@ void SleepUntil(Clock::time_point until, const std::atomic<bool>& stop) {
 
 }  // namespace
 
+CheckpointPolicy ReadCheckpointPolicy(const config::Config& cfg, const std::string& path) {
+  const std::unique_ptr<common::weights::WeightsVerifier> verifier =
+      common::weights::VerifierFromConfig(cfg);
+  const bundle::TensorBundle file = common::weights::ReadSignedBundleFile(path, verifier.get());
+  CheckpointPolicy policy{std::make_shared<common::nn::PolicyActor>(cfg), file.version()};
+  policy.actor->to(torch::Device(cfg.compute().device()));
+  // A learner checkpoint declares its own architecture (actor and critics); the actor entry is
+  // checked tensor by tensor against this network's.
+  common::weights::BundleTargets targets;
+  targets.architecture_id = file.architecture_id();
+  targets.architecture_hash = file.architecture_hash();
+  targets.modules.emplace_back(common::weights::kActorEntry, policy.actor.get());
+  try {
+    common::weights::RestoreBundle(file, targets);
+  } catch (const common::weights::BundleError& e) {
+    throw common::weights::BundleError(fmt::format("\"{}\": {}", path, e.what()));
+  }
+  return policy;
+}
+
 RobotNode::RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> driver,
                      const common::dds::Domain& domain, RobotNodeOptions options)
     : cfg_(cfg),
@@ -52,6 +75,12 @@ RobotNode::RobotNode(const config::Config& cfg, std::unique_ptr<RobotDriver> dri
       controller_(cfg, std::move(driver)),
       last_stats_(Clock::now()) {
   const torch::Device device(cfg.compute().device());
+  if (options_.initial_policy) {
+    controller_.Offer(
+        std::make_shared<TorchPolicy>(options_.initial_policy, options_.initial_version, device),
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+            .count());
+  }
   // A thread inherits its creator's nice value (Linux keeps one per thread): the receiver is
   // made on a helper thread niced by kLoaderNice, so its loader thread (verify, restore and the
   // warm-up run in Offer) yields the CPU to the control loop, and nothing else is niced.

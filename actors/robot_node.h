@@ -4,6 +4,7 @@
 // the controller's standby slot (swapped in at the start of a tick only; a bad blob is logged
 // and rejected while the old policy keeps driving), and Stats about once a second, with the
 // mean time per tick of each phase (sense, policy, actuate) so that misses can be explained.
+// Optionally it starts on a policy read from a checkpoint file, until newer weights arrive.
 // The control thread runs SCHED_FIFO with the process's memory locked where the host permits
 // (robot.realtime_priority, robot.lock_memory; the log says what was refused); the weights
 // loader thread runs niced below it.
@@ -21,6 +22,7 @@
 #include "common/dds/stats_publisher.h"
 #include "common/dds/topic.h"
 #include "common/dds/writer.h"
+#include "common/nn/policy_net.h"
 #include "idl/config.pb.h"
 
 namespace socnav::common::weights {
@@ -33,7 +35,23 @@ struct RobotNodeOptions {
   std::string process = "robot";  // the Stats key and log prefix
   std::chrono::nanoseconds stats_period = std::chrono::seconds(1);
   std::function<void(const RobotSwap&)> on_swap;  // called on the control thread after a swap
+  // When set, offered before the weights receiver starts: the first tick puts it in charge unless
+  // DDS weights replaced it first; any weights received later replace it.
+  std::shared_ptr<common::nn::PolicyActor> initial_policy;
+  uint64_t initial_version = 0;  // initial_policy's version
 };
+
+// A policy read from a file: the actor network and the version of its bundle.
+struct CheckpointPolicy {
+  std::shared_ptr<common::nn::PolicyActor> actor;  // on cfg.compute().device()
+  uint64_t version = 0;  // a learner checkpoint's: the policy version of its actor
+};
+
+// The actor entry of the bundle file at `path` (a learner checkpoint such as best.bundle, or any
+// bundle with an "actor" entry) restored into cfg's actor network, the file read as receivers read
+// weights (signed by the learner's key when cfg names one). Throws common::weights::BundleError
+// naming the path and what is wrong (unreadable, unsigned, no actor entry, other networks).
+CheckpointPolicy ReadCheckpointPolicy(const config::Config& cfg, const std::string& path);
 
 struct RobotNodeCounters {
   RobotCounters control;

@@ -233,9 +233,10 @@ target_compile_definitions(socnav_test_cluster_e2e
                                    SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>"
                                    SOCNAV_MODELSERVER_BIN="$<TARGET_FILE:socnav-modelserver>"
                                    SOCNAV_LEARNER_BIN="$<TARGET_FILE:socnav-learner>"
-                                   SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>")
+                                   SOCNAV_ROBOT_BIN="$<TARGET_FILE:socnav-robot>"
+                                   SOCNAV_EVAL_BIN="$<TARGET_FILE:socnav-eval>")
 add_dependencies(socnav_test_cluster_e2e socnav-replay socnav-actor socnav-modelserver
-                 socnav-learner socnav-robot)
+                 socnav-learner socnav-robot socnav-eval)
 endif()
 # --- end cluster e2e ---
 

@@ -1,7 +1,8 @@
 // The robot: RobotController on a scripted driver (stands still without a policy, swaps only at
 // the start of a tick, feeds the policy the actors' encoding, resets finished episodes), the
-// sim-backed driver, RobotNode on loopback with bad and good weight blobs (domain 145), and the
-// socnav-robot process (SOCNAV_ROBOT_BIN, fork/exec, domain 146).
+// sim-backed driver, RobotNode on loopback with bad and good weight blobs (domain 145) and
+// starting on a checkpoint's actor (148), and the socnav-robot process (SOCNAV_ROBOT_BIN,
+// fork/exec, domains 146, 147 and 149).
 
 #include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
@@ -522,6 +523,79 @@ TEST(SocnavRobotProcess, ABadConfigExitsTwoNamingIt) {
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_NE(out.find("socnav-robot: bad config:"), std::string::npos) << out;
   EXPECT_NE(out.find("rate_hz"), std::string::npos) << out;
+}
+
+// A learner checkpoint's layout: the actor beside other networks, its own architecture id.
+std::string WriteCheckpointLike(const config::Config& cfg, const std::string& path,
+                                uint64_t version, uint64_t seed) {
+  torch::manual_seed(seed);
+  const common::nn::PolicyActor actor(cfg);
+  const common::nn::PolicyCritic critic(cfg);
+  std::vector<bundle::Entry> entries;
+  entries.push_back(common::weights::ModuleEntry(common::weights::kActorEntry, actor));
+  entries.push_back(common::weights::ModuleEntry("critic1", critic));
+  common::weights::WriteBundleFile(
+      common::weights::MakeBundle("learner-checkpoint/test", 42, version, std::move(entries)),
+      path);
+  return path;
+}
+
+TEST(ReadCheckpointPolicy, RestoresTheActorEntryWithItsVersionAndNamesAnUnfitFile) {
+  const config::Config cfg = testing::SmallConfig();
+  const std::string dir = test_support::FreshDir("robot", "checkpoint_policy");
+  const std::string path = WriteCheckpointLike(cfg, dir + "/best.bundle", 9, 5);
+  const CheckpointPolicy policy = ReadCheckpointPolicy(cfg, path);
+  EXPECT_EQ(policy.version, 9u);
+  torch::manual_seed(5);
+  const common::nn::PolicyActor expected(cfg);
+  const auto got = policy.actor->named_parameters(), want = expected.named_parameters();
+  ASSERT_EQ(got.size(), want.size());
+  for (const auto& p : want) {
+    EXPECT_TRUE(torch::equal(got[p.key()], p.value())) << p.key();
+  }
+
+  config::Config wide = cfg;
+  wide.mutable_policy()->set_head_hidden(24);
+  try {
+    ReadCheckpointPolicy(wide, path);
+    FAIL() << "a checkpoint of other networks loaded";
+  } catch (const common::weights::BundleError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("entry \"actor\""), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadCheckpointPolicy(cfg, dir + "/none.bundle"), common::weights::BundleError);
+}
+
+TEST(RobotNode, StartsOnTheInitialPolicyBeforeAnyWeightsArrive) {
+  config::Config cfg = testing::SmallConfig();
+  cfg.mutable_robot()->set_rate_hz(100.0);
+  const std::string dir = test_support::FreshDir("robot", "initial_policy");
+  CheckpointPolicy policy =
+      ReadCheckpointPolicy(cfg, WriteCheckpointLike(cfg, dir + "/best.bundle", 7, 3));
+  RobotNodeOptions options;
+  options.initial_policy = std::move(policy.actor);
+  options.initial_version = policy.version;
+  dds::Domain domain(TestOptions(148));
+  RobotNode node(cfg, std::make_unique<SimRobotDriver>(cfg, 3), domain, std::move(options));
+  std::atomic<bool> stop{false};
+  std::thread control([&] { node.Run(stop, std::chrono::nanoseconds(0)); });
+  const bool in_charge = WaitUntil([&] { return node.counters().control.policy_version == 7; });
+  stop = true;
+  control.join();
+  ASSERT_TRUE(in_charge) << "policy version " << node.counters().control.policy_version;
+  EXPECT_EQ(node.counters().control.swaps, 1u);
+}
+
+TEST(SocnavRobotProcess, AnUnusableCheckpointExitsOneNamingIt) {
+  const std::string dir = test_support::FreshDir("robot", "bad_checkpoint");
+  const std::string path = dir + "/robot.textproto";
+  std::ofstream(path) << "robot { rate_hz: 10 } signing { allow_unsigned: true }\n";
+  const auto [out, status] =
+      test_support::RunCommand(std::string(SOCNAV_ROBOT_BIN) + " --config " + path +
+                               " --domain 149 --run-dir " + dir + " --checkpoint best");
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1) << out;
+  EXPECT_NE(out.find(dir + "/checkpoints/best.bundle"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -2,8 +2,10 @@
 // two socnav-actor, socnav-modelserver, socnav-learner and socnav-robot with the smoke world and
 // small networks (tests/support/cluster_config.h). Checks that policy versions advance and reach
 // the actors and the robot, that the robot swaps at least three times without a missed tick,
-// that the model table fills with imagined transitions tagged with current versions, and that a
-// learner stopped by SIGTERM resumes from its checkpoint with versions still increasing.
+// that the model table fills with imagined transitions tagged with current versions, that a
+// learner stopped by SIGTERM leaves its best checkpoint (its final evaluation) for socnav-eval
+// --checkpoint best and a robot started with --checkpoint best, and that the learner resumes
+// from its checkpoint with versions still increasing.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -22,6 +24,7 @@
 #include "replay/replay_service.h"
 #include "tests/support/child_process.h"
 #include "tests/support/cluster_config.h"
+#include "tests/support/run_command.h"
 #include "tests/support/stats_watcher.h"
 #include "tests/support/test_cluster.h"
 
@@ -38,8 +41,11 @@ using test_support::MinOf;
 constexpr uint32_t kDomain = 80;
 
 TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
+  // One evaluation per learner run, the final one (Learner::Finish), which writes best.bundle.
   const test_support::TestCluster cluster(::testing::TempDir() + "/socnav_cluster_e2e",
-                                          test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR),
+                                          test_support::SmokeClusterConfigText(SOCNAV_SOURCE_DIR) +
+                                              "\n# socnav-overlay: the final evaluation only\n"
+                                              "learner { eval_every: 1000000 eval_rounds: 1 }\n",
                                           kDomain);
   const std::string run_dir = cluster.dir();
   common::dds::Domain domain(test_support::TestDomainOptions(kDomain));
@@ -105,6 +111,30 @@ TEST(ClusterEndToEnd, VersionsFlowSwapsHappenModelTableFillsAndLearnerResumes) {
   ASSERT_TRUE(WIFEXITED(learner_status) && WEXITSTATUS(learner_status) == 0) << logs();
   const double stopped_at = MaxOf(watcher.Poll(), "learner", "policy_version");
   watcher.Forget("learner");
+
+  // Its final evaluation left best.bundle: socnav-eval and a robot take it by name.
+  const std::string best = run_dir + "/checkpoints/best.bundle";
+  const auto [eval_out, eval_status] = test_support::RunCommand(
+      std::string(SOCNAV_EVAL_BIN) + " --config " + cluster.config_path() + " --run-dir " +
+      run_dir + " --checkpoint best --rounds 1 --out " + run_dir + "/best-eval");
+  EXPECT_TRUE(WIFEXITED(eval_status) && WEXITSTATUS(eval_status) == 0) << eval_out << logs();
+  EXPECT_EQ(eval_out.rfind(best + " (", 0), 0u) << eval_out;
+  EXPECT_NE(eval_out.find("| towards |"), std::string::npos) << eval_out;
+  const int robot_status = robot->Stop(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(robot_status) && WEXITSTATUS(robot_status) == 0) << logs();
+  watcher.Forget("robot");
+  robot =
+      cluster.Start(SOCNAV_ROBOT_BIN, "robot-best", {"--run-dir", run_dir, "--checkpoint", "best"});
+  // No learner publishes now: the only policy the robot can put in charge is best.bundle's.
+  EXPECT_TRUE(watcher.WaitFor(
+      [](const ClusterStats& s) {
+        return MaxOf(s, "robot", "swaps") >= 1 && MaxOf(s, "robot", "policy_version") >= 1;
+      },
+      seconds(60)))
+      << logs();
+  EXPECT_NE(robot->Log().find("on " + best + " (policy version "), std::string::npos)
+      << robot->Log();
+
   learner =
       cluster.Start(SOCNAV_LEARNER_BIN, "learner-resumed", {"--run-dir", run_dir, "--resume"});
   ASSERT_TRUE(watcher.WaitFor(
