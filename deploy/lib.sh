@@ -33,6 +33,41 @@ success_table() {
     }' "$@"
 }
 
+# The safety of several policies at a glance, one results CSV each (the columns of socnav-sim's
+# and the learner's metrics CSVs): a markdown table with one row per CSV (headed by the matching
+# label) of the means over its scenarios of success, collision and time-out % and the ego and
+# social scores, and the smallest min separation of any scenario. Usage:
+#   safety_table "best,final,random,still" a.csv b.csv c.csv d.csv
+safety_table() {
+  local labels=$1
+  shift
+  awk -F, -v labels="$labels" '
+    FNR == 1 {
+      file++
+      for (i = 1; i <= NF; i++) col[$i] = i
+      next
+    }
+    {
+      rows[file]++
+      success[file] += $col["success_rate"]; collision[file] += $col["collision_rate"]
+      timeout[file] += $col["timeout_rate"]; ego[file] += $col["ego_score"]
+      social[file] += $col["social_score"]
+      sep = $col["min_separation_m"] + 0
+      if (!(file in min_sep) || sep < min_sep[file]) min_sep[file] = sep
+    }
+    END {
+      k = split(labels, name, ",")
+      print "| policy | success % | collision % | time-out % | ego score | social score | min separation (m) |"
+      print "|---|---:|---:|---:|---:|---:|---:|"
+      for (f = 1; f <= k; f++) {
+        n = rows[f]
+        if (!n) { printf "| %s | - | - | - | - | - | - |\n", name[f]; continue }
+        printf "| %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f |\n", name[f], success[f] / n,
+          collision[f] / n, timeout[f] / n, ego[f] / n, social[f] / n, min_sep[f]
+      }
+    }' "$@"
+}
+
 # Prints config file $1, then a "# socnav-overlay: $2" line and the overlay text $3, which the
 # config loader merges over the file (docs/config.md). Usage:
 #   with_overlay base.textproto "the seed" "run { seed: 2 }" > run.textproto
