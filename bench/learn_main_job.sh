@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Whether the main job learns (not a CI test; 3 x DURATION seconds): the main job's preset
 # (deploy/configs/quickstart.textproto, the whole cluster through deploy/launch.sh --all) trained
-# once per seed in SEEDS, each run's last evaluation (no exploration noise, four scenarios, every
-# policy-sharing agent) next to a random and a standing-still policy (socnav-sim --policy random |
-# still, same config, same seed, same rounds). Prints success % per scenario as mean ± std over
-# the seeds (n - 1), then collisions the same way, writes both as markdown with their provenance
+# once per seed in SEEDS. Each run's two policies, the one it hands over (best.bundle, the best of
+# its held-out evaluations) and its final checkpoint, are evaluated again by socnav-eval on fresh
+# seeds (evaluation seed 1000 + S, so that the best is not judged on the episodes it was picked
+# by; no exploration noise, four scenarios, every policy-sharing agent, the learner's rounds),
+# next to a random and a standing-still policy (socnav-sim --policy random | still, same config,
+# same seed, same rounds). Prints success % per scenario as mean ± std over the seeds (n - 1),
+# then collisions the same way, writes both as markdown with their provenance
 # (bench/provenance.sh) to <out>/summary.md, and ends with `figure:` lines.
 # usage: bench/learn_main_job.sh [BUILD_DIR]   (default build/release)
 #   CONFIG=preset (deploy/configs/quickstart.textproto), SEEDS="1 2 3", DURATION=seconds (900),
@@ -37,10 +40,18 @@ for seed in $seeds; do
     --duration-s "$duration" --build-dir "$build" --run-dir "$run" --grace-s 60 > /dev/null
   wall=$((SECONDS - started))
   learned=$(ls -1t "$run"/eval/eval-*.csv | head -1)
-  cp "$learned" "$run/learned.csv"
   episodes=$(awk -F, 'NR == 2 { print $2; exit }' "$learned")
   agents=$("$build/common/socnav-config" --config "$run/config.textproto" \
     --print-field sim.num_agents)
+  final=$(ls -1 "$run"/checkpoints/ckpt-*.bundle | sort -t- -k2 -n | tail -1)
+  for policy in best final; do
+    checkpoint=$final
+    [[ $policy == best ]] && checkpoint=$run/checkpoints/best.bundle
+    "$build/learner/socnav-eval" --config "$run/config.textproto" --checkpoint "$checkpoint" \
+      --rounds $(( episodes / agents )) --seed $(( 1000 + seed )) --out "$run/$policy" > /dev/null
+    cp "$run/$policy/table.csv" "$run/$policy.csv"
+  done
+  best_updates=$(awk -F, 'NR == 2 { print $1 }' "$run/checkpoints/best.csv")
   for policy in random still; do
     "$build/sim/socnav-sim" --config "$run/config.textproto" --scenario all --policy "$policy" \
       --seed "$seed" --episodes $(( episodes / agents )) --png-episodes 0 \
@@ -48,7 +59,8 @@ for seed in $seeds; do
     cp "$run/$policy/results.csv" "$run/$policy.csv"
   done
   read -r updates env_steps < <(awk -F, 'END { print $1, $8 }' "$run/eval/curve.csv")
-  line="seed $seed: learned $(mean_success "$run/learned.csv") %, random"
+  line="seed $seed: best $(mean_success "$run/best.csv") % (at $best_updates updates), final"
+  line+=" $(mean_success "$run/final.csv") %, random"
   line+=" $(mean_success "$run/random.csv") %, standing still $(mean_success "$run/still.csv") %;"
   line+=" final evaluation at $updates updates, $env_steps env steps; launch.sh took $wall s"
   echo "$line"
@@ -72,19 +84,20 @@ rate_table() {
       return var > 0 ? sqrt(var) : 0
     }
     END {
-      split("learned random still", pol, " ")
-      printf "| scenario | learned %s %% | random %s %% | standing still %s %% |\n", metric, metric, metric
-      print "|---|---|---|---|"
+      split("best final random still", pol, " ")
+      printf "| scenario | best %s %% | final %s %% | random %s %% | standing still %s %% |\n",
+             metric, metric, metric, metric
+      print "|---|---|---|---|---|"
       for (x in scen) {
         line = "| " x " |"
-        for (p = 1; p <= 3; p++) {
+        for (p = 1; p <= 4; p++) {
           line = line sprintf(" %.1f ± %.1f |", s[pol[p], x] / n[pol[p], x],
                               sd(s[pol[p], x], q[pol[p], x], n[pol[p], x]))
         }
         print line
       }
       line = "| mean of the four |"
-      for (p = 1; p <= 3; p++) {
+      for (p = 1; p <= 4; p++) {
         ns = 0; s1 = 0; s2 = 0
         for (key in m) {
           split(key, kk, SUBSEP)
@@ -95,7 +108,8 @@ rate_table() {
                sd(s1, s2, ns) > "/dev/stderr"
       }
       print line
-    }' "$out"/seed-*/learned.csv "$out"/seed-*/random.csv "$out"/seed-*/still.csv
+    }' "$out"/seed-*/best.csv "$out"/seed-*/final.csv "$out"/seed-*/random.csv \
+    "$out"/seed-*/still.csv
 }
 
 {
@@ -103,9 +117,11 @@ rate_table() {
   echo
   provenance "$build" "$command_line"
   echo "- setup: $config with \`run { seed: S }\` as an overlay, seeds $seeds, $duration s each"
-  echo "  through \`deploy/launch.sh --all\` with $actors actors; learned = the learner's final"
-  echo "  evaluation (no exploration noise), random and standing still = \`socnav-sim --policy"
-  echo "  random|still\` on the same config, seed and rounds; std over seeds with n - 1"
+  echo "  through \`deploy/launch.sh --all\` with $actors actors; best = the checkpoints/best.bundle"
+  echo "  the run hands over, final = its last checkpoint, both evaluated by \`socnav-eval --seed"
+  echo "  1000+S\` (fresh episodes, no exploration noise); random and standing still ="
+  echo "  \`socnav-sim --policy random|still\` on the same config, seed and rounds; std over seeds"
+  echo "  with n - 1"
   echo
   echo "Success, per scenario:"
   echo
@@ -127,8 +143,9 @@ if [[ -n ${OUT:-} ]]; then
   cp "$out/summary.md" "$out/figures.txt" "$OUT/"
   for seed in $seeds; do
     mkdir -p "$OUT/seed-$seed"
-    cp "$out/seed-$seed"/{learned,random,still}.csv "$out/seed-$seed/config.textproto" \
-      "$OUT/seed-$seed/"
+    cp "$out/seed-$seed"/{best,final,random,still}.csv "$out/seed-$seed/config.textproto" \
+      "$out/seed-$seed/checkpoints/best.csv" "$OUT/seed-$seed/" 2>/dev/null || true
+    cp "$out/seed-$seed"/{best,final,random,still}.csv "$OUT/seed-$seed/"
     cp "$out/seed-$seed/eval/curve.csv" "$OUT/seed-$seed/" 2>/dev/null || true
   done
   echo "copied the summary and each seed's CSVs to $OUT"
