@@ -144,8 +144,8 @@ if [[ -n ${OUT:-} ]]; then
   for seed in $seeds; do
     mkdir -p "$OUT/seed-$seed"
     cp "$out/seed-$seed"/{best,final,random,still}.csv "$out/seed-$seed/config.textproto" \
-      "$out/seed-$seed/checkpoints/best.csv" "$OUT/seed-$seed/" 2>/dev/null || true
-    cp "$out/seed-$seed"/{best,final,random,still}.csv "$OUT/seed-$seed/"
+      "$OUT/seed-$seed/"
+    cp "$out/seed-$seed/checkpoints/best.csv" "$OUT/seed-$seed/best_score.csv"
     cp "$out/seed-$seed/eval/curve.csv" "$OUT/seed-$seed/" 2>/dev/null || true
   done
   echo "copied the summary and each seed's CSVs to $OUT"
