@@ -213,7 +213,8 @@ target_compile_definitions(socnav_test_actor_replay
                            PRIVATE SOCNAV_REPLAY_BIN="$<TARGET_FILE:socnav-replay>"
                                    SOCNAV_ACTOR_BIN="$<TARGET_FILE:socnav-actor>")
 add_dependencies(socnav_test_actor_replay socnav-replay socnav-actor)
-# Six whole trainings one after the other (Ours w/o-20 makes 800 updates): more than 300 s.
+# Seven whole trainings one after the other (Ours w/o-20 makes 800 updates; one seed is stopped and
+# continued): about 150 s under ASan on 2 cores, more on a loaded machine.
 socnav_add_test(socnav_test_paper_harness integration/paper_harness_test.cc LIBS socnav_common
                 TIMEOUT 600)
 target_include_directories(socnav_test_paper_harness PRIVATE ${PROJECT_SOURCE_DIR})

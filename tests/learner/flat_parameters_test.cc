@@ -43,6 +43,31 @@ void ReferenceStep(torch::optim::Adam& adam, const std::vector<torch::Tensor>& p
   adam.step();
 }
 
+// The same parameters under torch::optim::Adam and under FlatParameters + FlatAdam.
+struct AdamPair {
+  explicit AdamPair(double lr)
+      : reference(MakeParams()),
+        params(Clones(reference)),
+        reference_adam(reference, torch::optim::AdamOptions(lr)),
+        flat(params),
+        adam(flat.tensors(), torch::optim::AdamOptions(lr)),
+        flat_adam(&adam, &flat) {}
+
+  // One step of both with the same random gradients.
+  void Step() {
+    const std::vector<torch::Tensor> grads = RandomGrads(reference);
+    ReferenceStep(reference_adam, reference, grads);
+    flat.SetGradients(grads);
+    flat_adam.Step();
+  }
+
+  std::vector<torch::Tensor> reference, params;
+  torch::optim::Adam reference_adam;
+  FlatParameters flat;
+  torch::optim::Adam adam;
+  FlatAdam flat_adam;
+};
+
 TEST(FlatParametersTest, ParametersBecomeViewsOfOneBufferWithTheirValues) {
   std::vector<torch::Tensor> params = MakeParams();
   const std::vector<torch::Tensor> before = Clones(params);
@@ -59,19 +84,10 @@ TEST(FlatParametersTest, ParametersBecomeViewsOfOneBufferWithTheirValues) {
 }
 
 TEST(FlatParametersTest, FlatAdamStepsExactlyLikeTorchAdam) {
-  std::vector<torch::Tensor> reference = MakeParams();
-  std::vector<torch::Tensor> params = Clones(reference);
-  torch::optim::Adam reference_adam(reference, torch::optim::AdamOptions(3e-4));
-  FlatParameters flat(params);
-  torch::optim::Adam adam(flat.tensors(), torch::optim::AdamOptions(3e-4));
-  FlatAdam flat_adam(&adam, &flat);
+  AdamPair pair(3e-4);
   torch::manual_seed(6);
-  for (int step = 0; step < 5; ++step) {
-    const std::vector<torch::Tensor> grads = RandomGrads(reference);
-    ReferenceStep(reference_adam, reference, grads);
-    flat.SetGradients(grads);
-    flat_adam.Step();
-  }
+  for (int step = 0; step < 5; ++step) pair.Step();
+  const auto& [reference, params, reference_adam, flat, adam, flat_adam] = pair;
   ExpectEqual(params, reference);
   for (std::size_t i = 0; i < params.size(); ++i) {
     const auto& mine = static_cast<torch::optim::AdamParamState&>(
@@ -86,19 +102,11 @@ TEST(FlatParametersTest, FlatAdamStepsExactlyLikeTorchAdam) {
 
 // What a checkpoint restore does: new data for the parameters and new Adam state objects.
 TEST(FlatParametersTest, ContinuesExactlyAfterDataAndStateWereReplaced) {
-  std::vector<torch::Tensor> reference = MakeParams();
-  std::vector<torch::Tensor> params = Clones(reference);
-  torch::optim::Adam reference_adam(reference, torch::optim::AdamOptions(1e-2));
-  FlatParameters flat(params);
-  torch::optim::Adam adam(flat.tensors(), torch::optim::AdamOptions(1e-2));
-  FlatAdam flat_adam(&adam, &flat);
+  AdamPair pair(1e-2);
   torch::manual_seed(7);
-  for (int step = 0; step < 3; ++step) {
-    const std::vector<torch::Tensor> grads = RandomGrads(reference);
-    ReferenceStep(reference_adam, reference, grads);
-    flat.SetGradients(grads);
-    flat_adam.Step();
-  }
+  for (int step = 0; step < 3; ++step) pair.Step();
+  std::vector<torch::Tensor>& params = pair.params;
+  torch::optim::Adam& adam = pair.adam;
   {
     torch::NoGradGuard no_grad;
     for (auto& p : params) p.set_data(p.detach().clone());
@@ -112,16 +120,11 @@ TEST(FlatParametersTest, ContinuesExactlyAfterDataAndStateWereReplaced) {
     restored->exp_avg_sq(old.exp_avg_sq().clone());
     slot = std::move(restored);
   }
-  for (int step = 0; step < 2; ++step) {
-    const std::vector<torch::Tensor> grads = RandomGrads(reference);
-    ReferenceStep(reference_adam, reference, grads);
-    flat.SetGradients(grads);
-    flat_adam.Step();
-  }
-  ExpectEqual(params, reference);
+  for (int step = 0; step < 2; ++step) pair.Step();
+  ExpectEqual(params, pair.reference);
   {
     torch::NoGradGuard no_grad;
-    flat.values().zero_();
+    pair.flat.values().zero_();
   }
   for (const auto& p : params) EXPECT_TRUE(torch::all(p == 0.0f).item<bool>()) << "views again";
 }
