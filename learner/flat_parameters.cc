@@ -58,9 +58,7 @@ const torch::Tensor& FlatParameters::values() {
 void FlatParameters::Rebind() {
   torch::NoGradGuard no_grad;
   for (std::size_t i = 0; i < params_.size(); ++i) {
-    if (Views(params_[i], values_, offsets_[i]) && params_[i].numel() == grad_views_[i].numel()) {
-      continue;
-    }
+    if (Views(params_[i], values_, offsets_[i])) continue;
     if (params_[i].sizes() != grad_views_[i].sizes()) {
       throw std::invalid_argument("FlatParameters: parameter " + std::to_string(i) +
                                   " changed its shape");
@@ -121,6 +119,7 @@ bool FlatAdam::BindState() {
   int64_t offset = 0;
   std::optional<int64_t> step;
   bool same_step = true;
+  states_.clear();
   for (const auto& p : params) {
     auto& slot = states[StateKey(p)];
     if (!slot) {
@@ -136,6 +135,7 @@ bool FlatAdam::BindState() {
     if (!Views(state.exp_avg_sq(), exp_avg_sq_, offset)) {
       state.exp_avg_sq(ViewOf(exp_avg_sq_, offset, p).copy_(state.exp_avg_sq()));
     }
+    states_.push_back(&state);
     if (step && *step != state.step()) same_step = false;
     step = state.step();
     offset += p.numel();
@@ -152,12 +152,8 @@ void FlatAdam::Step() {
   }
   const auto& options =
       static_cast<const torch::optim::AdamOptions&>(optimizer_->param_groups()[0].options());
-  int64_t step = 0;
-  for (const auto& p : params_->tensors()) {
-    auto& state = static_cast<torch::optim::AdamParamState&>(*optimizer_->state()[StateKey(p)]);
-    state.step(state.step() + 1);
-    step = state.step();
-  }
+  for (torch::optim::AdamParamState* state : states_) state->step(state->step() + 1);
+  const int64_t step = states_.front()->step();
   // torch::optim::Adam::step (LibTorch 1.13), on the whole buffers at once.
   const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
   const double bias_correction1 = 1 - std::pow(beta1, step);

@@ -62,12 +62,13 @@ class FlatAdam {
 
  private:
   // Whether every parameter's Adam state views the moment buffers with one common step count;
-  // creates missing states and re-views replaced ones.
+  // creates missing states, re-views replaced ones and keeps them in states_.
   bool BindState();
 
   torch::optim::Adam* optimizer_;
   FlatParameters* params_;
   torch::Tensor exp_avg_, exp_avg_sq_;
+  std::vector<torch::optim::AdamParamState*> states_;  // by parameter, as BindState left them
 };
 
 }  // namespace socnav::learner

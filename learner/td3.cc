@@ -92,7 +92,6 @@ torch::Tensor Td3::Target(const Td3Batch& batch) {
 
 bool Td3::Step(const torch::Tensor& loss, FlatParameters& params, FlatAdam& adam) {
   if (!std::isfinite(loss.item<double>())) return false;
-  params.Rebind();
   const torch::Tensor& grads = params.SetGradients(torch::autograd::grad({loss}, params.tensors()));
   const double norm = grads.norm().item<double>();
   if (!std::isfinite(norm)) return false;
