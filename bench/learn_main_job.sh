@@ -43,7 +43,7 @@ for seed in $seeds; do
   episodes=$(awk -F, 'NR == 2 { print $2; exit }' "$learned")
   agents=$("$build/common/socnav-config" --config "$run/config.textproto" \
     --print-field sim.num_agents)
-  final=$(ls -1 "$run"/checkpoints/ckpt-*.bundle | sort -t- -k2 -n | tail -1)
+  final=$(ls -1 "$run"/checkpoints/ckpt-*.bundle | tail -1)  # zero-padded: the newest sorts last
   for policy in best final; do
     checkpoint=$final
     [[ $policy == best ]] && checkpoint=$run/checkpoints/best.bundle
