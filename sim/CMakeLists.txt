@@ -16,6 +16,14 @@ add_library(socnav_sim_encoders STATIC encoders.cc)
 target_link_libraries(socnav_sim_encoders PUBLIC socnav_sim_core)
 # --- end encoders ---
 
+# --- pedestrians ---
+# ORCA and social-force pedestrian models on Eigen vectors: no Bullet, no config, no DDS.
+add_library(socnav_sim_pedestrians STATIC pedestrian_geometry.cc orca_program.cc orca.cc
+                                          social_force.cc)
+target_include_directories(socnav_sim_pedestrians PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(socnav_sim_pedestrians PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
+# --- end pedestrians ---
+
 # --- scenarios, reward, metrics ---
 add_library(socnav_sim_scenario STATIC scenario.cc reward.cc metrics.cc)
 target_link_libraries(socnav_sim_scenario PUBLIC socnav_sim_core fmt::fmt)
