@@ -42,6 +42,11 @@ socnav_add_test(socnav_test_crowd_world sim/crowd_world_test.cc LIBS socnav_sim_
 socnav_add_test(socnav_test_encoders sim/encoders_test.cc LIBS socnav_sim_encoders)
 # --- end encoders ---
 
+# --- pedestrians ---
+socnav_add_test(socnav_test_pedestrians sim/orca_test.cc sim/social_force_test.cc
+                LIBS socnav_sim_pedestrians TIMEOUT 60)
+# --- end pedestrians ---
+
 # --- scenarios, reward, metrics ---
 socnav_add_test(socnav_test_scenario sim/scenario_test.cc sim/reward_test.cc sim/metrics_test.cc
                 LIBS socnav_sim_scenario)
