@@ -1,7 +1,7 @@
 # What every part shares, one folder per job (docs/ARCHITECTURE.md §6): common/ itself holds config
 # loading, Algorithm 1's schedule, the transition record and whole-file text I/O; nn/ the networks
 # and kernels; weights/ tensor bundles, signatures and the weights broadcast; dds/ the DDS wrappers;
-# process/ what every process main shares.
+# process/ what every process main shares; tensorboard/ TensorBoard's event files.
 add_library(socnav_common STATIC config_loader.cc config_field.cc schedule.cc text_file.cc)
 target_include_directories(socnav_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_common PUBLIC socnav_idl_proto fmt::fmt)
@@ -91,6 +91,14 @@ target_link_libraries(socnav_weights PUBLIC socnav_policy socnav_bundle socnav_s
 target_precompile_headers(socnav_weights PRIVATE <torch/torch.h>)
 endif()
 # --- end policy weights ---
+
+# --- tensorboard ---
+# TensorBoard event files (idl/tensorboard.proto in TFRecord framing with masked CRC-32C): the
+# writer a process owns and the reader the tests check them with; no LibTorch, no DDS.
+add_library(socnav_tensorboard STATIC tensorboard/crc32c.cc tensorboard/tfrecord.cc
+                                      tensorboard/event_writer.cc tensorboard/event_reader.cc)
+target_link_libraries(socnav_tensorboard PUBLIC socnav_common socnav_idl_proto PRIVATE fmt::fmt)
+# --- end tensorboard ---
 
 # --- process support ---
 # What every process main shares: options, config, domain, stop signals, exit codes.

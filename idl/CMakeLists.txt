@@ -1,6 +1,6 @@
 # Wire and config schemas. Protobuf messages (config, later tensor bundles) build into one
 # static library, included as "idl/<name>.pb.h"; DDS IDL types join when the data plane lands.
-set(SOCNAV_PROTOS config.proto tensor_bundle.proto)
+set(SOCNAV_PROTOS config.proto tensor_bundle.proto tensorboard.proto)
 
 set(generated)
 foreach(proto ${SOCNAV_PROTOS})

@@ -17,6 +17,8 @@ endfunction()
 
 socnav_add_test(socnav_test_config common/config_loader_test.cc common/config_field_test.cc
                 LIBS socnav_common)
+# TensorBoard event files: CRC-32C, TFRecord framing, the writer and the reader.
+socnav_add_test(socnav_test_tensorboard common/tensorboard_test.cc LIBS socnav_tensorboard)
 socnav_add_test(socnav_test_malloc common/process/malloc_tuning_test.cc LIBS socnav_malloc)
 # jemalloc, as the replay links it: compiled from malloc_tuning.cc itself and without the
 # sanitizers, whose allocator and jemalloc cannot both be the malloc (so also in debug-asan).
