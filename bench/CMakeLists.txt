@@ -17,6 +17,11 @@ target_sources(socnav_bench_sim PRIVATE encoders_bench.cc)
 target_link_libraries(socnav_bench_sim PRIVATE socnav_sim_encoders)
 # --- end encoders ---
 
+# --- pedestrians ---
+target_sources(socnav_bench_sim PRIVATE orca_bench.cc)
+target_link_libraries(socnav_bench_sim PRIVATE socnav_sim_pedestrians)
+# --- end pedestrians ---
+
 if(Torch_FOUND)
 # Learning benchmarks: BM_PolicyInference, BM_TD3Update (socnav_bench_learn), BM_WorldModelTrain,
 # BM_WorldModelRollout (socnav_bench_model), the sparse first layer against torch::conv3d.
