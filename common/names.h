@@ -57,6 +57,8 @@ using stat_names::kUpdatesPerEnvStep;
 using stat_names::kUpdatesPerS;
 inline constexpr char kCriticLoss[] = "critic_loss";
 inline constexpr char kActorLoss[] = "actor_loss";
+// Share of the actor's pre-tanh outputs on its last batch past tanh's flat tails (|u| > 3).
+inline constexpr char kActorSaturation[] = "actor_saturation";
 inline constexpr char kMeanQ[] = "mean_q";
 inline constexpr char kSkipped[] = "skipped";  // updates refused by the NaN guard
 inline constexpr char kEnvInserts[] = "env_inserts";

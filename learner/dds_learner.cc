@@ -62,6 +62,7 @@ DdsLearnerSummary DdsLearner::Run(const std::function<bool()>& stop) {
     if (!draw) break;
     last_ = core_.Train(draw->real, draw->imagined, draw->env_inserts);
     if (last_.actor_loss) actor_loss_ = *last_.actor_loss;
+    if (last_.actor_saturation) actor_saturation_ = *last_.actor_saturation;
     period_wait_ms_ += draw->wait_ms;
     ++period_updates_;
     PublishStatsIfDue();
@@ -87,6 +88,7 @@ void DdsLearner::PublishStatsIfDue() {
       {names::kPolicyVersion, static_cast<double>(c.policy_version)},
       {names::kCriticLoss, last_.critic_loss},
       {names::kActorLoss, actor_loss_},
+      {names::kActorSaturation, actor_saturation_},
       {names::kMeanQ, last_.mean_q},
       {names::kSkipped, static_cast<double>(c.skipped)},
       {names::kEnvInserts, env},

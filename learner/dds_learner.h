@@ -66,7 +66,7 @@ class DdsLearner {
   // Stats bookkeeping (the Run thread only).
   std::chrono::steady_clock::time_point last_stats_;
   uint64_t last_updates_ = 0, period_updates_ = 0;
-  double period_wait_ms_ = 0.0, actor_loss_ = 0.0;
+  double period_wait_ms_ = 0.0, actor_loss_ = 0.0, actor_saturation_ = 0.0;
   Td3UpdateStats last_{};
 };
 

@@ -90,6 +90,10 @@ torch::Tensor Td3::Target(const Td3Batch& batch) {
   return target;
 }
 
+double SaturatedFraction(const torch::Tensor& u) {
+  return (u.detach().abs() > kSaturatedPreactivation).to(torch::kDouble).mean().item<double>();
+}
+
 bool Td3::Step(const torch::Tensor& loss, FlatParameters& params, FlatAdam& adam) {
   if (!std::isfinite(loss.item<double>())) return false;
   const torch::Tensor& grads = params.SetGradients(torch::autograd::grad({loss}, params.tensors()));
@@ -120,8 +124,12 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   if (applied) {
     ++updates_;
     if (updates_ % cfg_.policy_delay() == 0) {
-      const torch::Tensor actor_loss = -critics_[0]->forward(state, actor_->forward(state)).mean();
-      stats.actor_loss = actor_loss.item<double>();
+      const torch::Tensor u = actor_->Preactivation(state);
+      const torch::Tensor q_loss = -critics_[0]->forward(state, torch::tanh(u)).mean();
+      stats.actor_loss = q_loss.item<double>();
+      stats.actor_saturation = SaturatedFraction(u);
+      const double penalty = cfg_.actor_preactivation_penalty();
+      const torch::Tensor actor_loss = penalty > 0.0 ? q_loss + penalty * u.square().mean() : q_loss;
       applied = Step(actor_loss, *actor_params_, *actor_adam_);
       if (applied) {
         SoftUpdateFlat(*target_actor_params_, *actor_params_, cfg_.tau());

@@ -1,6 +1,7 @@
 #pragma once
 // TD3 (Fujimoto et al. 2018): twin critics with a min target, target policy smoothing, delayed
-// actor and target updates, soft target updates, gradient-norm clipping and a NaN/Inf guard.
+// actor and target updates, soft target updates, gradient-norm clipping and a NaN/Inf guard;
+// optionally an L2 penalty on the actor's pre-tanh outputs (Td3Config.actor_preactivation_penalty).
 // Generic over the networks: any common::nn::ActorNet / common::nn::CriticNet made by the
 // factories.
 
@@ -31,10 +32,18 @@ struct Td3Batch {
   common::nn::PolicyInput next_state;
 };
 
+// |u| beyond which tanh(u) is within 0.5 % of +-1 and passes back under 1 % of the gradient.
+inline constexpr double kSaturatedPreactivation = 3.0;
+
+// Share of the entries of the pre-tanh outputs `u` with |u| > kSaturatedPreactivation.
+double SaturatedFraction(const torch::Tensor& u);
+
 // What one Update did.
 struct Td3UpdateStats {
   double critic_loss = 0.0;          // sum of both critics' MSE (before the step)
   std::optional<double> actor_loss;  // -mean Q1(s, pi(s)), set when the actor was updated
+  // Share of the actor's pre-tanh outputs with |u| > kSaturatedPreactivation, set with actor_loss.
+  std::optional<double> actor_saturation;
   double mean_q = 0.0;               // mean Q1(s, a) over the batch
   bool skipped = false;              // a loss or gradient was non-finite; that step not applied
   uint64_t skipped_total = 0;        // updates with a skipped step so far

@@ -316,13 +316,13 @@ PolicyActor::PolicyActor(const config::Config& cfg)
   out_ = register_module("out", nn::Linear(p.head_hidden(), kActionDim));
 }
 
-torch::Tensor PolicyActor::forward(const PolicyInput& s) {
+torch::Tensor PolicyActor::Preactivation(const PolicyInput& s) {
   CheckState(s);
   torch::Tensor x = torch::cat({trunk_->forward(s.laser), Leaky(velocity_(s.velocity), slope_),
                                 Leaky(goal_(s.goal), slope_)},
                                1);
   x = Leaky(fc2_(Leaky(fc1_(x), slope_)), slope_);
-  return torch::tanh(out_(x));
+  return out_(x);
 }
 
 PolicyCritic::PolicyCritic(const config::Config& cfg)

@@ -68,11 +68,13 @@ class ConvLeakyPool3dImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ConvLeakyPool3d);
 
-// A policy pi(s) -> a in [-1, 1]^A; Td3 is written against this interface.
+// A policy pi(s) = tanh(u(s)) in [-1, 1]^A; Td3 is written against this interface.
 class ActorNet : public torch::nn::Module {
  public:
-  // Actions [B, A].
-  virtual torch::Tensor forward(const PolicyInput& state) = 0;
+  // The pre-tanh outputs u [B, A].
+  virtual torch::Tensor Preactivation(const PolicyInput& state) = 0;
+  // Actions tanh(Preactivation(state)) [B, A].
+  torch::Tensor forward(const PolicyInput& state) { return torch::tanh(Preactivation(state)); }
 };
 
 // A state-action value Q(s, a); Td3 is written against this interface.
@@ -90,7 +92,7 @@ class CriticNet : public torch::nn::Module {
 class PolicyActor : public ActorNet {
  public:
   explicit PolicyActor(const config::Config& cfg);
-  torch::Tensor forward(const PolicyInput& state) override;
+  torch::Tensor Preactivation(const PolicyInput& state) override;
 
  private:
   std::shared_ptr<LaserTrunk> trunk_;

@@ -23,8 +23,8 @@ class MlpActor : public common::nn::ActorNet {
       : fc1_(register_module("fc1", nn::Linear(2, hidden))),
         fc2_(register_module("fc2", nn::Linear(hidden, hidden))),
         out_(register_module("out", nn::Linear(hidden, 2))) {}
-  torch::Tensor forward(const PolicyInput& s) override {
-    return torch::tanh(out_(torch::relu(fc2_(torch::relu(fc1_(s.goal))))));
+  torch::Tensor Preactivation(const PolicyInput& s) override {
+    return out_(torch::relu(fc2_(torch::relu(fc1_(s.goal)))));
   }
 
  private:
@@ -321,6 +321,41 @@ TEST(Td3Test, HardUpdateCopies) {
   EXPECT_TRUE(torch::equal(target->bias, source->bias));
   nn::Linear other(3, 1);
   EXPECT_THROW(HardUpdate(*other, *source), std::invalid_argument);
+}
+
+// A critic indifferent to the action gives the actor no gradient but the penalty's: without it an
+// actor saturated at u = 8 stays there, with it the actor comes back off tanh's tails.
+TEST(Td3Test, APreactivationPenaltyPullsASaturatedActorOffTanhsTails) {
+  for (const double penalty : {0.0, 1.0}) {
+    SCOPED_TRACE(penalty);
+    config::Td3Config cfg;
+    cfg.set_critic_lr(0.0);
+    cfg.set_actor_lr(0.05);
+    cfg.set_policy_delay(1);
+    cfg.set_actor_preactivation_penalty(penalty);
+    torch::manual_seed(3);
+    Td3 td3(cfg, Actors(8), Critics(8), torch::kCPU);
+    MakeConstant(*td3.critic(0), 0.0f);
+    MakeConstant(*td3.critic(1), 0.0f);
+    {
+      torch::NoGradGuard no_grad;
+      auto params = td3.actor()->named_parameters();
+      params["out.weight"].zero_();
+      params["out.bias"].fill_(8.0f);
+    }
+    std::vector<double> saturation;
+    for (int i = 0; i < 300; ++i) {
+      const Td3UpdateStats stats = td3.Update(RandomBatch(16));
+      ASSERT_TRUE(stats.actor_saturation.has_value()) << i;
+      saturation.push_back(*stats.actor_saturation);
+    }
+    EXPECT_EQ(saturation.front(), 1.0);
+    EXPECT_EQ(saturation.back(), penalty > 0.0 ? 0.0 : 1.0);
+  }
+}
+
+TEST(Td3Test, SaturatedFractionCountsEntriesPastThree) {
+  EXPECT_DOUBLE_EQ(SaturatedFraction(torch::tensor({-4.0f, -2.9f, 0.0f, 3.1f})), 0.5);
 }
 
 TEST(Td3Test, ExplorationNoiseDecaysLinearly) {
