@@ -27,6 +27,28 @@ actors=${ACTORS:-2}
 out="$(run_dir_name learn-main-job)"
 mkdir -p "$out"
 
+# "S D" of a run's eval/curve.csv ($1): the mean over its evaluations of the standard error of the
+# mean success over the scenarios (sqrt(sum se^2) / scenarios), and the mean change of that mean
+# success between neighbouring evaluations, both in points: swings far above S are the policy
+# changing, not evaluation noise.
+curve_swings() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { h[$i] = i }; next }
+    { u = $h["updates"]; if (!(u in n)) order[++k] = u
+      n[u]++; s[u] += $h["success_rate"]; v[u] += $h["success_se"] ^ 2 }
+    END {
+      for (i = 1; i <= k; i++) { u = order[i]; m[i] = s[u] / n[u]; se += sqrt(v[u]) / n[u] }
+      for (i = 2; i <= k; i++) d += (m[i] > m[i - 1] ? m[i] - m[i - 1] : m[i - 1] - m[i])
+      printf "%.1f %.1f\n", (k ? se / k : 0), (k > 1 ? d / (k - 1) : 0)
+    }' "$1"
+}
+
+# "MAX LAST" of the learner's actor_saturation stat in a run's monitor.csv ($1, long format
+# time_s,process,role,name,value), as percentages; "n/a n/a" when the run has none.
+actor_saturation() {
+  awk -F, '$4 == "actor_saturation" { v = 100 * $5; if (v > max) max = v; last = v; seen = 1 }
+    END { if (seen) printf "%.1f %.1f\n", max, last; else print "n/a n/a" }' "$1"
+}
+
 command_line="bench/learn_main_job.sh $*"
 [[ -z ${CONFIG:-}${SEEDS:-}${DURATION:-}${ACTORS:-} ]] ||
   command_line="CONFIG=$config SEEDS=\"$seeds\" DURATION=$duration ACTORS=$actors $command_line"
@@ -59,10 +81,15 @@ for seed in $seeds; do
     cp "$run/$policy/results.csv" "$run/$policy.csv"
   done
   read -r updates env_steps < <(awk -F, 'END { print $1, $8 }' "$run/eval/curve.csv")
+  read -r eval_se swing < <(curve_swings "$run/eval/curve.csv")
+  read -r saturation_max saturation_last < <(actor_saturation "$run/monitor.csv")
   line="seed $seed: best $(mean_success "$run/best.csv") % (at $best_updates updates), final"
   line+=" $(mean_success "$run/final.csv") %, random"
   line+=" $(mean_success "$run/random.csv") %, standing still $(mean_success "$run/still.csv") %;"
-  line+=" final evaluation at $updates updates, $env_steps env steps; launch.sh took $wall s"
+  line+=" final evaluation at $updates updates, $env_steps env steps; launch.sh took $wall s;"
+  line+=" mean success changed by $swing points between neighbouring evaluations (their standard"
+  line+=" error $eval_se points); actor outputs past tanh's tails (|u| > 3): at most"
+  line+=" $saturation_max %, $saturation_last % at the end"
   echo "$line"
   per_seed+="- $line"$'\n'
 done
