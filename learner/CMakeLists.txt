@@ -16,17 +16,17 @@ target_link_libraries(socnav_plot PUBLIC ${OpenCV_LIBS} PRIVATE fmt::fmt)
 # --- end plots ---
 
 # --- learner process ---
-# Batch assembly, checkpoints, evaluation and the training core (DDS-free, LibTorch); the mixed
-# sampler over replay replies; the socnav-learner executable; socnav-eval, which evaluates a
-# checkpoint with the same evaluation code; socnav-paper-report, Table II and Fig. 6 over the
-# paper harness's runs (bench/paper/run_all.sh).
+# Batch assembly, checkpoints, evaluation, TensorBoard scalars and the training core (DDS-free,
+# LibTorch); the mixed sampler over replay replies; the socnav-learner executable; socnav-eval,
+# which evaluates a checkpoint with the same evaluation code; socnav-paper-report, Table II and
+# Fig. 6 over the paper harness's runs (bench/paper/run_all.sh).
 if(Torch_FOUND)
 add_library(socnav_learner STATIC batch_split.cc batch_assembly.cc checkpoint.cc
                                   checkpoint_eval.cc evaluation.cc eval_report.cc learner.cc
-                                  mixed_sampler.cc)
+                                  mixed_sampler.cc tensorboard_sink.cc)
 target_link_libraries(socnav_learner PUBLIC socnav_td3 socnav_bundle socnav_signing socnav_replay
-                                     socnav_sim spdlog::spdlog PRIVATE socnav_plot fmt::fmt
-                                     ${OpenCV_LIBS})
+                                     socnav_sim spdlog::spdlog PRIVATE socnav_plot
+                                     socnav_tensorboard fmt::fmt ${OpenCV_LIBS})
 target_include_directories(socnav_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_precompile_headers(socnav_learner PRIVATE <torch/torch.h>)
 

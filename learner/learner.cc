@@ -11,6 +11,7 @@
 #include "common/names.h"
 #include "common/schedule.h"
 #include "learner/evaluation.h"
+#include "learner/tensorboard_sink.h"
 
 namespace socnav::learner {
 
@@ -50,7 +51,10 @@ Learner::Learner(const config::Config& cfg, LearnerOptions options, torch::Devic
           [this] { return std::make_shared<common::nn::PolicyCritic>(cfg_); }, device),
       assembler_(cfg),
       store_(CheckpointDir(cfg, options_.run_dir)),
-      eval_dir_((std::filesystem::path(options_.run_dir) / "eval").string()) {}
+      eval_dir_((std::filesystem::path(options_.run_dir) / "eval").string()),
+      tensorboard_(options_.run_dir.empty() ? nullptr
+                                            : std::make_unique<TensorBoardSink>(
+                                                  LearnerTensorBoardDir(options_.run_dir))) {}
 
 Learner::~Learner() { JoinEvaluation(); }
 
@@ -101,6 +105,7 @@ Td3UpdateStats Learner::Train(const std::vector<replay::TransitionSample>& real,
   const Td3UpdateStats stats = td3_.Update(assembler_.Assemble(real, imagined));
   const uint64_t updates = ++updates_;
   if (env_inserts > env_inserts_) env_inserts_ = env_inserts;
+  if (tensorboard_) tensorboard_->WriteTraining(stats, updates, env_inserts_);
   const config::LearnerConfig& lc = cfg_.learner();
   if (updates % lc.publish_every() == 0) Publish();
   if (updates % lc.checkpoint_every() == 0) Checkpoint();
@@ -187,6 +192,7 @@ void Learner::RunEvaluation(std::shared_ptr<common::nn::PolicyActor> actor,
       best_ = score;
     }
     WriteEvalReport(eval_dir_, result, cfg_.metrics(), best->updates);
+    if (tensorboard_) tensorboard_->WriteEvaluation(points, score, counters.env_inserts);
     ++evaluations_;
     std::string line;
     for (const CurvePoint& p : points) {

@@ -4,7 +4,8 @@
 // once at Start), checkpoints every learner.checkpoint_every updates, and evaluations every
 // learner.eval_every updates and learner.eval_every_env_steps stored env steps on a background
 // thread so updates go on meanwhile. The checkpoint of the best evaluation so far (Beats) is kept
-// as <checkpoint_dir>/best.bundle, its score in best.csv, and taken up again on resume.
+// as <checkpoint_dir>/best.bundle, its score in best.csv, and taken up again on resume. With a
+// run directory, evaluations and training stats also go to TensorBoard (TensorBoardSink).
 
 #include <torch/torch.h>
 
@@ -27,13 +28,17 @@
 
 namespace socnav::learner {
 
+class TensorBoardSink;
+
 // Evaluates a copy of the actor trained for `updates` updates; the learner sets the result's
 // updates, env steps and policy version.
 using EvaluateFn = std::function<EvalResult(common::nn::PolicyActor& actor, uint64_t updates)>;
 
 struct LearnerOptions {
-  std::string run_dir;  // checkpoints in <run_dir>/<learner.checkpoint_dir>, evaluations in eval/
-  bool resume = false;  // load the newest checkpoint that loads at Start
+  // Checkpoints in <run_dir>/<learner.checkpoint_dir>, evaluations in eval/, TensorBoard events
+  // in tb/learner/ (none when run_dir is empty).
+  std::string run_dir;
+  bool resume = false;          // load the newest checkpoint that loads at Start
   bool background_eval = true;  // false: evaluate on the training thread (tests)
 };
 
@@ -55,7 +60,7 @@ class Learner {
 
   // TD3 with cfg's networks on `device`, evaluated by `evaluate` (empty: EvaluatePolicy with
   // learner.eval_rounds and DefaultEvalSeed); throws std::invalid_argument when
-  // CheckLearnerConfig rejects cfg.
+  // CheckLearnerConfig rejects cfg, std::runtime_error when the event folder cannot be made.
   Learner(const config::Config& cfg, LearnerOptions options, torch::Device device,
           PublishFn publish, EvaluateFn evaluate = {});
   // Waits for a running evaluation.
@@ -118,6 +123,7 @@ class Learner {
   BatchAssembler assembler_;
   CheckpointStore store_;
   std::string eval_dir_;
+  std::unique_ptr<TensorBoardSink> tensorboard_;  // null without a run directory
   std::atomic<uint64_t> updates_{0}, version_{0}, env_inserts_{0}, checkpoints_{0};
   std::atomic<uint64_t> evaluations_{0}, evals_skipped_{0}, last_eval_updates_{UINT64_MAX};
   uint64_t last_eval_env_steps_ = 0;  // the env steps of the last evaluation (or the resumed ones)

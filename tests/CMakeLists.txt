@@ -182,8 +182,9 @@ if(Torch_FOUND)
 socnav_add_test(socnav_test_learner learner/batch_assembly_test.cc learner/baseline_batches_test.cc
                 learner/checkpoint_test.cc learner/checkpoint_eval_test.cc
                 learner/evaluation_test.cc learner/mixed_sampler_test.cc
-                learner/paper_report_test.cc
-                LIBS socnav_learner_dds socnav_paper_report socnav_actor ${OpenCV_LIBS})
+                learner/paper_report_test.cc learner/tensorboard_sink_test.cc
+                LIBS socnav_learner_dds socnav_paper_report socnav_actor socnav_tensorboard
+                     ${OpenCV_LIBS})
 target_include_directories(socnav_test_learner SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 socnav_add_test(socnav_test_learner_process learner/socnav_learner_process_test.cc
                 learner/socnav_eval_process_test.cc LIBS socnav_learner)
