@@ -270,6 +270,10 @@ void CheckConsistency(const std::string& source, const config::Config& cfg,
   const FieldSite sim = Nested(root, cfg, "sim");
   CheckOrdered(source, sim, "agent_radius_min_m", "agent_radius_max_m", false);
   CheckOrdered(source, sim, "obstacle_size_min_m", "obstacle_size_max_m", false);
+  FieldSite pedestrians = Nested(sim, cfg.sim(), "pedestrians");
+  pedestrians.path = "sim.pedestrians";
+  CheckOrdered(source, pedestrians, "radius_min_m", "radius_max_m", false);
+  CheckOrdered(source, pedestrians, "preferred_speed_min", "preferred_speed_max", false);
   const FieldSite laser = Nested(root, cfg, "laser");
   CheckOrdered(source, laser, "fov_min_deg", "fov_max_deg", true);
   CheckOrdered(source, laser, "range_min_m", "range_max_m", true);

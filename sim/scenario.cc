@@ -19,6 +19,10 @@
 // facing its goal ± heading_jitter_deg. Static obstacles (box with sides, or cylinder with a
 // diameter, uniform in [obstacle_size_min_m, obstacle_size_max_m]; boxes at a uniform yaw) are
 // centred anywhere in the arena and kept agent radius + clearance_m away from every start and goal.
+// Pedestrians (sim.pedestrians.count) are bodies num_agents, num_agents + 1, ... of the same
+// pattern, placed after the agents with the same checks; each draws its radius and preferred
+// speed uniformly from sim.pedestrians' ranges and its route as its pattern index says. With no
+// pedestrians, every layout and rng draw is what it was before they existed.
 
 #include "sim/scenario.h"
 
@@ -61,6 +65,13 @@ struct Params {
   std::size_t num_agents = 0;
   double radius_min = 0.0;
   double radius_max = 0.0;
+  std::size_t num_pedestrians = 0;
+  double pedestrian_radius_min = 0.0;
+  double pedestrian_radius_max = 0.0;
+  double pedestrian_speed_min = 0.0;
+  double pedestrian_speed_max = 0.0;
+  std::size_t num_bodies = 0;    // agents and pedestrians
+  double body_radius_max = 0.0;  // of agents and pedestrians: what lanes and margins must fit
   std::size_t num_obstacles = 0;
   double size_min = 0.0;
   double size_max = 0.0;
@@ -95,6 +106,27 @@ Params ReadParams(config::ScenarioKind kind, const config::Config& cfg) {
         "sim.agent_radius_min_m ({}) is larger than sim.agent_radius_max_m ({}); swap them",
         p.radius_min, p.radius_max));
   }
+  const config::PedestrianConfig& peds = sim.pedestrians();
+  p.num_pedestrians = peds.count();
+  p.pedestrian_radius_min = peds.radius_min_m();
+  p.pedestrian_radius_max = peds.radius_max_m();
+  p.pedestrian_speed_min = peds.preferred_speed_min();
+  p.pedestrian_speed_max = peds.preferred_speed_max();
+  if (p.pedestrian_radius_min > p.pedestrian_radius_max) {
+    throw std::runtime_error(fmt::format(
+        "sim.pedestrians.radius_min_m ({}) is larger than sim.pedestrians.radius_max_m ({}); "
+        "swap them",
+        p.pedestrian_radius_min, p.pedestrian_radius_max));
+  }
+  if (p.pedestrian_speed_min > p.pedestrian_speed_max) {
+    throw std::runtime_error(
+        fmt::format("sim.pedestrians.preferred_speed_min ({}) is larger than "
+                    "sim.pedestrians.preferred_speed_max ({}); swap them",
+                    p.pedestrian_speed_min, p.pedestrian_speed_max));
+  }
+  p.num_bodies = p.num_agents + p.num_pedestrians;
+  p.body_radius_max =
+      p.num_pedestrians > 0 ? std::max(p.radius_max, p.pedestrian_radius_max) : p.radius_max;
   if (p.size_min > p.size_max) {
     throw std::runtime_error(fmt::format(
         "sim.obstacle_size_min_m ({}) is larger than sim.obstacle_size_max_m ({}); swap them",
@@ -103,55 +135,99 @@ Params ReadParams(config::ScenarioKind kind, const config::Config& cfg) {
   return p;
 }
 
-// Empty when agent `i` of `layout` has its start and goal inside the arena and clear of the
-// obstacles by radius + clearance, and does not overlap the starts (goals) of agents 0..i-1.
-std::string AgentViolation(const ScenarioLayout& layout, std::size_t i, double clearance) {
-  const AgentSpawn& a = layout.agents[i];
+// A start, a goal and a radius: an agent or a pedestrian, as placement checks see it.
+struct Body {
+  bool pedestrian = false;
+  std::size_t index = 0;  // among the agents, or among the pedestrians
+  Vec2 start;
+  Vec2 goal;
+  double radius = 0.0;
+};
+
+// The layout's agents, then its pedestrians.
+std::vector<Body> Bodies(const ScenarioLayout& layout) {
+  std::vector<Body> bodies;
+  for (std::size_t i = 0; i < layout.agents.size(); ++i) {
+    const AgentSpawn& a = layout.agents[i];
+    bodies.push_back({false, i, {a.start.x, a.start.y}, a.goal, a.radius});
+  }
+  for (std::size_t i = 0; i < layout.pedestrians.size(); ++i) {
+    const PedestrianSpawn& p = layout.pedestrians[i];
+    bodies.push_back({true, i, p.start, p.goal, p.radius});
+  }
+  return bodies;
+}
+
+// "agent 3", "pedestrian 0".
+std::string Name(const Body& b) {
+  return fmt::format("{} {}", b.pedestrian ? "pedestrian" : "agent", b.index);
+}
+
+// "agents 0 and 1", "pedestrians 0 and 2", "agent 1 and pedestrian 0".
+std::string PairName(const Body& a, const Body& b) {
+  if (a.pedestrian == b.pedestrian) {
+    return fmt::format("{}s {} and {}", a.pedestrian ? "pedestrian" : "agent", a.index, b.index);
+  }
+  return Name(a) + " and " + Name(b);
+}
+
+// Empty when body `i` of `bodies` (of `layout`) has its start and goal inside the arena and clear
+// of the obstacles by radius + clearance, and does not overlap the starts (goals) of bodies
+// 0..i-1.
+std::string BodyViolation(const ScenarioLayout& layout, const std::vector<Body>& bodies,
+                          std::size_t i, double clearance) {
+  const Body& a = bodies[i];
+  const std::string name = Name(a);
   const double keep = a.radius + clearance;
   const std::array<std::pair<const char*, Vec2>, 2> points = {
-      {{"start", {a.start.x, a.start.y}}, {"goal", a.goal}}};
+      {{"start", a.start}, {"goal", a.goal}}};
   for (const auto& [what, p] : points) {
     const double edge =
         std::min(layout.width / 2.0 - std::abs(p.x), layout.height / 2.0 - std::abs(p.y));
     if (edge < 0.0) {
-      return fmt::format("agent {}'s {} ({:.2f}, {:.2f}) lies outside the arena", i, what, p.x,
-                         p.y);
+      return fmt::format("{}'s {} ({:.2f}, {:.2f}) lies outside the arena", name, what, p.x, p.y);
     }
     if (edge < keep) {
       return fmt::format(
-          "agent {}'s {} ({:.2f}, {:.2f}) is {:.2f} m inside the arena edge, less "
+          "{}'s {} ({:.2f}, {:.2f}) is {:.2f} m inside the arena edge, less "
           "than radius + clearance = {:.2f} m",
-          i, what, p.x, p.y, edge, keep);
+          name, what, p.x, p.y, edge, keep);
     }
     for (std::size_t k = 0; k < layout.obstacles.size(); ++k) {
       const double d = DistanceToObstacle(layout.obstacles[k], p);
       if (d < keep) {
         return fmt::format(
-            "agent {}'s {} ({:.2f}, {:.2f}) is {:.2f} m from obstacle {}, less "
+            "{}'s {} ({:.2f}, {:.2f}) is {:.2f} m from obstacle {}, less "
             "than radius + clearance = {:.2f} m",
-            i, what, p.x, p.y, d, k, keep);
+            name, what, p.x, p.y, d, k, keep);
       }
     }
   }
   for (std::size_t j = 0; j < i; ++j) {
-    const AgentSpawn& b = layout.agents[j];
+    const Body& b = bodies[j];
     const double need = a.radius + b.radius + clearance;
-    const double ds = Distance({a.start.x, a.start.y}, {b.start.x, b.start.y});
+    const double ds = Distance(a.start, b.start);
     if (ds < need) {
       return fmt::format(
-          "the starts of agents {} and {} are {:.2f} m apart, less than the two "
+          "the starts of {} are {:.2f} m apart, less than the two "
           "radii + clearance = {:.2f} m",
-          j, i, ds, need);
+          PairName(b, a), ds, need);
     }
     const double dg = Distance(a.goal, b.goal);
     if (dg < need) {
       return fmt::format(
-          "the goals of agents {} and {} are {:.2f} m apart, less than the two "
+          "the goals of {} are {:.2f} m apart, less than the two "
           "radii + clearance = {:.2f} m",
-          j, i, dg, need);
+          PairName(b, a), dg, need);
     }
   }
   return {};
+}
+
+// "4 agents", or "4 agents and 5 pedestrians".
+std::string Crowd(const Params& p) {
+  if (p.num_pedestrians == 0) return fmt::format("{} agents", p.num_agents);
+  return fmt::format("{} agents and {} pedestrians", p.num_agents, p.num_pedestrians);
 }
 
 // A start/goal pair in the pattern frame, before jitter.
@@ -194,7 +270,8 @@ class GeneratorBase : public ScenarioGenerator {
   std::string name() const override { return ScenarioName(p_.kind); }
 
  protected:
-  // Draws a candidate route (start and goal in world coordinates) for agent `i`.
+  // Draws a candidate route (start and goal in world coordinates) for body `i`: the agents, then
+  // the pedestrians.
   using RouteSampler = std::function<Route(std::mt19937_64& rng, std::size_t i)>;
   // The route sampler of one new layout (drawing its layout-wide choices from `rng`).
   virtual RouteSampler BeginLayout(std::mt19937_64& rng) const = 0;
@@ -202,6 +279,7 @@ class GeneratorBase : public ScenarioGenerator {
   const Params& params() const { return p_; }
 
  private:
+  // Places the agents, then the pedestrians, as bodies 0, 1, ... of the route sampler.
   std::string PlaceAgents(std::mt19937_64& rng, ScenarioLayout& layout) const {
     const RouteSampler draw_route = BeginLayout(rng);
     for (std::size_t i = 0; i < p_.num_agents; ++i) {
@@ -215,21 +293,44 @@ class GeneratorBase : public ScenarioGenerator {
                            Uniform(rng, -p_.heading_jitter, p_.heading_jitter);
         a.start = {r.start.x, r.start.y, WrapAngle(yaw)};
         a.goal = r.goal;
-        why = AgentViolation(layout, i, p_.clearance);
+        why = BodyViolation(layout, Bodies(layout), i, p_.clearance);
+        if (why.empty()) break;
+      }
+      if (!why.empty()) return PlacementFailure(fmt::format("agent {}", i), p_.num_agents, why);
+    }
+    for (std::size_t k = 0; k < p_.num_pedestrians; ++k) {
+      layout.pedestrians.emplace_back();
+      std::string why;
+      for (int t = 0; t < kPlacementTries; ++t) {
+        PedestrianSpawn& p = layout.pedestrians.back();
+        p.radius = Uniform(rng, p_.pedestrian_radius_min, p_.pedestrian_radius_max);
+        p.preferred_speed = Uniform(rng, p_.pedestrian_speed_min, p_.pedestrian_speed_max);
+        const Route r = draw_route(rng, p_.num_agents + k);
+        p.start = r.start;
+        p.goal = r.goal;
+        why = BodyViolation(layout, Bodies(layout), p_.num_agents + k, p_.clearance);
         if (why.empty()) break;
       }
       if (!why.empty()) {
-        return fmt::format(
-            "could not place agent {} of {} in {} tries ({}); lower sim.num_agents, "
-            "sim.agent_radius_max_m, scenario.clearance_m or scenario.jitter_m, or "
-            "enlarge sim.arena_width_m / sim.arena_height_m",
-            i, p_.num_agents, kPlacementTries, why);
+        return PlacementFailure(fmt::format("pedestrian {}", k), p_.num_pedestrians, why);
       }
     }
     return {};
   }
 
+  // Why body `what` (of `count` of its kind) found no place, and what to change.
+  std::string PlacementFailure(const std::string& what, std::size_t count,
+                               const std::string& why) const {
+    return fmt::format(
+        "could not place {} of {} in {} tries ({}); lower sim.num_agents, {}"
+        "sim.agent_radius_max_m, scenario.clearance_m or scenario.jitter_m, or "
+        "enlarge sim.arena_width_m / sim.arena_height_m",
+        what, count, kPlacementTries, why,
+        p_.num_pedestrians > 0 ? "sim.pedestrians.count, sim.pedestrians.radius_max_m, " : "");
+  }
+
   std::string PlaceObstacles(std::mt19937_64& rng, ScenarioLayout& layout) const {
+    const std::vector<Body> bodies = Bodies(layout);
     for (std::size_t k = 0; k < p_.num_obstacles; ++k) {
       bool placed = false;
       for (int t = 0; t < kPlacementTries && !placed; ++t) {
@@ -244,10 +345,9 @@ class GeneratorBase : public ScenarioGenerator {
         } else {
           o.radius = Uniform(rng, p_.size_min, p_.size_max) / 2.0;
         }
-        placed = std::all_of(layout.agents.begin(), layout.agents.end(), [&](const AgentSpawn& a) {
-          const double keep = a.radius + p_.clearance;
-          return DistanceToObstacle(o, {a.start.x, a.start.y}) >= keep &&
-                 DistanceToObstacle(o, a.goal) >= keep;
+        placed = std::all_of(bodies.begin(), bodies.end(), [&](const Body& b) {
+          const double keep = b.radius + p_.clearance;
+          return DistanceToObstacle(o, b.start) >= keep && DistanceToObstacle(o, b.goal) >= keep;
         });
         if (placed) layout.obstacles.push_back(o);
       }
@@ -271,7 +371,7 @@ class RandomGenerator : public GeneratorBase {
  public:
   explicit RandomGenerator(Params p) : GeneratorBase(std::move(p)) {
     const Params& q = params();
-    const double margin = q.radius_max + q.clearance;
+    const double margin = q.body_radius_max + q.clearance;
     half_x_ = q.width / 2.0 - margin;
     half_y_ = q.height / 2.0 - margin;
     if (half_x_ <= 0.0 || half_y_ <= 0.0) {
@@ -279,7 +379,7 @@ class RandomGenerator : public GeneratorBase {
           "scenario 'random': a {} x {} m arena has no room for an agent of radius {} with "
           "clearance {}; enlarge sim.arena_width_m / sim.arena_height_m or lower "
           "sim.agent_radius_max_m / scenario.clearance_m",
-          q.width, q.height, q.radius_max, q.clearance));
+          q.width, q.height, q.body_radius_max, q.clearance));
     }
     length_ = std::min(q.route_length, 2.0 * std::min(half_x_, half_y_));
   }
@@ -306,8 +406,8 @@ class PatternGenerator : public GeneratorBase {
   explicit PatternGenerator(Params p) : GeneratorBase(std::move(p)) {
     const Params& q = params();
     const std::string label = ScenarioName(q.kind);
-    const double margin = q.radius_max + q.clearance + q.jitter;
-    const double spacing = 2.0 * q.radius_max + q.clearance + 2.0 * q.jitter;
+    const double margin = q.body_radius_max + q.clearance + q.jitter;
+    const double spacing = 2.0 * q.body_radius_max + q.clearance + 2.0 * q.jitter;
     const bool crossing = q.kind == config::CROSSING;
     const double fit = crossing ? std::min(q.width, q.height) : std::max(q.width, q.height);
     const double length = std::min(q.route_length, fit - 2.0 * margin);
@@ -319,11 +419,11 @@ class PatternGenerator : public GeneratorBase {
           label, q.width, q.height, margin));
     }
     const double h = length / 2.0;
-    const std::size_t pairs = (q.num_agents + 1) / 2;
+    const std::size_t pairs = (q.num_bodies + 1) / 2;
     const auto centred = [](std::size_t k, std::size_t count, double step) {
       return (static_cast<double>(k) - (static_cast<double>(count) - 1.0) / 2.0) * step;
     };
-    for (std::size_t i = 0; i < q.num_agents; ++i) {
+    for (std::size_t i = 0; i < q.num_bodies; ++i) {
       const bool even = i % 2 == 0;
       const std::size_t k = i / 2;
       if (q.kind == config::TOWARDS) {
@@ -335,12 +435,12 @@ class PatternGenerator : public GeneratorBase {
         routes_.push_back(even ? Route{{-h, v - off}, {h, v - off}}
                                : Route{{h, v + off}, {-h, v + off}});
       } else {
-        const std::size_t lanes = even ? pairs : q.num_agents / 2;
+        const std::size_t lanes = even ? pairs : q.num_bodies / 2;
         const double w = centred(k, lanes, spacing);
         routes_.push_back(even ? Route{{-h, w}, {h, w}} : Route{{w, -h}, {w, h}});
       }
     }
-    if (crossing && q.num_agents >= 2) {
+    if (crossing && q.num_bodies >= 2) {
       // The outermost lanes' starts, (−h, −band) and (−band, −h), are the closest pair of starts
       // of different flows (goals likewise); they must stay a lane spacing apart.
       const double band = -centred(0, pairs, spacing);
@@ -370,11 +470,13 @@ class PatternGenerator : public GeneratorBase {
       }
     }
     if (orientations_.empty()) {
-      throw std::runtime_error(fmt::format(
-          "scenario '{}': {} agents need {:.2f} x {:.2f} m but the arena is {} x {} m; lower "
-          "sim.num_agents, sim.agent_radius_max_m, scenario.lane_offset_m, scenario.clearance_m "
-          "or scenario.jitter_m, or enlarge sim.arena_width_m / sim.arena_height_m",
-          label, q.num_agents, 2.0 * eu, 2.0 * ev, q.width, q.height));
+      throw std::runtime_error(
+          fmt::format("scenario '{}': {} need {:.2f} x {:.2f} m but the arena is {} x {} m; lower "
+                      "sim.num_agents, {}sim.agent_radius_max_m, scenario.lane_offset_m, "
+                      "scenario.clearance_m or scenario.jitter_m, or enlarge sim.arena_width_m / "
+                      "sim.arena_height_m",
+                      label, Crowd(q), 2.0 * eu, 2.0 * ev, q.width, q.height,
+                      q.num_pedestrians > 0 ? "sim.pedestrians.count, " : ""));
     }
   }
 
@@ -420,8 +522,9 @@ std::string ScenarioName(config::ScenarioKind kind) {
 }
 
 std::string ValidateLayout(const ScenarioLayout& layout, double clearance) {
-  for (std::size_t i = 0; i < layout.agents.size(); ++i) {
-    std::string why = AgentViolation(layout, i, clearance);
+  const std::vector<Body> bodies = Bodies(layout);
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    std::string why = BodyViolation(layout, bodies, i, clearance);
     if (!why.empty()) return why;
   }
   return {};

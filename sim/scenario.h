@@ -30,6 +30,14 @@ struct AgentSpawn {
   double radius = 0.25;
 };
 
+// Where a pedestrian starts, where it walks to, its body radius and preferred speed (m/s).
+struct PedestrianSpawn {
+  Vec2 start;
+  Vec2 goal;
+  double radius = 0.3;
+  double preferred_speed = 1.0;
+};
+
 // One episode's world: an arena centred on the origin, [-width/2, width/2] x [-height/2, height/2].
 struct ScenarioLayout {
   config::ScenarioKind kind = config::RANDOM;
@@ -38,6 +46,7 @@ struct ScenarioLayout {
   bool walls = true;
   std::vector<Obstacle> obstacles;
   std::vector<AgentSpawn> agents;
+  std::vector<PedestrianSpawn> pedestrians;
 };
 
 // Draws layouts of one scenario kind; the same rng state gives the same layout.
@@ -57,9 +66,9 @@ std::unique_ptr<ScenarioGenerator> MakeScenarioGenerator(config::ScenarioKind ki
 // Lower-case name of a scenario kind ("random", "passing", "towards", "crossing").
 std::string ScenarioName(config::ScenarioKind kind);
 
-// Empty when every start and goal lies inside the arena, clear of obstacles and walls by
-// `clearance` plus the agent's radius, and starts (and goals) do not overlap each other;
-// otherwise a sentence naming the first violation.
+// Empty when every start and goal of the agents and pedestrians lies inside the arena, clear of
+// obstacles and walls by `clearance` plus the body's radius, and starts (and goals) do not
+// overlap each other; otherwise a sentence naming the first violation.
 std::string ValidateLayout(const ScenarioLayout& layout, double clearance);
 
 // Distance from point p to the surface of obstacle o (negative inside).

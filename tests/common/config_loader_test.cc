@@ -110,6 +110,22 @@ TEST(ConfigLoader, CrossFieldRules) {
   EXPECT_THAT(ErrorOf("sim { agent_radius_min_m: 0.5 }"), HasSubstr("sim.agent_radius_min_m"));
 }
 
+TEST(ConfigLoader, BadPedestrianSettingsAreNamed) {
+  EXPECT_THAT(ErrorOf("sim {\n pedestrians {\n  orca { time_horizon_s: 0 }\n }\n}"),
+              HasSubstr("test.textproto:3:10: sim.pedestrians.orca.time_horizon_s: 0 is below the "
+                        "minimum 0.01"));
+  EXPECT_THAT(ErrorOf("sim { pedestrians { social_force { behind_weight: 2 } } }"),
+              HasSubstr("sim.pedestrians.social_force.behind_weight: 2 is above the maximum 1"));
+  EXPECT_THAT(ErrorOf("sim { pedestrians { count: 257 } }"), HasSubstr("sim.pedestrians.count"));
+  EXPECT_THAT(ErrorOf("sim { pedestrians { kind: WALKER } }"), HasSubstr("WALKER"));
+  EXPECT_THAT(ErrorOf("sim {\n pedestrians {\n  radius_max_m: 0.2\n }\n}"),
+              HasSubstr("test.textproto:3:3: sim.pedestrians.radius_max_m: 0.2 must be at least "
+                        "sim.pedestrians.radius_min_m (0.3)"));
+  EXPECT_THAT(ErrorOf("sim { pedestrians { preferred_speed_min: 1.5 } }"),
+              HasSubstr("sim.pedestrians.preferred_speed_min: 1 must be at least"));
+  EXPECT_EQ(ErrorOf("sim { pedestrians { count: 5 kind: SOCIAL_FORCE visible: true } }"), "");
+}
+
 TEST(ConfigLoader, StrictScheduleRules) {
   EXPECT_EQ(ErrorOf("mbpo { schedule: STRICT }"), "");
   EXPECT_THAT(ErrorOf("mbpo { schedule: STRICT\n real_ratio: 0.01 }"),
