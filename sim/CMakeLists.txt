@@ -7,8 +7,9 @@ target_include_directories(socnav_sim_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(socnav_sim_core PUBLIC socnav_idl_proto)
 
 # --- world (Bullet) ---
-add_library(socnav_sim_world STATIC crowd_world.cc)
-target_link_libraries(socnav_sim_world PUBLIC socnav_sim_core socnav_sim_scenario PRIVATE socnav_bullet)
+add_library(socnav_sim_world STATIC crowd_world.cc pedestrian_crowd.cc)
+target_link_libraries(socnav_sim_world PUBLIC socnav_sim_core socnav_sim_scenario
+                                              socnav_sim_pedestrians PRIVATE socnav_bullet)
 # --- end world ---
 
 # --- encoders ---

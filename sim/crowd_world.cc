@@ -213,6 +213,20 @@ double CentreDistance(const AgentState& a, const AgentState& b) {
   return Distance({a.pose.x, a.pose.y}, {b.pose.x, b.pose.y});
 }
 
+// Calls visit(centre, radius) for every body agent `self` can see or hit: the other running
+// agents, then the pedestrians.
+template <typename Visit>
+void ForEachOtherBody(const std::vector<AgentState>& agents,
+                      const std::vector<PedestrianState>& pedestrians, std::size_t self,
+                      Visit visit) {
+  for (std::size_t j = 0; j < agents.size(); ++j) {
+    const AgentState& o = agents[j];
+    if (j == self || o.status != AgentStatus::kRunning) continue;
+    visit(Vec2{o.pose.x, o.pose.y}, o.radius);
+  }
+  for (const PedestrianState& p : pedestrians) visit(p.position, p.radius);
+}
+
 }  // namespace
 
 struct CrowdWorld::Bullet {
@@ -225,6 +239,7 @@ CrowdWorld::CrowdWorld(const config::SimConfig& sim, const config::LaserConfig& 
       laser_(laser),
       limits_(LimitsFromConfig(sim)),
       beam_angles_(BeamAngles(laser)),
+      crowd_(sim.pedestrians()),
       bullet_(std::make_unique<Bullet>()) {
   if (sim.merge_static_obstacles()) {
     bullet_->statics = std::make_unique<MergedScene>();
@@ -246,6 +261,7 @@ void CrowdWorld::Reset(const ScenarioLayout& layout, uint64_t seed) {
     agent.radius = spawn.radius;
     agents_.push_back(agent);
   }
+  crowd_.Reset(layout);
   time_s_ = 0.0;
   noise_rng_.seed(seed);
   bullet_->statics->Build(StaticOutlines(layout));
@@ -257,6 +273,7 @@ void CrowdWorld::Step(const std::vector<Velocity>& commands) {
                                 " commands for " + std::to_string(agents_.size()) + " agents");
   }
   const double dt = sim_.step_s();
+  crowd_.Step(agents_, dt);
   std::vector<std::size_t> moving;
   for (std::size_t i = 0; i < agents_.size(); ++i) {
     AgentState& a = agents_[i];
@@ -282,8 +299,14 @@ void CrowdWorld::Step(const std::vector<Velocity>& commands) {
     hit = hit || std::any_of(moving.begin(), moving.end(), [&](std::size_t j) {
             return j != i && CentreDistance(a, agents_[j]) <= a.radius + agents_[j].radius;
           });
-    if (hit) {
+    const std::vector<PedestrianState>& pedestrians = crowd_.pedestrians();
+    const bool hit_pedestrian =
+        std::any_of(pedestrians.begin(), pedestrians.end(), [&](const PedestrianState& p) {
+          return Distance({a.pose.x, a.pose.y}, p.position) <= a.radius + p.radius;
+        });
+    if (hit || hit_pedestrian) {
       next[i] = AgentStatus::kCollided;
+      agents_[i].hit_pedestrian = hit_pedestrian;
     } else if (Distance({a.pose.x, a.pose.y}, a.goal) <= sim_.goal_radius_m()) {
       next[i] = AgentStatus::kArrived;
     } else if (time_s_ >= sim_.time_limit_s() - kTimeSlack) {
@@ -305,13 +328,9 @@ void CrowdWorld::Scan(std::size_t agent, sim::Scan* out) {
     double radius;
   };
   std::vector<Circle> others;
-  for (std::size_t j = 0; j < agents_.size(); ++j) {
-    const AgentState& o = agents_[j];
-    if (j == agent || o.status != AgentStatus::kRunning) continue;
-    if (CentreDistance(self, o) - o.radius < range_max) {
-      others.push_back({{o.pose.x, o.pose.y}, o.radius});
-    }
-  }
+  ForEachOtherBody(agents_, crowd_.pedestrians(), agent, [&](const Vec2& centre, double radius) {
+    if (Distance(origin, centre) - radius < range_max) others.push_back({centre, radius});
+  });
 
   const double c = std::cos(self.pose.yaw);
   const double s = std::sin(self.pose.yaw);
@@ -334,26 +353,22 @@ double CrowdWorld::NearestDynamicDistance(std::size_t agent) const {
   const double lo = laser_.fov_min_deg() * M_PI / 180.0;
   const double hi = laser_.fov_max_deg() * M_PI / 180.0;
   double best = kInf;
-  for (std::size_t j = 0; j < agents_.size(); ++j) {
-    const AgentState& o = agents_[j];
-    if (j == agent || o.status != AgentStatus::kRunning) continue;
-    const Vec2 p = ToLocal(self.pose, {o.pose.x, o.pose.y});
+  ForEachOtherBody(agents_, crowd_.pedestrians(), agent, [&](const Vec2& centre, double radius) {
+    const Vec2 p = ToLocal(self.pose, centre);
     const double bearing = std::atan2(p.y, p.x);
     const double d = std::hypot(p.x, p.y);
-    if (bearing < lo || bearing > hi || d > laser_.range_max_m()) continue;
-    best = std::min(best, std::max(0.0, d - o.radius));
-  }
+    if (bearing < lo || bearing > hi || d > laser_.range_max_m()) return;
+    best = std::min(best, std::max(0.0, d - radius));
+  });
   return best;
 }
 
 double CrowdWorld::MinSeparation(std::size_t agent) const {
   const AgentState& self = agents_.at(agent);
   double best = kInf;
-  for (std::size_t j = 0; j < agents_.size(); ++j) {
-    const AgentState& o = agents_[j];
-    if (j == agent || o.status != AgentStatus::kRunning) continue;
-    best = std::min(best, CentreDistance(self, o) - self.radius - o.radius);
-  }
+  ForEachOtherBody(agents_, crowd_.pedestrians(), agent, [&](const Vec2& centre, double radius) {
+    best = std::min(best, Distance({self.pose.x, self.pose.y}, centre) - self.radius - radius);
+  });
   return best;
 }
 

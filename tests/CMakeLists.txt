@@ -37,7 +37,8 @@ socnav_add_test(socnav_test_kinematics sim/kinematics_test.cc sim/scan_codec_tes
                 LIBS socnav_sim_core)
 
 # --- world (Bullet) ---
-socnav_add_test(socnav_test_crowd_world sim/crowd_world_test.cc LIBS socnav_sim_world)
+socnav_add_test(socnav_test_crowd_world sim/crowd_world_test.cc sim/pedestrian_world_test.cc
+                LIBS socnav_sim_world)
 # --- end world ---
 
 # --- encoders ---
