@@ -38,9 +38,13 @@ std::string Cell(double v, int width, int decimals) {
   return fmt::format("{:>{}.{}f}", v, width, decimals);
 }
 
-constexpr char kCsvHeader[] =
+// The header of the tables written before pedestrians existed, and of today's.
+constexpr char kCsvHeaderBeforePedestrians[] =
     "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
     "social_score,path_length_m,min_separation_m,jerk";
+constexpr char kCsvHeader[] =
+    "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
+    "social_score,path_length_m,min_separation_m,jerk,pedestrian_collision_rate";
 
 // A CSV field: empty for NaN and for the no-measurement value, else the shortest exact form.
 std::string Field(double v) {
@@ -59,11 +63,13 @@ void EpisodeRecorder::Add(const StepMetrics& step) {
   steps_.push_back(step);
 }
 
-EpisodeMetrics EpisodeRecorder::Finish(const std::string& scenario, AgentStatus status) const {
+EpisodeMetrics EpisodeRecorder::Finish(const std::string& scenario, AgentStatus status,
+                                       bool hit_pedestrian) const {
   EpisodeMetrics m;
   m.scenario = scenario;
   m.success = status == AgentStatus::kArrived;
   m.collision = status == AgentStatus::kCollided;
+  m.pedestrian_collision = m.collision && hit_pedestrian;
   m.timeout = status == AgentStatus::kTimedOut || status == AgentStatus::kRunning;
   m.steps = steps_.size();
   m.time_s = static_cast<double>(m.steps) * step_s_;
@@ -96,11 +102,12 @@ std::vector<ScenarioSummary> Summarize(const std::vector<EpisodeMetrics>& episod
     s.episodes = list.size();
     const double n = static_cast<double>(list.size());
     std::vector<double> times, paths, ego, social, jerk;
-    double successes = 0.0, collisions = 0.0, timeouts = 0.0;
+    double successes = 0.0, collisions = 0.0, timeouts = 0.0, pedestrian_collisions = 0.0;
     s.min_separation_m = kNone;
     for (const EpisodeMetrics* e : list) {
       successes += e->success ? 1.0 : 0.0;
       collisions += e->collision ? 1.0 : 0.0;
+      pedestrian_collisions += e->pedestrian_collision ? 1.0 : 0.0;
       timeouts += e->timeout ? 1.0 : 0.0;
       if (e->success) {
         times.push_back(e->time_s);
@@ -113,6 +120,7 @@ std::vector<ScenarioSummary> Summarize(const std::vector<EpisodeMetrics>& episod
     }
     s.success_rate = 100.0 * successes / n;
     s.collision_rate = 100.0 * collisions / n;
+    s.pedestrian_collision_rate = 100.0 * pedestrian_collisions / n;
     s.timeout_rate = 100.0 * timeouts / n;
     s.arriving_time_s = Mean(times);
     s.path_length_m = Mean(paths);
@@ -133,17 +141,19 @@ std::string FormatTable(const std::vector<ScenarioSummary>& rows,
   out += "Jerk: mean |v_t - 2 v_(t-1) + v_(t-2)| / dt^2 of the linear velocity, m/s^3\n";
   out +=
       "Arriving time and path length: mean over successful episodes (\"-\" when none); "
-      "min separation: smallest surface-to-surface distance between agents; "
+      "min separation: smallest surface-to-surface distance to other agents and pedestrians; "
+      "ped_coll%: collisions with a pedestrian (part of collision%); "
       "runs: one per agent per episode (every policy-sharing agent is evaluated)\n";
-  out += fmt::format("{:<10}{:>9}{:>10}{:>11}{:>10}{:>10}{:>9}{:>8}{:>8}{:>11}{:>9}\n", "scenario",
-                     "runs", "success%", "collision%", "timeout%", "arrive_s", "path_m", "ego",
-                     "social", "min_sep_m", "jerk");
+  out += fmt::format("{:<10}{:>9}{:>10}{:>11}{:>10}{:>10}{:>9}{:>8}{:>8}{:>11}{:>9}{:>10}\n",
+                     "scenario", "runs", "success%", "collision%", "timeout%", "arrive_s", "path_m",
+                     "ego", "social", "min_sep_m", "jerk", "ped_coll%");
   for (const ScenarioSummary& r : rows) {
     out += fmt::format("{:<10}{:>9}", r.scenario, r.episodes);
     out += Cell(r.success_rate, 10, 1) + Cell(r.collision_rate, 11, 1) +
            Cell(r.timeout_rate, 10, 1) + Cell(r.arriving_time_s, 10, 2) +
            Cell(r.path_length_m, 9, 2) + Cell(r.ego_score, 8, 1) + Cell(r.social_score, 8, 1) +
-           Cell(r.min_separation_m, 11, 2) + Cell(r.jerk, 9, 2) + "\n";
+           Cell(r.min_separation_m, 11, 2) + Cell(r.jerk, 9, 2) +
+           Cell(r.pedestrian_collision_rate, 10, 1) + "\n";
   }
   return out;
 }
@@ -154,14 +164,16 @@ std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows) {
   };
   std::string out =
       "| scenario | runs | success % | arriving time (s) | ego score | social score | "
-      "collision % | timeout % | path length (m) | min separation (m) | jerk (m/s³) |\n"
-      "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      "collision % | timeout % | path length (m) | min separation (m) | jerk (m/s³) | "
+      "pedestrian collision % |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ScenarioSummary& r : rows) {
-    out += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.scenario,
-                       r.episodes, cell(r.success_rate, 1), cell(r.arriving_time_s, 2),
-                       cell(r.ego_score, 1), cell(r.social_score, 1), cell(r.collision_rate, 1),
-                       cell(r.timeout_rate, 1), cell(r.path_length_m, 2),
-                       cell(r.min_separation_m, 2), cell(r.jerk, 2));
+    out +=
+        fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", r.scenario,
+                    r.episodes, cell(r.success_rate, 1), cell(r.arriving_time_s, 2),
+                    cell(r.ego_score, 1), cell(r.social_score, 1), cell(r.collision_rate, 1),
+                    cell(r.timeout_rate, 1), cell(r.path_length_m, 2), cell(r.min_separation_m, 2),
+                    cell(r.jerk, 2), cell(r.pedestrian_collision_rate, 1));
   }
   return out;
 }
@@ -169,10 +181,11 @@ std::string FormatMarkdown(const std::vector<ScenarioSummary>& rows) {
 std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
   std::string out = std::string(kCsvHeader) + "\n";
   for (const ScenarioSummary& r : rows) {
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", r.scenario, r.episodes,
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", r.scenario, r.episodes,
                        Field(r.success_rate), Field(r.collision_rate), Field(r.timeout_rate),
                        Field(r.arriving_time_s), Field(r.ego_score), Field(r.social_score),
-                       Field(r.path_length_m), Field(r.min_separation_m), Field(r.jerk));
+                       Field(r.path_length_m), Field(r.min_separation_m), Field(r.jerk),
+                       Field(r.pedestrian_collision_rate));
   }
   return out;
 }
@@ -180,10 +193,12 @@ std::string FormatCsv(const std::vector<ScenarioSummary>& rows) {
 std::vector<ScenarioSummary> ParseCsv(const std::string& text, const std::string& source) {
   std::istringstream in(text);
   std::string line;
-  if (!std::getline(in, line) || line != kCsvHeader) {
+  if (!std::getline(in, line) || (line != kCsvHeader && line != kCsvHeaderBeforePedestrians)) {
     throw std::runtime_error(
         fmt::format("{}:1: not a results table: the header is not \"{}\"", source, kCsvHeader));
   }
+  const std::string header = line;
+  const std::size_t columns = line == kCsvHeader ? 12 : 11;
   std::vector<ScenarioSummary> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
@@ -198,21 +213,24 @@ std::vector<ScenarioSummary> ParseCsv(const std::string& text, const std::string
       return v;
     };
     ScenarioSummary r;
+    r.pedestrian_collision_rate = kNaN;
     try {
-      if (fields.size() != 11 || fields[0].empty()) throw std::invalid_argument("fields");
+      if (fields.size() != columns || fields[0].empty()) throw std::invalid_argument("fields");
       r.scenario = fields[0];
       const double episodes = number_at(1);
       if (!(episodes >= 0) || episodes != std::floor(episodes)) {
         throw std::invalid_argument("episodes");
       }
       r.episodes = static_cast<std::size_t>(episodes);
-      double* const values[] = {&r.success_rate,    &r.collision_rate,   &r.timeout_rate,
-                                &r.arriving_time_s, &r.ego_score,        &r.social_score,
-                                &r.path_length_m,   &r.min_separation_m, &r.jerk};
-      for (std::size_t i = 0; i < std::size(values); ++i) *values[i] = number_at(i + 2);
+      double* const values[] = {&r.success_rate,  &r.collision_rate,
+                                &r.timeout_rate,  &r.arriving_time_s,
+                                &r.ego_score,     &r.social_score,
+                                &r.path_length_m, &r.min_separation_m,
+                                &r.jerk,          &r.pedestrian_collision_rate};
+      for (std::size_t i = 0; i + 2 < columns; ++i) *values[i] = number_at(i + 2);
     } catch (const std::exception&) {
-      throw std::runtime_error(fmt::format("{}:{}: not a results row (11 fields: {}): \"{}\"",
-                                           source, number, kCsvHeader, line));
+      throw std::runtime_error(fmt::format("{}:{}: not a results row ({} fields: {}): \"{}\"",
+                                           source, number, columns, header, line));
     }
     rows.push_back(r);
   }

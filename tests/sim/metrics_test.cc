@@ -62,6 +62,11 @@ TEST(Metrics, StatusDecidesTheOutcome) {
   EXPECT_TRUE(cut.timeout);
   EXPECT_FALSE(cut.success);
   EXPECT_FALSE(cut.collision);
+  EXPECT_FALSE(hit.pedestrian_collision);
+  const EpisodeMetrics person = rec.Finish("x", AgentStatus::kCollided, true);
+  EXPECT_TRUE(person.collision);
+  EXPECT_TRUE(person.pedestrian_collision);
+  EXPECT_FALSE(rec.Finish("x", AgentStatus::kArrived, true).pedestrian_collision);
 }
 
 TEST(Metrics, JerkNeedsThreeVelocities) {
@@ -102,14 +107,17 @@ EpisodeMetrics Episode(const std::string& scenario, AgentStatus status, double t
   return e;
 }
 
+// The crossing collision is one with a pedestrian.
 std::vector<EpisodeMetrics> Mix() {
-  return {
+  std::vector<EpisodeMetrics> mix = {
       Episode("towards", AgentStatus::kArrived, 10.0, 8.0, 90.0, 80.0, 0.5, 2.0),
       Episode("towards", AgentStatus::kCollided, 5.0, 3.0, 70.0, 60.0, 0.0, 4.0),
       Episode("crossing", AgentStatus::kCollided, 3.0, 2.0, 50.0, 40.0, 0.1, 1.0),
       Episode("towards", AgentStatus::kTimedOut, 40.0, 6.0, 100.0, 100.0, 1.0, 0.0),
       Episode("crossing", AgentStatus::kTimedOut, 40.0, 1.0, 100.0, 90.0, 0.3, 3.0),
   };
+  mix[2].pedestrian_collision = true;
+  return mix;
 }
 
 TEST(Metrics, SummarizeAveragesPerScenario) {
@@ -130,6 +138,7 @@ TEST(Metrics, SummarizeAveragesPerScenario) {
   EXPECT_NEAR(t.social_score, 80.0, 1e-9);
   EXPECT_DOUBLE_EQ(t.min_separation_m, 0.0);
   EXPECT_NEAR(t.jerk, 2.0, 1e-9);
+  EXPECT_DOUBLE_EQ(t.pedestrian_collision_rate, 0.0);
 
   EXPECT_EQ(c.episodes, 2u);
   EXPECT_DOUBLE_EQ(c.success_rate, 0.0);
@@ -141,6 +150,7 @@ TEST(Metrics, SummarizeAveragesPerScenario) {
   EXPECT_DOUBLE_EQ(c.social_score, 65.0);
   EXPECT_DOUBLE_EQ(c.min_separation_m, 0.1);
   EXPECT_DOUBLE_EQ(c.jerk, 2.0);
+  EXPECT_DOUBLE_EQ(c.pedestrian_collision_rate, 50.0);  // counted in collision_rate too
 
   EXPECT_TRUE(Summarize({}).empty());
 }
@@ -180,8 +190,8 @@ TEST(Metrics, CsvHasHeaderAndOneRowPerScenario) {
   ASSERT_EQ(lines.size(), 3u);
   EXPECT_EQ(lines[0],
             "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
-            "social_score,path_length_m,min_separation_m,jerk");
-  EXPECT_EQ(lines[1], "crossing,2,0,50,50,,75,65,,0.1,2");
+            "social_score,path_length_m,min_separation_m,jerk,pedestrian_collision_rate");
+  EXPECT_EQ(lines[1], "crossing,2,0,50,50,,75,65,,0.1,2,50");
   EXPECT_EQ(lines[2].rfind("towards,3,33.33", 0), 0u);
   EXPECT_THAT(lines[2], HasSubstr(",10,"));
 }
@@ -196,6 +206,25 @@ TEST(Metrics, CsvParsesBackWithNoValueAsNaN) {
   EXPECT_DOUBLE_EQ(rows[0].jerk, 2.0);
   EXPECT_NEAR(rows[1].success_rate, 100.0 / 3.0, 1e-9);
   EXPECT_DOUBLE_EQ(rows[1].arriving_time_s, 10.0);
+  EXPECT_DOUBLE_EQ(rows[0].pedestrian_collision_rate, 50.0);
+  EXPECT_DOUBLE_EQ(rows[1].pedestrian_collision_rate, 0.0);
+}
+
+TEST(Metrics, CsvFromBeforePedestriansParsesWithNoPedestrianValue) {
+  const std::vector<ScenarioSummary> rows = ParseCsv(
+      "scenario,episodes,success_rate,collision_rate,timeout_rate,arriving_time_s,ego_score,"
+      "social_score,path_length_m,min_separation_m,jerk\n"
+      "passing,4,75,25,0,9.5,90,80,8.1,0.2,1.5\n",
+      "old.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_DOUBLE_EQ(rows[0].collision_rate, 25.0);
+  EXPECT_DOUBLE_EQ(rows[0].jerk, 1.5);
+  EXPECT_TRUE(std::isnan(rows[0].pedestrian_collision_rate));
+  EXPECT_THROW(ParseCsv("scenario,episodes,success_rate,collision_rate,timeout_rate,"
+                        "arriving_time_s,ego_score,social_score,path_length_m,min_separation_m,"
+                        "jerk\npassing,4,75,25,0,9.5,90,80,8.1,0.2,1.5,0\n",
+                        "old.csv"),
+               std::runtime_error);
 }
 
 TEST(Metrics, CsvThatIsNotATableIsNamedWithItsLine) {
@@ -210,9 +239,9 @@ TEST(Metrics, CsvThatIsNotATableIsNamedWithItsLine) {
   EXPECT_THAT(error_of("a,b\n"), HasSubstr("run/table.csv:1: not a results table"));
   const std::string header = Lines(FormatCsv({}))[0] + "\n";
   EXPECT_THAT(error_of(header + "passing,2,50\n"), HasSubstr("run/table.csv:2: not a results row"));
-  EXPECT_THAT(error_of(header + "passing,2,5x,0,0,,,,,,\n"), HasSubstr("run/table.csv:2:"));
-  EXPECT_THAT(error_of(header + "passing,-1,0,0,0,,,,,,\n"), HasSubstr("run/table.csv:2:"));
-  EXPECT_EQ(error_of(header + "passing,2,0,0,100,,,,,,\n"), "no error");
+  EXPECT_THAT(error_of(header + "passing,2,5x,0,0,,,,,,,\n"), HasSubstr("run/table.csv:2:"));
+  EXPECT_THAT(error_of(header + "passing,-1,0,0,0,,,,,,,\n"), HasSubstr("run/table.csv:2:"));
+  EXPECT_EQ(error_of(header + "passing,2,0,0,100,,,,,,,\n"), "no error");
 }
 
 TEST(Metrics, MarkdownIsTableIIOrderWithDashesForNoValue) {
@@ -223,7 +252,8 @@ TEST(Metrics, MarkdownIsTableIIOrderWithDashesForNoValue) {
                            0),
             0u);
   // crossing: no success, so no arriving time or path length.
-  EXPECT_EQ(lines[2], "| crossing | 2 | 0.0 | - | 75.0 | 65.0 | 50.0 | 50.0 | - | 0.10 | 2.00 |");
+  EXPECT_EQ(lines[2],
+            "| crossing | 2 | 0.0 | - | 75.0 | 65.0 | 50.0 | 50.0 | - | 0.10 | 2.00 | 50.0 |");
   EXPECT_EQ(lines[3].rfind("| towards | 3 | 33.3 | 10.00 |", 0), 0u);
 }
 
@@ -236,7 +266,7 @@ TEST(Metrics, AloneInTheArenaHasNoSeparation) {
   const std::vector<std::string> table = Lines(FormatTable(rows, config::MetricsConfig()));
   EXPECT_THAT(table.back(), HasSubstr(" - "));
   EXPECT_THAT(table.back(), ::testing::Not(HasSubstr("1000000000")));
-  EXPECT_EQ(Lines(FormatCsv(rows))[1], "random,1,100,0,0,9,100,100,7.5,,0.5");
+  EXPECT_EQ(Lines(FormatCsv(rows))[1], "random,1,100,0,0,9,100,100,7.5,,0.5,0");
 }
 
 }  // namespace
