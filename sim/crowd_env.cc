@@ -91,7 +91,8 @@ ScanWindow CrowdEnv::Window(std::size_t agent) const {
 std::vector<EpisodeMetrics> CrowdEnv::EpisodeResults() const {
   std::vector<EpisodeMetrics> out;
   for (std::size_t i = 0; i < recorders_.size(); ++i) {
-    out.push_back(recorders_[i].Finish(scenario_, world_.agents()[i].status));
+    const AgentState& agent = world_.agents()[i];
+    out.push_back(recorders_[i].Finish(scenario_, agent.status, agent.hit_pedestrian));
   }
   return out;
 }

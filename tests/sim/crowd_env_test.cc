@@ -1,11 +1,15 @@
 #include "sim/crowd_env.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <string>
 
 #include "common/config_loader.h"
+#include "sim/episode_runner.h"
 #include "sim/scripted_policy.h"
+#include "tests/support/scratch_dir.h"
 
 namespace socnav::sim {
 namespace {
@@ -90,6 +94,101 @@ TEST(CrowdEnv, FlagsRewardsAndHistoryFollowTheWorld) {
     EXPECT_EQ(m.scenario, "random");
     EXPECT_EQ(int(m.success) + int(m.collision) + int(m.timeout), 1);
   }
+}
+
+// The episodes of `socnav-sim -c <sim { num_agents: 3 time_limit_s: 20 } laser { beams: 90 }>
+// -s all -n 2 --seed 11 --png-episodes 0` as its episodes.csv prints them.
+std::string GoalSeekingEpisodes(const config::Config& cfg) {
+  EpisodeRunOptions options;
+  options.cfg = cfg;
+  options.scenarios = {config::PASSING, config::TOWARDS, config::CROSSING, config::RANDOM};
+  options.episodes = 2;
+  options.seed = 11;
+  options.png_episodes = 0;
+  options.out_dir = test_support::ClearedDir("sim", "episodes").string();
+  std::string out;
+  for (const EpisodeMetrics& m : RunEpisodes(options).episodes) {
+    out += fmt::format("{},{},{},{},{:.2f},{:.2f},{:.2f},{:.3f},{:.3f},{:.4f},{}\n", m.scenario,
+                       int(m.success), int(m.collision), int(m.timeout), m.time_s, m.ego_score,
+                       m.social_score, m.path_length_m, m.min_separation_m, m.jerk, m.steps);
+  }
+  return out;
+}
+
+TEST(CrowdEnv, WithoutPedestriansEpisodesAreThoseOfBeforePedestrians) {
+  // What socnav-sim wrote for this config at 4f4a963, before pedestrians joined the world.
+  const std::string before =
+      "passing,1,0,0,8.50,96.47,94.12,7.550,0.092,1.2651,85\n"
+      "passing,1,0,0,8.50,96.47,94.12,7.545,0.092,1.5059,85\n"
+      "passing,1,0,0,8.80,92.05,100.00,7.762,0.864,1.4634,88\n"
+      "passing,0,1,0,3.00,80.00,100.00,1.880,1.559,2.5000,30\n"
+      "passing,1,0,0,10.70,69.16,94.39,7.767,0.577,1.5536,107\n"
+      "passing,1,0,0,8.80,88.64,96.59,7.830,0.577,1.4542,88\n"
+      "towards,0,1,0,4.60,97.83,0.00,3.620,0.158,2.1591,46\n"
+      "towards,0,1,0,4.60,73.91,91.30,3.620,0.158,2.1591,46\n"
+      "towards,1,0,0,8.20,100.00,100.00,7.250,0.677,1.3125,82\n"
+      "towards,0,1,0,6.00,81.67,93.33,4.710,0.243,1.4857,60\n"
+      "towards,0,1,0,4.70,74.47,91.49,3.605,0.105,2.1110,47\n"
+      "towards,0,1,0,7.90,91.14,100.00,6.675,0.977,0.7792,79\n"
+      "crossing,1,0,0,8.70,94.25,85.06,7.566,0.130,1.4722,87\n"
+      "crossing,1,0,0,8.50,98.82,82.35,7.461,0.130,1.5172,85\n"
+      "crossing,1,0,0,8.20,100.00,98.78,7.250,0.351,1.3125,82\n"
+      "crossing,1,0,0,9.30,90.32,100.00,7.966,0.868,1.4569,93\n"
+      "crossing,0,1,0,3.70,86.49,100.00,2.610,0.992,2.1429,37\n"
+      "crossing,1,0,0,8.20,97.56,100.00,7.250,0.868,1.3125,82\n"
+      "random,1,0,0,8.50,95.29,95.29,7.550,0.094,1.2651,85\n"
+      "random,1,0,0,9.60,89.58,69.79,7.542,0.094,1.3298,96\n"
+      "random,1,0,0,8.30,80.72,100.00,7.350,3.451,1.2963,83\n"
+      "random,0,1,0,3.10,87.10,100.00,2.045,1.217,2.7586,31\n"
+      "random,1,0,0,9.80,81.63,100.00,7.743,1.313,1.6618,98\n"
+      "random,0,1,0,3.40,55.88,100.00,1.194,8.080,2.2132,34\n";
+  config::Config cfg =
+      common::ParseConfig("sim { num_agents: 3 time_limit_s: 20 }\nlaser { beams: 90 }\n", "gold");
+  EXPECT_EQ(GoalSeekingEpisodes(cfg), before);
+  // Pedestrian settings other than the count change nothing either.
+  cfg.mutable_sim()->mutable_pedestrians()->set_kind(config::PedestrianConfig::SOCIAL_FORCE);
+  cfg.mutable_sim()->mutable_pedestrians()->set_visible(true);
+  cfg.mutable_sim()->mutable_pedestrians()->set_radius_max_m(1.0);
+  EXPECT_EQ(GoalSeekingEpisodes(cfg), before);
+}
+
+// One standing agent and one pedestrian head on along the same line (TOWARDS, no jitter).
+config::Config HeadOnWithAPedestrian(bool visible) {
+  config::Config cfg;
+  cfg.mutable_sim()->set_num_agents(1);
+  cfg.mutable_sim()->set_num_obstacles(0);
+  cfg.mutable_sim()->set_time_limit_s(15.0);
+  cfg.mutable_sim()->mutable_pedestrians()->set_count(1);
+  cfg.mutable_sim()->mutable_pedestrians()->set_visible(visible);
+  cfg.mutable_scenario()->set_jitter_m(0.0);
+  cfg.mutable_laser()->set_beams(60);
+  return cfg;
+}
+
+// The standing agent's metrics over one TOWARDS episode of `cfg`.
+ScenarioSummary StandingAgentSummary(const config::Config& cfg) {
+  CrowdEnv env(cfg, 2);
+  env.Reset(config::TOWARDS);
+  EXPECT_EQ(env.world().pedestrians().size(), 1u);
+  while (!env.done()) env.Step({{}});
+  const std::vector<ScenarioSummary> rows = Summarize(env.EpisodeResults());
+  EXPECT_EQ(rows.size(), 1u);
+  return rows.at(0);
+}
+
+TEST(CrowdEnv, APedestrianWalkingIntoAStandingAgentIsAPedestrianCollision) {
+  const ScenarioSummary hit = StandingAgentSummary(HeadOnWithAPedestrian(false));
+  EXPECT_DOUBLE_EQ(hit.collision_rate, 100.0);
+  EXPECT_DOUBLE_EQ(hit.pedestrian_collision_rate, 100.0);
+  EXPECT_LE(hit.min_separation_m, 0.0);
+  EXPECT_LT(hit.social_score, 100.0);
+
+  const ScenarioSummary avoided = StandingAgentSummary(HeadOnWithAPedestrian(true));
+  EXPECT_DOUBLE_EQ(avoided.collision_rate, 0.0);
+  EXPECT_DOUBLE_EQ(avoided.pedestrian_collision_rate, 0.0);
+  EXPECT_DOUBLE_EQ(avoided.timeout_rate, 100.0);
+  EXPECT_GT(avoided.min_separation_m, 0.0);
+  EXPECT_LT(avoided.min_separation_m, 1.0);  // it came by
 }
 
 // Fraction of the newest frame's set pixels that the oldest frame also marks within ±1 px.
