@@ -24,11 +24,12 @@ void WriteText(const std::filesystem::path& path, const std::string& text,
 std::string EpisodesCsv(const std::vector<EpisodeMetrics>& episodes) {
   std::string csv =
       "scenario,success,collision,timeout,time_s,ego_score,social_score,path_length_m,"
-      "min_separation_m,jerk,steps\n";
+      "min_separation_m,jerk,steps,pedestrian_collision\n";
   for (const EpisodeMetrics& m : episodes) {
-    csv += fmt::format("{},{},{},{},{:.2f},{:.2f},{:.2f},{:.3f},{:.3f},{:.4f},{}\n", m.scenario,
+    csv += fmt::format("{},{},{},{},{:.2f},{:.2f},{:.2f},{:.3f},{:.3f},{:.4f},{},{}\n", m.scenario,
                        int(m.success), int(m.collision), int(m.timeout), m.time_s, m.ego_score,
-                       m.social_score, m.path_length_m, m.min_separation_m, m.jerk, m.steps);
+                       m.social_score, m.path_length_m, m.min_separation_m, m.jerk, m.steps,
+                       int(m.pedestrian_collision));
   }
   return csv;
 }
@@ -60,6 +61,7 @@ EpisodeRunReport RunEpisodes(const EpisodeRunOptions& options) {
       const std::string stem =
           (out_dir / "png" / fmt::format("{}_ep{:02d}", env.scenario(), episode)).string();
       std::vector<std::vector<Pose2>> trajectories(env.num_agents());
+      std::vector<std::vector<Vec2>> pedestrian_paths(env.world().pedestrians().size());
       std::vector<Velocity> commands(env.num_agents());
       const std::size_t snapshot_step = static_cast<std::size_t>(2.0 / cfg.sim().step_s());
       for (std::size_t step = 0; !env.done(); ++step) {
@@ -77,6 +79,9 @@ EpisodeRunReport RunEpisodes(const EpisodeRunOptions& options) {
               break;
           }
         }
+        for (std::size_t k = 0; k < pedestrian_paths.size(); ++k) {
+          pedestrian_paths[k].push_back(env.world().pedestrians()[k].position);
+        }
         if (pictures && step == snapshot_step) {
           std::vector<Scan> scans;
           for (std::size_t i = 0; i < env.num_agents(); ++i)
@@ -92,7 +97,8 @@ EpisodeRunReport RunEpisodes(const EpisodeRunOptions& options) {
         env.Step(commands);
       }
       if (pictures) {
-        RenderTrajectoriesPng(stem + "_trajectories.png", env.world().layout(), trajectories);
+        RenderTrajectoriesPng(stem + "_trajectories.png", env.world().layout(), trajectories,
+                              pedestrian_paths);
         report.files.push_back(stem + "_trajectories.png");
       }
       for (EpisodeMetrics& m : env.EpisodeResults()) report.episodes.push_back(std::move(m));

@@ -24,6 +24,8 @@ const cv::Scalar kWallColor(0, 0, 0);
 const cv::Scalar kArenaOutline(200, 200, 200);
 const cv::Scalar kObstacleColor(90, 90, 90);
 const cv::Scalar kTextColor(40, 40, 40);
+// Pedestrians: one colour for all, apart from the agents' palette and the obstacles' grey.
+const cv::Scalar kPedestrianColor(150, 150, 150);
 
 // Distinct BGR colours, agent i gets kPalette[i % size].
 const cv::Scalar kPalette[] = {
@@ -206,15 +208,33 @@ void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
 }
 
 void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout,
-                           const std::vector<std::vector<Pose2>>& trajectories, double px_per_m) {
+                           const std::vector<std::vector<Pose2>>& trajectories,
+                           const std::vector<std::vector<Vec2>>& pedestrian_paths,
+                           double px_per_m) {
   if (trajectories.size() != layout.agents.size()) {
     throw std::invalid_argument("RenderTrajectoriesPng: " + std::to_string(trajectories.size()) +
                                 " trajectories for " + std::to_string(layout.agents.size()) +
                                 " agents in the layout (give one per agent)");
   }
+  if (!pedestrian_paths.empty() && pedestrian_paths.size() != layout.pedestrians.size()) {
+    throw std::invalid_argument(
+        "RenderTrajectoriesPng: " + std::to_string(pedestrian_paths.size()) +
+        " pedestrian paths for " + std::to_string(layout.pedestrians.size()) +
+        " pedestrians in the layout (give none or one per pedestrian)");
+  }
   Canvas canvas(layout, px_per_m);
   canvas.DrawArena();
   cv::Mat& img = canvas.image();
+  for (std::size_t k = 0; k < pedestrian_paths.size(); ++k) {
+    const double radius = layout.pedestrians[k].radius;
+    canvas.DrawGoal(layout.pedestrians[k].goal, radius, kPedestrianColor);
+    if (pedestrian_paths[k].empty()) continue;
+    std::vector<cv::Point> line;
+    for (const Vec2& p : pedestrian_paths[k]) line.push_back(canvas.At(p));
+    cv::polylines(img, line, false, kPedestrianColor, 2, cv::LINE_AA, kShift);
+    cv::circle(img, line.front(), canvas.Len(0.5 * radius), kPedestrianColor, cv::FILLED,
+               cv::LINE_AA, kShift);
+  }
   for (std::size_t i = 0; i < trajectories.size(); ++i) {
     const cv::Scalar color = AgentColor(i);
     const double radius = layout.agents[i].radius;
@@ -228,8 +248,12 @@ void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout
     cv::circle(img, line.front(), canvas.Len(0.5 * radius), color, cv::FILLED, cv::LINE_AA, kShift);
     cv::circle(img, line.back(), 3 << kShift, color, cv::FILLED, cv::LINE_AA, kShift);
   }
-  canvas.DrawLegend(std::to_string(trajectories.size()) +
-                    " trajectories: dot = start, ring with cross = goal");
+  std::string legend =
+      std::to_string(trajectories.size()) + " trajectories: dot = start, ring with cross = goal";
+  if (!pedestrian_paths.empty()) {
+    legend += "; " + std::to_string(pedestrian_paths.size()) + " pedestrians in grey";
+  }
+  canvas.DrawLegend(legend);
   WritePng(path, img);
 }
 

@@ -22,11 +22,13 @@ void RenderWorldPng(const std::string& path, const ScenarioLayout& layout,
                     const std::vector<AgentState>& agents, const std::vector<Scan>& scans,
                     const config::LaserConfig& laser, double px_per_m = 50.0);
 
-// Every agent's path over an episode (trajectories[i] = agent i's poses), starts and goals.
-// Throws std::invalid_argument unless there is one trajectory per layout agent,
-// std::runtime_error when the file cannot be written.
+// Every agent's path over an episode (trajectories[i] = agent i's poses), starts and goals, and
+// every pedestrian's (pedestrian_paths[k] = pedestrian k's positions), all in one grey.
+// Throws std::invalid_argument unless there is one trajectory per layout agent and no pedestrian
+// path or one per layout pedestrian, std::runtime_error when the file cannot be written.
 void RenderTrajectoriesPng(const std::string& path, const ScenarioLayout& layout,
                            const std::vector<std::vector<Pose2>>& trajectories,
+                           const std::vector<std::vector<Vec2>>& pedestrian_paths = {},
                            double px_per_m = 50.0);
 
 // A frames x rows x cols binary stack overlaid in one image, older frames darker grey and the

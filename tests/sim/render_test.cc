@@ -165,7 +165,7 @@ TEST(Render, WorldRejectsMismatchedScansAndBadScale) {
   EXPECT_THROW(RenderWorldPng(path, layout, agents, {{}, {}}, laser), std::invalid_argument);
   EXPECT_THROW(RenderWorldPng(path, layout, agents, {{1.0f, 2.0f}}, laser), std::invalid_argument);
   EXPECT_THROW(RenderWorldPng(path, layout, agents, {}, laser, 0.0), std::invalid_argument);
-  EXPECT_THROW(RenderTrajectoriesPng(path, layout, {}, -1.0), std::invalid_argument);
+  EXPECT_THROW(RenderTrajectoriesPng(path, layout, {}, {}, -1.0), std::invalid_argument);
   EXPECT_THROW(RenderTrajectoriesPng(path, layout, {{}}), std::invalid_argument);
   EXPECT_NO_THROW(RenderWorldPng(path, layout, agents, {{}}, laser));
 }
@@ -183,7 +183,7 @@ TEST(Render, TrajectoriesFollowThePolylineWithStartAndGoalMarkers) {
       {{-4.01, -2.99, 0.0}, {0.01, -2.99, 0.0}, {0.01, 2.99, M_PI / 2}},
       {{4.99, -3.01, M_PI}, {4.99, -1.01, M_PI / 2}}};
   const std::string path = TempPng("trajectories.png");
-  RenderTrajectoriesPng(path, layout, trajectories, kPxPerM);
+  RenderTrajectoriesPng(path, layout, trajectories, {}, kPxPerM);
   const cv::Mat image = ReadColor(path);
   EXPECT_EQ(image.cols, 12 * 50 + 2 * kMarginPx);
   EXPECT_EQ(image.rows, 8 * 50 + 2 * kMarginPx);
@@ -196,6 +196,28 @@ TEST(Render, TrajectoriesFollowThePolylineWithStartAndGoalMarkers) {
   EXPECT_EQ(ColorAt(image, layout, 4.99, -2.01), kAgent1);
   EXPECT_EQ(ColorAt(image, layout, -4.99, 3.01), kAgent1);
   EXPECT_EQ(ColorAt(image, layout, -3.01, -2.01), kObstacle);
+}
+
+TEST(Render, PedestriansAreDrawnInTheirOwnGrey) {
+  const cv::Vec3b pedestrian(150, 150, 150);
+  ScenarioLayout layout = TestLayout();
+  AgentSpawn a0;
+  a0.start = {-4.01, -2.99, 0.0};
+  a0.goal = {2.99, 2.99};
+  layout.agents = {a0};
+  PedestrianSpawn p0;
+  p0.start = {-4.99, 2.01};
+  p0.goal = {4.99, 2.01};
+  layout.pedestrians = {p0};
+  const std::string path = TempPng("pedestrians.png");
+  RenderTrajectoriesPng(path, layout, {{{-4.01, -2.99, 0.0}, {0.01, -2.99, 0.0}}},
+                        {{{-4.99, 2.01}, {0.01, 2.01}}}, kPxPerM);
+  const cv::Mat image = ReadColor(path);
+  EXPECT_EQ(ColorAt(image, layout, -2.01, 2.01), pedestrian);  // its path
+  EXPECT_EQ(ColorAt(image, layout, -4.99, 2.01), pedestrian);  // start dot
+  EXPECT_EQ(ColorAt(image, layout, 4.99, 2.01), pedestrian);   // goal cross
+  EXPECT_EQ(ColorAt(image, layout, -2.01, -2.99), kAgent0);
+  EXPECT_THROW(RenderTrajectoriesPng(path, layout, {{}}, {{}, {}}), std::invalid_argument);
 }
 
 TEST(Render, MapStackOverlaysFramesNewestBrightest) {
