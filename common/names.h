@@ -60,6 +60,11 @@ inline constexpr char kActorLoss[] = "actor_loss";
 // Share of the actor's pre-tanh outputs on its last batch past tanh's flat tails (|u| > 3).
 inline constexpr char kActorSaturation[] = "actor_saturation";
 inline constexpr char kMeanQ[] = "mean_q";
+// Mean Q1 and mean |Q1 - TD target| over the real and over the imagined rows of the last batch.
+inline constexpr char kMeanQReal[] = "mean_q_real";
+inline constexpr char kMeanQImagined[] = "mean_q_imagined";
+inline constexpr char kTdErrorReal[] = "td_error_real";
+inline constexpr char kTdErrorImagined[] = "td_error_imagined";
 inline constexpr char kSkipped[] = "skipped";  // updates refused by the NaN guard
 inline constexpr char kEnvInserts[] = "env_inserts";
 inline constexpr char kRealItems[] = "real_items";

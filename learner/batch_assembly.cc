@@ -110,6 +110,7 @@ Td3Batch BatchAssembler::Assemble(
     done[i] = m.terminal ? 1.0f : 0.0f;
     ++i;
   }
+  batch.imagined_rows = static_cast<int64_t>(imagined.size());
   return batch;
 }
 

@@ -104,6 +104,14 @@ void DdsLearner::PublishStatsIfDue() {
                                  : elapsed * 1000.0},
       {names::kCheckpoints, static_cast<double>(c.checkpoints)},
       {names::kEvaluations, static_cast<double>(c.evaluations)}};
+  if (last_.real) {
+    values.push_back({names::kMeanQReal, last_.real->mean_q});
+    values.push_back({names::kTdErrorReal, last_.real->mean_abs_td_error});
+  }
+  if (last_.imagined) {
+    values.push_back({names::kMeanQImagined, last_.imagined->mean_q});
+    values.push_back({names::kTdErrorImagined, last_.imagined->mean_abs_td_error});
+  }
   if (c.best) {
     values.push_back({names::kBestSuccess, c.best->success_rate});
     values.push_back({names::kBestUpdates, static_cast<double>(c.best->updates)});

@@ -27,6 +27,13 @@ void CheckSameArchitecture(const std::vector<torch::Tensor>& a, const std::vecto
   }
 }
 
+// QFit of rows [begin, end) of q [B, 1] against target [B, 1].
+QFit Fit(const torch::Tensor& q, const torch::Tensor& target, int64_t begin, int64_t end) {
+  const torch::Tensor rows = q.detach().slice(0, begin, end);
+  return {rows.mean().item<double>(),
+          (rows - target.slice(0, begin, end)).abs().mean().item<double>()};
+}
+
 // Freezes a target network: no gradients are ever taken through its parameters.
 template <typename Net>
 std::shared_ptr<Net> MakeTarget(const std::shared_ptr<Net>& online, std::shared_ptr<Net> target,
@@ -119,6 +126,13 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
   const torch::Tensor critic_loss = torch::mse_loss(q1, target) + torch::mse_loss(q2, target);
   stats.critic_loss = critic_loss.item<double>();
   stats.mean_q = q1.mean().item<double>();
+  const int64_t imagined_rows = batch.imagined_rows;
+  if (imagined_rows < 0 || imagined_rows > b) {
+    throw std::invalid_argument("Td3: imagined_rows " + std::to_string(imagined_rows) +
+                                " outside [0, " + std::to_string(b) + "]");
+  }
+  if (imagined_rows < b) stats.real = Fit(q1, target, 0, b - imagined_rows);
+  if (imagined_rows > 0) stats.imagined = Fit(q1, target, b - imagined_rows, b);
 
   bool applied = Step(critic_loss, *critic_params_, *critic_adam_);
   if (applied) {
@@ -129,7 +143,8 @@ Td3UpdateStats Td3::Update(const Td3Batch& batch) {
       stats.actor_loss = q_loss.item<double>();
       stats.actor_saturation = SaturatedFraction(u);
       const double penalty = cfg_.actor_preactivation_penalty();
-      const torch::Tensor actor_loss = penalty > 0.0 ? q_loss + penalty * u.square().mean() : q_loss;
+      const torch::Tensor actor_loss =
+          penalty > 0.0 ? q_loss + penalty * u.square().mean() : q_loss;
       applied = Step(actor_loss, *actor_params_, *actor_adam_);
       if (applied) {
         SoftUpdateFlat(*target_actor_params_, *actor_params_, cfg_.tau());

@@ -30,6 +30,13 @@ struct Td3Batch {
   torch::Tensor reward;  // [B, 1]
   torch::Tensor done;    // [B, 1], 0 or 1
   common::nn::PolicyInput next_state;
+  int64_t imagined_rows = 0;  // the last imagined_rows of the B rows came from the world model
+};
+
+// Mean Q1(s, a) and mean |Q1(s, a) - target| over one kind of rows of a batch.
+struct QFit {
+  double mean_q = 0.0;
+  double mean_abs_td_error = 0.0;
 };
 
 // |u| beyond which tanh(u) is within 0.5 % of +-1 and passes back under 1 % of the gradient.
@@ -44,10 +51,11 @@ struct Td3UpdateStats {
   std::optional<double> actor_loss;  // -mean Q1(s, pi(s)), set when the actor was updated
   // Share of the actor's pre-tanh outputs with |u| > kSaturatedPreactivation, set with actor_loss.
   std::optional<double> actor_saturation;
-  double mean_q = 0.0;               // mean Q1(s, a) over the batch
-  bool skipped = false;              // a loss or gradient was non-finite; that step not applied
-  uint64_t skipped_total = 0;        // updates with a skipped step so far
-  uint64_t updates_total = 0;        // applied critic updates so far
+  double mean_q = 0.0;                 // mean Q1(s, a) over the batch
+  std::optional<QFit> real, imagined;  // over the real and the imagined rows, where there are any
+  bool skipped = false;                // a loss or gradient was non-finite; that step not applied
+  uint64_t skipped_total = 0;          // updates with a skipped step so far
+  uint64_t updates_total = 0;          // applied critic updates so far
 };
 
 class Td3 {

@@ -35,6 +35,7 @@ TEST(BatchAssembler, RealItemsCarryRebuiltStacksAndNormalizedState) {
                                                       MakeSample(cfg, 7, false, true)};
   const Td3Batch batch = assembler.Assemble(real, {});
 
+  EXPECT_EQ(batch.imagined_rows, 0);
   EXPECT_EQ(batch.state.laser.sizes(), (torch::IntArrayRef{3, 4, 16, 32}));
   EXPECT_EQ(batch.next_state.laser.sizes(), (torch::IntArrayRef{3, 4, 16, 32}));
   EXPECT_EQ(batch.action.sizes(), (torch::IntArrayRef{3, 2}));
@@ -83,6 +84,7 @@ TEST(BatchAssembler, ImaginedItemsFollowTheRealOnesAsTheyAre) {
       assembler.Assemble({MakeSample(cfg, 2, false, false)},
                          {MakeImagined(cfg, 5, false), MakeImagined(cfg, 7, true)});
   ASSERT_EQ(batch.state.laser.size(0), 3);
+  EXPECT_EQ(batch.imagined_rows, 2);
   const replay::ImaginedTransitionData m = MakeImagined(cfg, 7, true);
   const torch::Tensor stack =
       torch::from_blob(const_cast<uint8_t*>(m.stack.data()), {4, 16, 32}, torch::kUInt8);

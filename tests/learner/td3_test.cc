@@ -229,6 +229,33 @@ TEST(Td3Test, CriticsRegressOntoTerminalRewards) {
   EXPECT_LT(stats.critic_loss, 0.01);
 }
 
+// Real rows (the first 12) pay 1.5, imagined ones (the last 4) pay -2, at distinct states: each
+// kind's fit reports its own Q and TD error; a batch without imagined rows has no imagined fit.
+TEST(Td3Test, RealAndImaginedRowsAreFittedApart) {
+  torch::manual_seed(7);
+  config::Td3Config cfg;
+  cfg.set_critic_lr(1e-2);
+  Td3 td3(cfg, Actors(8), Critics(8), torch::kCPU);
+  Td3Batch batch = RandomBatch(16);
+  batch.state.goal.slice(0, 12, 16).add_(3.0f);
+  batch.reward = torch::full({16, 1}, 1.5f);
+  batch.reward.slice(0, 12, 16).fill_(-2.0f);
+  batch.done = torch::ones({16, 1});
+  batch.imagined_rows = 4;
+  Td3UpdateStats stats;
+  for (int i = 0; i < 500; ++i) stats = td3.Update(batch);
+  ASSERT_TRUE(stats.real.has_value());
+  ASSERT_TRUE(stats.imagined.has_value());
+  EXPECT_NEAR(stats.real->mean_q, 1.5, 0.1);
+  EXPECT_NEAR(stats.imagined->mean_q, -2.0, 0.1);
+  EXPECT_LT(stats.real->mean_abs_td_error, 0.2);
+  EXPECT_LT(stats.imagined->mean_abs_td_error, 0.2);
+  batch.imagined_rows = 0;
+  EXPECT_FALSE(td3.Update(batch).imagined.has_value());
+  batch.imagined_rows = 17;
+  EXPECT_THROW(td3.Update(batch), std::invalid_argument);
+}
+
 TEST(Td3Test, TargetsAreBx1AndBroadcastShapesAreCaught) {
   torch::manual_seed(1);
   config::Td3Config cfg;
