@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <sstream>
@@ -28,6 +29,26 @@ namespace {
 
 using std::chrono::seconds;
 using test_support::WaitBudget;
+
+// The lines of every replay log under <run_dir>/logs that say a batch was dropped or not stored
+// (a dropped batch is skipped and acknowledged), each after its file's name, for a failure message.
+std::string ReplayDropLines(const std::string& run_dir) {
+  std::string lines;
+  std::error_code error;
+  for (std::filesystem::directory_iterator it(run_dir + "/logs", error), end; !error && it != end;
+       it.increment(error)) {
+    const std::string file = it->path().filename().string();
+    if (file.rfind("replay", 0) != 0) continue;
+    std::istringstream in(test_support::ReadText(it->path()));
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("dropped batch") != std::string::npos ||
+          line.find("not stored") != std::string::npos) {
+        lines += file + ": " + line + "\n";
+      }
+    }
+  }
+  return lines.empty() ? "no replay log names a dropped or unstored batch\n" : lines;
+}
 
 constexpr uint32_t kDomain = 69;
 
@@ -233,7 +254,8 @@ TEST(SupervisedCluster, SurvivesTheLossOfEachProcessWithoutLosingAcknowledgedBat
     EXPECT_TRUE(missing.empty()) << name << ": " << missing.size() << " of "
                                  << static_cast<uint64_t>(acknowledged)
                                  << " acknowledged batches are not in the log, the first "
-                                 << missing.front();
+                                 << missing.front() << "\n"
+                                 << ReplayDropLines(run_dir);
   }
 }
 
