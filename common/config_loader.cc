@@ -199,11 +199,13 @@ void CheckOrdered(const std::string& source, const FieldSite& site, const char* 
   }
 }
 
-FieldSite Nested(const FieldSite& root, const pb::Message& parent, const char* name) {
+// The site of message field `name` of `parent`, the message at `site`, its path dotted on.
+FieldSite Nested(const FieldSite& site, const pb::Message& parent, const char* name) {
   const pb::FieldDescriptor* f = parent.GetDescriptor()->FindFieldByName(name);
   const pb::TextFormat::ParseInfoTree* sub =
-      root.tree != nullptr ? root.tree->GetTreeForNested(f, -1) : nullptr;
-  return {sub, &parent.GetReflection()->GetMessage(parent, f), name};
+      site.tree != nullptr ? site.tree->GetTreeForNested(f, -1) : nullptr;
+  return {sub, &parent.GetReflection()->GetMessage(parent, f),
+          site.path.empty() ? name : site.path + "." + name};
 }
 
 // Throws "<position of site.field>: <site.path>.<field>: <what>".
@@ -270,8 +272,7 @@ void CheckConsistency(const std::string& source, const config::Config& cfg,
   const FieldSite sim = Nested(root, cfg, "sim");
   CheckOrdered(source, sim, "agent_radius_min_m", "agent_radius_max_m", false);
   CheckOrdered(source, sim, "obstacle_size_min_m", "obstacle_size_max_m", false);
-  FieldSite pedestrians = Nested(sim, cfg.sim(), "pedestrians");
-  pedestrians.path = "sim.pedestrians";
+  const FieldSite pedestrians = Nested(sim, cfg.sim(), "pedestrians");
   CheckOrdered(source, pedestrians, "radius_min_m", "radius_max_m", false);
   CheckOrdered(source, pedestrians, "preferred_speed_min", "preferred_speed_max", false);
   const FieldSite laser = Nested(root, cfg, "laser");
