@@ -70,8 +70,9 @@ void PedestrianCrowd::Reset(const ScenarioLayout& layout) {
     p.preferred_speed = spawn.preferred_speed;
     pedestrians_.push_back(p);
   }
-  obstacles_ = PedestrianObstaclesOf(layout);
   orca_obstacles_.reset();
+  if (pedestrians_.empty()) return;  // Step does nothing: no obstacles to build
+  obstacles_ = PedestrianObstaclesOf(layout);
   if (cfg_.kind() == config::PedestrianConfig::ORCA) {
     orca_obstacles_ = std::make_unique<OrcaObstacles>(obstacles_);
   }

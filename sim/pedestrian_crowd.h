@@ -29,7 +29,8 @@ class PedestrianCrowd {
   // Validates the model's parameters (std::invalid_argument naming the first one out of range).
   explicit PedestrianCrowd(const config::PedestrianConfig& cfg);
 
-  // Places the layout's pedestrians at their starts, standing; its obstacles become theirs.
+  // Places the layout's pedestrians at their starts, standing; its obstacles become theirs (when
+  // it has pedestrians).
   void Reset(const ScenarioLayout& layout);
 
   // Moves every pedestrian by one step of `dt` seconds. All velocities come from the same
