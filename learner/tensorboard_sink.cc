@@ -31,7 +31,7 @@ TensorBoardSink::TensorBoardSink(const std::string& dir) : writer_(dir) {}
 void TensorBoardSink::WriteEvaluation(const std::vector<CurvePoint>& points, const EvalScore& score,
                                       uint64_t env_steps) {
   const auto step = static_cast<int64_t>(env_steps);
-  const std::lock_guard<std::mutex> lock(mu_);
+  const common::MutexLock lock(mu_);
   for (const CurvePoint& p : points) WriteEvalMetrics(&writer_, p.scenario, p, step);
   WriteEvalMetrics(&writer_, "mean", score, step);
 }
@@ -44,7 +44,7 @@ void TensorBoardSink::WriteTraining(const Td3UpdateStats& stats, uint64_t update
   namespace names = common::learner_stats;
   const std::string prefix = "train/";
   const auto step = static_cast<int64_t>(env_steps);
-  const std::lock_guard<std::mutex> lock(mu_);
+  const common::MutexLock lock(mu_);
   writer_.WriteScalar(prefix + names::kCriticLoss, stats.critic_loss, step);
   writer_.WriteScalar(prefix + names::kMeanQ, stats.mean_q, step);
   if (actor_loss_) writer_.WriteScalar(prefix + names::kActorLoss, *actor_loss_, step);

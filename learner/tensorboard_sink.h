@@ -8,12 +8,12 @@
 
 #include <chrono>
 #include <cstdint>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/tensorboard/event_writer.h"
+#include "common/thread_annotations.h"
 #include "learner/eval_report.h"
 #include "learner/td3.h"
 
@@ -35,8 +35,8 @@ class TensorBoardSink {
   void WriteTraining(const Td3UpdateStats& stats, uint64_t updates, uint64_t env_steps);
 
  private:
-  std::mutex mu_;
-  common::tensorboard::EventWriter writer_;  // guarded by mu_
+  common::Mutex mu_;
+  common::tensorboard::EventWriter writer_ SOCNAV_GUARDED_BY(mu_);
   // The training thread's bookkeeping.
   std::optional<std::chrono::steady_clock::time_point> last_write_;
   uint64_t last_write_updates_ = 0;
